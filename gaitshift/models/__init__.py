@@ -1,0 +1,1 @@
+"""MJCF bodies (quadruped.xml, biped.xml), their names, and the trunk-state reader (body.py)."""

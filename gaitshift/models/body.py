@@ -1,0 +1,177 @@
+"""Trunk-state reader: one thin layer of named accessors shared by controller and analysis.
+
+The reduced models' g_x, g_y, psi are *load-shift* modes (spec section 1): g_x > 0 loads the right
+legs, g_y > 0 the fore legs, psi > 0 the LF-RH diagonal. The body reads them from the trunk's
+attitude:
+
+    g_x = K_roll * roll,   g_y = K_pitch * pitch,   psi = K_twist * twist
+
+with roll > 0 = right side down (rotation about +x), pitch > 0 = nose down (about +y), twist > 0 =
+LF and RH corners down (the twist hinge, about +x). A trunk tilts *toward* a lifted leg, i.e. away
+from the legs that take its load, so all three gains are negative (embodied-notes section 1).
+Why attitude and not CoM-vs-support: the attitude is what the reduced springs model (a compliant
+trunk that the legs deflect), it is smooth (no contact switching) and it costs a few float ops.
+
+Gains are dimensionless per radian, calibrated from the body's own static response so that a slow
+lift pattern gives the reduced springs' static deflection g = forcing / k (see ``calibrate_gains``
+and docs/embodied.md). Per-foot normal loads come from touch sensors (N).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from gaitshift.errors import GaitshiftError
+from gaitshift.models.names import BodySpec
+
+
+@dataclass(frozen=True)
+class TrunkGains:
+    """Read-out gains (dimensionless per rad). Defaults: see QUADRUPED_GAINS / BIPED_GAINS."""
+
+    k_roll: float
+    k_pitch: float
+    k_twist: float
+
+
+# Calibrated by calibrate_gains() on the packaged bodies (lift fraction 0.2 of H = 5 cm; values
+# rounded to 3 digits; docs/embodied.md lists the measured angles). Re-run after changing a body.
+# Measured static angles at lift 0.2 H = 1 cm: quadruped roll -0.02569 (left legs), pitch +0.01304
+# (fore legs), twist +0.05807 (LF + RH); biped roll -0.02067 (left leg). The biped has no g_y or
+# psi in Eq. (3)-(4), so its pitch and twist gains are 0.
+QUADRUPED_GAINS = TrunkGains(k_roll=-3.89, k_pitch=-1.92, k_twist=-1.72)
+BIPED_GAINS = TrunkGains(k_roll=-2.42, k_pitch=0.0, k_twist=0.0)
+DEFAULT_GAINS = {"quadruped": QUADRUPED_GAINS, "biped": BIPED_GAINS}
+
+
+def load_model(path: str) -> mujoco.MjModel:
+    """Compile an MJCF file; a missing or malformed file is a GaitshiftError with MuJoCo's message."""
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except (ValueError, OSError) as exc:
+        msg = " ".join(str(exc).split())
+        raise GaitshiftError(f"cannot load MJCF model {path!r}: {msg}") from None
+
+
+class Body:
+    """Named accessors on one (model, data) pair, with every index and view cached once.
+
+    All accessors return plain Python floats (no numpy allocation per call) so the control loop
+    stays cheap.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, spec: BodySpec,
+                 gains: TrunkGains) -> None:
+        self.model, self.data, self.spec, self.gains = model, data, spec, gains
+
+        def _id(obj: mujoco.mjtObj, name: str) -> int:
+            i = mujoco.mj_name2id(model, obj, name)
+            if i < 0:
+                raise GaitshiftError(f"model has no {obj.name[6:].lower()} named {name!r}; "
+                                     f"a {spec.kind} model needs it (see gaitshift/models/names.py)")
+            return i
+
+        J, B, A, S = (mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_BODY,
+                      mujoco.mjtObj.mjOBJ_ACTUATOR, mujoco.mjtObj.mjOBJ_SENSOR)
+        # xmat rows are views into MjData: reading them later costs no copy.
+        self._trunk_xmat = [data.xmat[_id(B, b)] for b in spec.trunk_bodies]
+        self._n_trunk = float(len(self._trunk_xmat))
+        self._root = _id(B, spec.root_body)
+        self._root_xpos = data.xpos[self._root]
+        self._root_xmat = data.xmat[self._root]
+        self._com = data.subtree_com[self._root]
+        self._twist_adr = (int(model.jnt_qposadr[_id(J, spec.twist_joint)])
+                           if spec.twist_joint else -1)
+        self.hip_act = [_id(A, spec.hip_joint(leg)) for leg in spec.leg_names]
+        self.lift_act = [_id(A, spec.lift_joint(leg)) for leg in spec.leg_names]
+        touch = [_id(S, spec.touch_sensor(leg)) for leg in spec.leg_names]
+        adr = [int(model.sensor_adr[i]) for i in touch]
+        if adr != list(range(adr[0], adr[0] + len(adr))):
+            raise GaitshiftError("touch sensors must be declared consecutively in leg order")
+        self._touch = data.sensordata[adr[0]:adr[0] + len(adr)]
+        self.weight = float(np.sum(model.body_mass)) * float(-model.opt.gravity[2])
+        """Total weight M g (N)."""
+
+    # --- attitude -----------------------------------------------------------------------------
+    def roll(self) -> float:
+        """Mean trunk roll (rad), > 0 = right side down."""
+        s = 0.0
+        for x in self._trunk_xmat:
+            s += math.atan2(x[7], x[8])
+        return s / self._n_trunk
+
+    def pitch(self) -> float:
+        """Mean trunk pitch (rad), > 0 = nose down."""
+        s = 0.0
+        for x in self._trunk_xmat:
+            s += math.asin(max(-1.0, min(1.0, -x[6])))
+        return s / self._n_trunk
+
+    def twist(self) -> float:
+        """Hip-twist hinge angle (rad), > 0 = LF and RH corners down; 0 for a body without one."""
+        return float(self.data.qpos[self._twist_adr]) if self._twist_adr >= 0 else 0.0
+
+    def trunk_state(self) -> tuple[float, float, float]:
+        """(g_x, g_y, psi) in the reduced model's dimensionless load-shift units."""
+        g = self.gains
+        return g.k_roll * self.roll(), g.k_pitch * self.pitch(), g.k_twist * self.twist()
+
+    # --- feet ---------------------------------------------------------------------------------
+    def foot_loads(self) -> list[float]:
+        """Normal force on each foot (N), leg order, from the touch sensors."""
+        return self._touch.tolist()
+
+    # --- whole body ---------------------------------------------------------------------------
+    def com_x(self) -> float:
+        """Forward (world x) position of the whole body's centre of mass (m)."""
+        return float(self._com[0])
+
+    def height(self) -> float:
+        """Root body height (m)."""
+        return float(self._root_xpos[2])
+
+    def upright(self) -> float:
+        """z component of the root body's up axis: 1 upright, 0 on its side, < 0 upside down."""
+        return float(self._root_xmat[8])
+
+
+# --- calibration ------------------------------------------------------------------------------
+# Lift patterns (fraction of H per leg, leg order) and the reduced springs' static answer to them:
+# forcing F = sum(-A_i * s_i) over the lifted legs, deflection g = F / k (Eq. (2) at rest, default
+# QuadrupedParams / BipedParams).
+CALIBRATION_LIFT = 0.2
+"""Fraction of the lift height H used for calibration: small enough that all feet stay down."""
+
+
+def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float],
+                    lift_height: float = 0.05, settle_s: float = 3.0) -> tuple[float, float, float]:
+    """(roll, pitch, twist) after holding lift targets ``lifts`` * H from the home pose."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home"))
+    body = Body(model, data, spec, TrunkGains(1.0, 1.0, 1.0))
+    for i, a in enumerate(lifts):
+        data.ctrl[body.lift_act[i]] = a * lift_height
+    mujoco.mj_step(model, data, nstep=int(round(settle_s / model.opt.timestep)))
+    return body.roll(), body.pitch(), body.twist()
+
+
+def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, lift_height: float = 0.05) -> TrunkGains:
+    """Gains that make the body's static response to small lift patterns equal the springs' g = F/k."""
+    from gaitshift.reduced.biped import BipedParams
+    from gaitshift.reduced.quadruped import QuadrupedParams
+
+    a = CALIBRATION_LIFT
+    if spec.kind == "quadruped":
+        p = QuadrupedParams()
+        roll = static_attitude(model, spec, [a, 0, a, 0], lift_height)[0]     # left legs up
+        pitch = static_attitude(model, spec, [a, a, 0, 0], lift_height)[1]    # fore legs up
+        twist = static_attitude(model, spec, [a, 0, 0, a], lift_height)[2]    # LF + RH up
+        # reduced static deflections: g_x = 2a/k_x, g_y = -2a/k_y, psi = -2a/k_psi
+        return TrunkGains(k_roll=(2 * a / p.k_x) / roll, k_pitch=(-2 * a / p.k_y) / pitch,
+                          k_twist=(-2 * a / p.k_psi) / twist)
+    p = BipedParams()
+    roll = static_attitude(model, spec, [a, 0], lift_height)[0]               # left leg up
+    return TrunkGains(k_roll=(a / p.k_x) / roll, k_pitch=0.0, k_twist=0.0)

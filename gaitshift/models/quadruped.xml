@@ -1,0 +1,170 @@
+<!--
+  gaitshift embodied quadruped (a small dog-sized body, 10.6 kg).
+
+  Frame: x forward, y left, z up. Legs LF, RF, LH, RH (= legs 1..4 of spec section 1).
+  Sizes and masses (SI units):
+    trunk      two halves "fore" and "hind", each a 0.35 x 0.26 x 0.08 m box of 4.0 kg
+    twist      hinge "twist" about +x between the halves, 0.13 m BELOW the trunk centre line
+               (stiffness 10 N m/rad, damping 1 N m s/rad); q > 0 puts the LF and RH corners down.
+               Below the trunk so the twist damping is the hinge's and not the feet slipping
+               (embodied-notes section 2).
+    hips       at x = +-0.30 m, y = +-0.16 m from the trunk centre
+    legs       0.25 m from hip to foot centre, foot sphere r = 0.025 m; 0.65 kg per leg
+               (thigh 0.20 kg, shank + foot 0.45 kg)
+    hip        hinge about -y ("<leg>_hip", q > 0 swings the foot forward), position servo
+               kp 150 N m/rad, kv 4 N m s/rad, range +-0.6 rad
+    lift       slide along +z ("<leg>_lift", q > 0 lifts the foot), position servo
+               kp 2500 N/m, kv 20 N s/m, range -0.02 .. 0.10 m
+    suspension fixed tendons couple the four lift joints in each trunk mode's pattern (an
+               interconnected suspension) so each mode gets its own stiffness and damping:
+               roll (+ - + -) k 190 N/m c 32 N s/m, pitch (+ + - -) k 190 N/m c 6 N s/m,
+               twist (+ - - +) c 8 N s/m, heave (+ + + +) c 20 N s/m.
+               Per-leg dampers alone would give every mode zeta proportional to omega_n.
+  Standing height: trunk centre 0.275 m with the feet just touching; it sags 0.9 cm under load
+  (the home keyframe holds the settled pose).
+  Contacts: robot geoms collide only with the floor (contype 2 / conaffinity 1).
+-->
+<mujoco model="gaitshift_quadruped">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.002" integrator="implicitfast"/>
+  <visual>
+    <global offwidth="1280" offheight="720"/>
+  </visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1=".2 .3 .4" rgb2=".3 .4 .5" width="300" height="300"/>
+    <material name="grid" texture="grid" texrepeat="8 8" reflectance=".1"/>
+    <material name="trunk" rgba=".75 .55 .3 1"/>
+    <material name="leg" rgba=".3 .3 .35 1"/>
+    <material name="foot" rgba=".1 .1 .1 1"/>
+  </asset>
+
+  <default>
+    <default class="robot">
+      <geom contype="2" conaffinity="1" friction="1.0 0.02 0.001" condim="3"/>
+      <default class="trunk">
+        <geom type="box" size=".175 .13 .04" mass="4.0" material="trunk"/>
+      </default>
+      <default class="hip">
+        <joint type="hinge" axis="0 -1 0" range="-0.6 0.6" damping="0.1" armature="0.01"/>
+        <position kp="150" kv="4" ctrlrange="-0.6 0.6"/>
+      </default>
+      <default class="lift">
+        <joint type="slide" axis="0 0 1" range="-0.02 0.10" damping="0" armature="0.01"/>
+        <position kp="2500" kv="20" ctrlrange="0 0.08"/>
+      </default>
+      <default class="thigh">
+        <geom type="capsule" size=".02" fromto="0 0 0 0 0 -.10" mass="0.20" material="leg"/>
+      </default>
+      <default class="shank">
+        <geom type="capsule" size=".015" fromto="0 0 -.06 0 0 -.25" mass="0.35" material="leg"/>
+      </default>
+      <default class="foot">
+        <geom type="sphere" size=".025" pos="0 0 -.25" mass="0.10" material="foot"/>
+        <site type="sphere" size=".032" pos="0 0 -.25" rgba="1 0 0 .2"/>
+      </default>
+    </default>
+  </default>
+
+  <worldbody>
+    <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>
+    <geom name="floor" type="plane" size="50 50 .1" material="grid" contype="1" conaffinity="1" friction="1.0 0.02 0.001"/>
+    <camera name="side_fixed" pos="0 -2.5 0.6" xyaxes="1 0 0 0 .25 1"/>
+    <camera name="overview_fixed" pos="-2.5 -2.5 1.8" xyaxes="1 -1 0 .4 .4 1"/>
+    <body name="fore" pos=".175 0 .275" childclass="robot">
+      <freejoint name="root"/>
+      <camera name="track" mode="trackcom" pos="0 -1.6 .3" xyaxes="1 0 0 0 .2 1"/>
+      <geom name="fore_trunk" class="trunk"/>
+      <site name="fore_imu" pos="0 0 0" size=".01"/>
+      <body name="LF_thigh" pos=".125 .16 0">
+        <joint name="LF_hip" class="hip"/>
+        <geom name="LF_thigh" class="thigh"/>
+        <body name="LF_shank">
+          <joint name="LF_lift" class="lift"/>
+          <geom name="LF_shank" class="shank"/>
+          <geom name="LF_foot" class="foot"/>
+          <site name="LF_foot" class="foot"/>
+        </body>
+      </body>
+      <body name="RF_thigh" pos=".125 -.16 0">
+        <joint name="RF_hip" class="hip"/>
+        <geom name="RF_thigh" class="thigh"/>
+        <body name="RF_shank">
+          <joint name="RF_lift" class="lift"/>
+          <geom name="RF_shank" class="shank"/>
+          <geom name="RF_foot" class="foot"/>
+          <site name="RF_foot" class="foot"/>
+        </body>
+      </body>
+      <body name="hind" pos="-.35 0 0">
+        <!-- the hinge sits at the junction of the halves (x = +0.175 in the hind frame), 0.13 m below -->
+        <joint name="twist" type="hinge" axis="1 0 0" pos=".175 0 -.13" range="-0.5 0.5" stiffness="10" damping="1" armature="0.01"/>
+        <geom name="hind_trunk" class="trunk"/>
+        <site name="hind_imu" pos="0 0 0" size=".01"/>
+        <body name="LH_thigh" pos="-.125 .16 0">
+          <joint name="LH_hip" class="hip"/>
+          <geom name="LH_thigh" class="thigh"/>
+          <body name="LH_shank">
+            <joint name="LH_lift" class="lift"/>
+            <geom name="LH_shank" class="shank"/>
+            <geom name="LH_foot" class="foot"/>
+            <site name="LH_foot" class="foot"/>
+          </body>
+        </body>
+        <body name="RH_thigh" pos="-.125 -.16 0">
+          <joint name="RH_hip" class="hip"/>
+          <geom name="RH_thigh" class="thigh"/>
+          <body name="RH_shank">
+            <joint name="RH_lift" class="lift"/>
+            <geom name="RH_shank" class="shank"/>
+            <geom name="RH_foot" class="foot"/>
+            <site name="RH_foot" class="foot"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <tendon>
+    <!-- interconnected suspension: one tendon per trunk mode, length = sum(coef * lift) -->
+    <fixed name="susp_roll" stiffness="190" damping="32" springlength="0">
+      <joint joint="LF_lift" coef="1"/><joint joint="RF_lift" coef="-1"/>
+      <joint joint="LH_lift" coef="1"/><joint joint="RH_lift" coef="-1"/>
+    </fixed>
+    <fixed name="susp_pitch" stiffness="190" damping="6" springlength="0">
+      <joint joint="LF_lift" coef="1"/><joint joint="RF_lift" coef="1"/>
+      <joint joint="LH_lift" coef="-1"/><joint joint="RH_lift" coef="-1"/>
+    </fixed>
+    <fixed name="susp_twist" damping="8">
+      <joint joint="LF_lift" coef="1"/><joint joint="RF_lift" coef="-1"/>
+      <joint joint="LH_lift" coef="-1"/><joint joint="RH_lift" coef="1"/>
+    </fixed>
+    <fixed name="susp_heave" damping="20">
+      <joint joint="LF_lift" coef="1"/><joint joint="RF_lift" coef="1"/>
+      <joint joint="LH_lift" coef="1"/><joint joint="RH_lift" coef="1"/>
+    </fixed>
+  </tendon>
+
+  <actuator>
+    <position name="LF_hip" joint="LF_hip" class="hip"/>
+    <position name="RF_hip" joint="RF_hip" class="hip"/>
+    <position name="LH_hip" joint="LH_hip" class="hip"/>
+    <position name="RH_hip" joint="RH_hip" class="hip"/>
+    <position name="LF_lift" joint="LF_lift" class="lift"/>
+    <position name="RF_lift" joint="RF_lift" class="lift"/>
+    <position name="LH_lift" joint="LH_lift" class="lift"/>
+    <position name="RH_lift" joint="RH_lift" class="lift"/>
+  </actuator>
+
+  <sensor>
+    <touch name="LF_touch" site="LF_foot"/>
+    <touch name="RF_touch" site="RF_foot"/>
+    <touch name="LH_touch" site="LH_foot"/>
+    <touch name="RH_touch" site="RH_foot"/>
+  </sensor>
+
+  <keyframe>
+    <!-- standing: trunk centre at the settled height, level, legs at their stance targets.
+         qpos order: root (7), LF_hip LF_lift RF_hip RF_lift, twist, LH_hip LH_lift RH_hip RH_lift -->
+    <key name="home" qpos=".175 0 .2656 1 0 0 0  0 .0086  0 .0086  0  0 .0086  0 .0086" ctrl="0 0 0 0 0 0 0 0"/>
+  </keyframe>
+</mujoco>

@@ -1,0 +1,138 @@
+"""Running reduced models: batched integration of many parameter points and their measurement."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..analysis import gait as gait_analysis
+from ..analysis import metrics
+from ..errors import GaitshiftError
+from . import kik
+from .integrate import integrate_lanes
+from .models import ReducedModel
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """Time discretisation of one run (model time units)."""
+
+    t_transient: float = 100.0
+    """Discarded settling time before measuring."""
+    t_measure: float = 100.0
+    """Measured window: gait, speed and frequencies are taken over it."""
+    dt: float = 0.01
+    """RK4 step."""
+    sample_dt: float = 0.05
+    """Spacing of stored samples in the measured window (events are interpolated between them)."""
+
+    def steps(self) -> tuple[int, int, int]:
+        """(transient steps, measured steps, steps per sample); each ratio must be whole."""
+        def whole(x: float, name: str) -> int:
+            n = round(x / self.dt)
+            if n < 0 or not math.isclose(n * self.dt, x, rel_tol=1e-9, abs_tol=1e-12):
+                raise GaitshiftError(f"{name} = {x} is not a whole number of steps dt = {self.dt}")
+            return n
+        for name in ("t_transient", "t_measure", "dt", "sample_dt"):
+            v = getattr(self, name)
+            if not math.isfinite(v) or v < 0 or (name != "t_transient" and v == 0):
+                raise GaitshiftError(f"{name} must be a positive finite number, got {v}")
+        return whole(self.t_transient, "t_transient"), whole(self.t_measure, "t_measure"), \
+            max(1, whole(self.sample_dt, "sample_dt"))
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Samples of a batch of lanes over the measured window."""
+
+    t: np.ndarray
+    """(samples,) model time of each sample."""
+    states: np.ndarray
+    """(lanes, samples, n_state) in the model's own variables (spec names)."""
+    end_state: np.ndarray
+    """(lanes, n_state) state at the end of the run."""
+    acc: np.ndarray
+    """(lanes, n_acc) the kernel's accumulators."""
+    n_measure: int
+
+
+def simulate(model: ReducedModel, params: Sequence[Any], state0: np.ndarray,
+             settings: RunSettings = RunSettings(), t0: float = 0.0) -> Batch:
+    """Integrate every lane (one parameter set and start state each) in one compiled call."""
+    state0 = np.atleast_2d(np.asarray(state0, dtype=float))
+    if state0.shape != (len(params), len(model.state_names)):
+        raise ValueError(f"state0 must be ({len(params)}, {len(model.state_names)}), got {state0.shape}")
+    n_tr, n_me, every = settings.steps()
+    y = np.ascontiguousarray(model.to_kernel(state0))
+    pvec = np.ascontiguousarray(np.stack([model.param_vector(p) for p in params]))
+    n_samples = -(-n_me // every)
+    samples = np.zeros((len(params), n_samples, y.shape[1]))
+    acc = np.tile(np.array(model.acc_init, dtype=float), (len(params), 1))
+    integrate_lanes(model.kernel_id, y, pvec, settings.dt, n_tr, n_me, every, samples, acc, np.empty((5, y.shape[1])))
+    t = t0 + (n_tr + np.arange(n_samples) * every) * settings.dt
+    return Batch(t, model.from_kernel(samples), model.from_kernel(y), acc, n_me)
+
+
+def leg_phases(model: ReducedModel, params: Any, states: np.ndarray) -> np.ndarray:
+    """Unwrapped leg phases (samples, legs) of one lane."""
+    if isinstance(params, kik.KIKParams):
+        if params.phase_source == "hip":
+            return kik.phases(states[:, 0], states[:, 1], params)
+        return kik.leg_phases(states[:, [2, 4]], states[:, [3, 5]], params)
+    return states[:, : len(model.leg_names)]
+
+
+def measure(model: ReducedModel, params: Any, batch: Batch, lane: int) -> dict[str, Any]:
+    """Metrics of one lane: gait, relative phases, speed v, stride frequency, duty factors."""
+    states = batch.states[lane]
+    out: dict[str, Any] = {}
+    if not np.all(np.isfinite(states)):
+        out.update(gait="diverged", v=math.nan, stride_frequency=math.nan, diverged=True)
+        return out
+    theta = leg_phases(model, params, states)
+    onsets = [gait_analysis.stance_onsets(batch.t, theta[:, j]) for j in range(theta.shape[1])]
+    cls = gait_analysis.classify(onsets, model.legs)
+    if isinstance(params, kik.KIKParams):
+        # a KIK leg is in contact while g(theta) > 0: theta in (pi/2, pi)
+        wrapped = np.mod(theta, 2.0 * np.pi)
+        stance = (wrapped > np.pi / 2) & (wrapped < np.pi)
+        x_max, x_min = batch.acc[lane, 1], batch.acc[lane, 2]
+        out["X_amp"] = float(0.5 * (x_max - x_min))
+    else:
+        stance = metrics.in_stance(theta)
+    out["gait"] = cls.gait
+    out["v"] = float(batch.acc[lane, 0] / batch.n_measure)
+    out["stride_frequency"] = metrics.stride_frequency(batch.t, theta)
+    out["diverged"] = False
+    for name, ph, lock, duty in zip(model.leg_names, cls.relative_phase, cls.locking,
+                                    metrics.duty_factor(stance)):
+        out[f"phase_{name}"] = float(ph)
+        out[f"locking_{name}"] = float(lock)
+        out[f"duty_{name}"] = float(duty)
+    return out
+
+
+class ReducedRunner:
+    """The sweep's ``PointRunner`` for a reduced model: every lane of a point in one compiled call."""
+
+    def __init__(self, model: ReducedModel, base: Any | None = None,
+                 settings: RunSettings = RunSettings()) -> None:
+        self.model = model
+        self.name = model.name
+        self.base = base if base is not None else model.params_cls()
+        self.settings = settings
+        settings.steps()  # validate once, before any work
+
+    def initial_state(self, rng: np.random.Generator) -> np.ndarray:
+        return self.model.initial_state(rng)
+
+    def perturb(self, state: np.ndarray, rng: np.random.Generator, scale: float) -> np.ndarray:
+        return self.model.perturb(state, rng, scale)
+
+    def run_points(self, states: Sequence[np.ndarray], values: Sequence[dict[str, float]]
+                   ) -> list[tuple[np.ndarray, dict[str, Any]]]:
+        params = [self.model.make_params(self.base, **v) for v in values]
+        batch = simulate(self.model, params, np.stack(states), self.settings)
+        return [(batch.end_state[i], measure(self.model, params[i], batch, i)) for i in range(len(params))]
