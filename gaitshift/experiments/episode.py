@@ -27,7 +27,7 @@ import numpy as np
 import gaitshift
 from gaitshift.analysis import gait as gait_mod
 from gaitshift.analysis import metrics as metrics_mod
-from gaitshift.controllers.cpg import FEEDBACK_MODES, ControllerParams, CPGController
+from gaitshift.controllers.cpg import FEEDBACK_MODES, HIP_MODES, ControllerParams, CPGController
 from gaitshift.errors import GaitshiftError
 from gaitshift.models.body import DEFAULT_GAINS, Body, TrunkGains, load_model
 from gaitshift.models.names import SPECS, model_path
@@ -39,7 +39,25 @@ FALL_UPRIGHT_MIN = 0.5
 CONTACT_FRACTION = 0.05
 """A foot touches the ground (for gait-from-contacts and duty factors) when its load exceeds this
 fraction of its standing share M g / n: a small threshold that ignores numerical chatter."""
-DIVERGENCE_WARNINGS = ("mjWARN_BADQACC", "mjWARN_BADQPOS", "mjWARN_BADQVEL")
+
+CONTACT_MIN_RUN_S = 0.03
+CONTACT_MIN_RUN_STRIDE = 0.2
+"""Contact debouncing for gait-from-contacts: air gaps and contact blips shorter than
+max(CONTACT_MIN_RUN_S, CONTACT_MIN_RUN_STRIDE x the CPG stride period) are merged into their
+surroundings. Feet bounce on touchdown: without it a stride gave up to ~5 touchdowns, with a fixed
+30 ms the fore feet still touched down twice per trot stride."""
+
+MODEL_DEFAULTS: dict[str, dict[str, Any]] = {
+    # The notes' matched body: sigma 10.5 puts the trunk modes near the reduced springs in mapped
+    # time; A, H, fore push and the gated hip as in embodied-notes sections 3-4.
+    "quadruped": {"sigma": 10.5, "hip_amplitude": 0.2, "lift_height": 0.05, "fore_push": 0.15,
+                  "hip_mode": "gated"},
+    # The biped steps slower (sigma 4: 0.8-1.6 Hz strides over its walk range) with a small lift
+    # and sweep; faster, higher or wider stepping tipped it over sideways (docs/embodied.md).
+    # Phase-driven hip: the gated hip drifts to -1.5 A while standing, which tips a biped forward.
+    "biped": {"sigma": 4.0, "hip_amplitude": 0.1, "lift_height": 0.03, "fore_push": 0.0,
+              "hip_mode": "phase"},
+}
 
 
 @dataclass(frozen=True)
@@ -60,19 +78,22 @@ class EpisodeConfig:
     """s; must be a whole multiple of the model's timestep (2 ms in the packaged models)."""
     model_file: str | None = None
     """Override the packaged MJCF (same names required, see gaitshift/models/names.py)."""
-    sigma: float = 10.5
+    sigma: float | None = None
+    """Time scale (1/s): omega_rad_s = sigma * omega. None = the model's default (MODEL_DEFAULTS)."""
     gain_roll: float | None = None
     """Trunk read-out gains (per rad); None = the calibrated default of the body (models/body.py)."""
     gain_pitch: float | None = None
     gain_twist: float | None = None
     m: float = 2.0
-    hip_amplitude: float = 0.2
-    lift_height: float = 0.05
+    """The reduced model's m (standing load m/n per leg)."""
+    hip_amplitude: float | None = None
+    """A (rad). None = model default."""
+    lift_height: float | None = None
+    """H (m). None = model default."""
     fore_push: float | None = None
-    """rad; None = 0.15 for the quadruped's fore legs (0 for the biped, which has none)."""
+    """rad, fore-leg backward offset in contact. None = model default (0 for the biped)."""
     hip_mode: str | None = None
-    """'gated' (contact-gated hip) or 'phase' (-A cos theta); None = gated for the quadruped,
-    phase for the biped."""
+    """'gated' (contact-gated hip) or 'phase' (-A cos theta). None = model default."""
     transient: float = 0.5
     """Fraction of the duration discarded before metrics (gaits, speeds) are computed."""
     record: bool = True
@@ -86,11 +107,16 @@ class EpisodeConfig:
         for name in ("omega", "duration", "control_period", "sigma", "m", "hip_amplitude",
                      "lift_height"):
             v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            if v is None and name in MODEL_DEFAULTS[self.model]:
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise GaitshiftError(f"{name} must be a finite number >= 0, got {v!r}")
         for name in ("duration", "control_period", "sigma"):
-            if getattr(self, name) <= 0:
-                raise GaitshiftError(f"{name} must be > 0, got {getattr(self, name)!r}")
+            v = getattr(self, name)
+            if v is not None and v <= 0:
+                raise GaitshiftError(f"{name} must be > 0, got {v!r}")
+        if self.hip_mode is not None and self.hip_mode not in HIP_MODES:
+            raise GaitshiftError(f"unknown hip_mode {self.hip_mode!r}; valid: {', '.join(HIP_MODES)}")
         for name in ("gain_roll", "gain_pitch", "gain_twist", "fore_push"):
             v = getattr(self, name)
             if v is not None and (not isinstance(v, (int, float)) or not math.isfinite(v)):
@@ -105,12 +131,21 @@ class EpisodeConfig:
             k_pitch=d.k_pitch if self.gain_pitch is None else float(self.gain_pitch),
             k_twist=d.k_twist if self.gain_twist is None else float(self.gain_twist))
 
+    def resolved(self, name: str) -> Any:
+        """A field's value, or the model's default where it is None."""
+        v = getattr(self, name)
+        return MODEL_DEFAULTS[self.model][name] if v is None else v
+
+    @property
+    def omega_rad_s(self) -> float:
+        return float(self.resolved("sigma")) * float(self.omega)
+
     def controller_params(self) -> ControllerParams:
-        push = self.fore_push if self.fore_push is not None else 0.15
-        return ControllerParams(omega_m=float(self.omega), sigma=float(self.sigma), m=float(self.m),
-                                feedback=self.feedback, hip_amplitude=float(self.hip_amplitude),
-                                lift_height=float(self.lift_height), fore_push=float(push),
-                                hip_mode=self.hip_mode or "gated")
+        r = self.resolved
+        return ControllerParams(omega_m=float(self.omega), sigma=float(r("sigma")), m=float(self.m),
+                                feedback=self.feedback, hip_amplitude=float(r("hip_amplitude")),
+                                lift_height=float(r("lift_height")), fore_push=float(r("fore_push")),
+                                hip_mode=str(r("hip_mode")))
 
 
 @dataclass(frozen=True)
@@ -209,11 +244,6 @@ def _simulate(config: EpisodeConfig, state: EpisodeState | None) -> EpisodeResul
         theta0, hip0 = list(state.theta), list(state.hip)
     mujoco.mj_forward(model, data)
     ctrl_p = config.controller_params()
-    if spec.kind == "biped":
-        if config.fore_push is None:
-            ctrl_p = dataclasses.replace(ctrl_p, fore_push=0.0)
-        if config.hip_mode is None:
-            ctrl_p = dataclasses.replace(ctrl_p, hip_mode="phase")
     cpg = CPGController(spec, ctrl_p, theta0, body.weight, hip0)
 
     # Preallocated records, one row per control update (the state *before* the update).
@@ -287,6 +317,25 @@ def _simulate(config: EpisodeConfig, state: EpisodeState | None) -> EpisodeResul
     return EpisodeResult(config, metrics, traj, end, versions())
 
 
+def debounce(flags: np.ndarray, min_run: int) -> np.ndarray:
+    """Remove runs (of either value) shorter than ``min_run`` samples in each column of a boolean
+    (time, legs) array: first fill short air gaps, then drop short contact blips."""
+    out = np.array(flags, dtype=bool, copy=True)
+    if min_run <= 1:
+        return out
+    for value in (False, True):
+        for j in range(out.shape[1]):
+            col = out[:, j]
+            edges = np.flatnonzero(np.diff(col.astype(np.int8))) + 1
+            starts = np.concatenate([[0], edges])
+            ends = np.concatenate([edges, [col.size]])
+            for a, b in zip(starts, ends):
+                # interior runs only: the window's ends are not known to be short
+                if col[a] == value and b - a < min_run and a > 0 and b < col.size:
+                    col[a:b] = not value
+    return out
+
+
 def _f(x: float) -> float | None:
     """JSON-safe float: NaN/inf become None."""
     x = float(x)
@@ -311,7 +360,7 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
     legs = spec.kind
     out: dict[str, Any] = {
         "model": spec.kind, "omega_m": float(config.omega),
-        "omega_rad_s": float(config.sigma * config.omega), "seed": int(config.seed),
+        "omega_rad_s": config.omega_rad_s, "sigma": float(config.resolved("sigma")), "seed": int(config.seed),
         "feedback": config.feedback, "simulated_s": _f(t[-1] - t[0]) if n_samples else 0.0,
         "window_s": [_f(tw[0]) if tw.size else None, _f(tw[-1]) if tw.size else None],
         "fell": bool(fell), "fall_time": fall_time, "diverged": bool(diverged),
@@ -321,7 +370,9 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
         out.update({"gait_cpg": None, "gait_contacts": None})
         return out
     cpg_onsets = [gait_mod.stance_onsets(tw, th[:, i]) for i in range(spec.n_legs)]
-    con = traj["contact"][w]
+    f_cpg = float(metrics_mod.stride_frequency(tw, th))
+    min_run_s = max(CONTACT_MIN_RUN_S, CONTACT_MIN_RUN_STRIDE / f_cpg if f_cpg > 0 else 0.0)
+    con = debounce(traj["contact"][w], int(round(min_run_s / dt)))
     td = [gait_mod.touchdowns(tw, con[:, i]) for i in range(spec.n_legs)]
     g_cpg = gait_mod.classify(cpg_onsets, legs)
     g_con = gait_mod.classify(td, legs)

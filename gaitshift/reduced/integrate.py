@@ -10,6 +10,9 @@ A model (an integer id; ``kernels`` dispatches on it) supplies three compiled fu
 
 Lanes (parameter points, sweep directions) run one after another inside one compiled call, so no
 Python runs inside the step loop.
+
+numba caches compiled code beside the sources and does not notice edits to *other* files that a
+cached function calls: after editing ``kernels.py``, delete ``__pycache__/*.nbi`` / ``*.nbc``.
 """
 from __future__ import annotations
 

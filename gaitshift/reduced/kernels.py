@@ -133,18 +133,19 @@ def _phase_plane(x, v, omega):
 
 @nb.njit(cache=True)
 def _kik_pushes(y, p):
+    """g(theta_1), g(theta_2); theta from the sway (p[5] == 0) or each leg's own phase plane."""
     b = p[2]
-    if p[5] == 0.0:  # hip-sway phase: theta_1 = phi - pi/2, theta_2 = theta_1 + pi
+    if p[5] == 0.0:  # hip-sway phase: theta_1 = phi - 3 pi/4, theta_2 = theta_1 + pi
         u, w = _phase_plane(y[0], y[1], math.sqrt(p[3]))
-        g = 2.0 * b * u * w
-        g1 = g if (u < 0.0 and w < 0.0) else 0.0
-        g2 = g if (u > 0.0 and w > 0.0) else 0.0
-    else:  # each leg's own phase
+        g = b * (w * w - u * u)
+        g1 = g if w < -abs(u) else 0.0
+        g2 = g if w > abs(u) else 0.0
+    else:  # each leg's own phase, same offset
         omega_y = math.sqrt(p[4])
         u1, w1 = _phase_plane(y[2], y[3], omega_y)
         u2, w2 = _phase_plane(y[4], y[5], omega_y)
-        g1 = 2.0 * b * u1 * w1 if (u1 < 0.0 and w1 < 0.0) else 0.0
-        g2 = 2.0 * b * u2 * w2 if (u2 < 0.0 and w2 < 0.0) else 0.0
+        g1 = b * (w1 * w1 - u1 * u1) if w1 < -abs(u1) else 0.0
+        g2 = b * (w2 * w2 - u2 * u2) if w2 < -abs(u2) else 0.0
     return g1, g2
 
 

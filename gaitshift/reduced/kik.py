@@ -6,17 +6,23 @@ g(theta) = -b sin(2 theta) for pi/2 < theta < pi, else 0: a leg's push while it 
 The source gives theta_i no equation. gaitshift reads it from the body's own state
 (``phase_source``):
 
-- ``"hip"`` (default): the hip-sway phase. phi = atan2(-X' / Omega, X) with Omega = sqrt(k_x), the
+- ``"hip"`` (default): the hip-sway phase. phi = atan2(-X' / Omega, X) with Omega = sqrt(k_x) is the
   angle of the sway in its phase plane (X = r cos phi, X' = -Omega r sin phi, phi grows with time);
-  theta_1 = phi - pi/2 and theta_2 = theta_1 + pi. Leg 1 then pushes (theta_1 in (pi/2, pi)) while the
-  hip moves from its left extreme towards the centre (X < 0, X' > 0) and leg 2 in the mirror quarter:
-  each push is in phase with the sway velocity, so the sway is self-excited and sustained.
-- ``"leg"``: each leg's own oscillation, theta_i = atan2(-Y_i' / Omega_y, Y_i) - pi/2 with
-  Omega_y = sqrt(k_y). Kept as the alternative the spec asks to try (see reproduce's K1 row).
+  theta_1 = phi - 3 pi/4 and theta_2 = theta_1 + pi. The offset centres each leg's push window
+  (theta in (pi/2, pi), peak push at 3 pi/4) on the instant the hip crosses the midline at its peak
+  speed towards the other side (phi = 3 pi/2 for leg 1, X' > 0): every push is in phase with the
+  sway velocity, so the sway is self-excited and sustained, and leg 2 mirrors leg 1 half a cycle later.
+- ``"leg"``: each leg's own oscillation, phi_i = atan2(-Y_i' / Omega_y, Y_i), Omega_y = sqrt(k_y), with
+  the same offset. Kept as the alternative the spec asks to try (see reproduce's K1 row).
 
-In both, g is evaluated without trigonometry: with (u, w) = (cos phi, sin phi), sin theta_1 = -u and
-cos theta_1 = w, so g(theta_1) = 2 b u w when u < 0 and w < 0 (else 0), and g(theta_2) = 2 b u w when
-u > 0 and w > 0. At the origin of the phase plane (no sway) the phase is undefined and g = 0.
+Alternatives tried (``gaitshift reproduce`` reports the second): offset -pi/2 (push window from the
+sway's extreme to the midline) sustains a gait whose v only rises with k; offsets -pi/4 and 0 push
+against the sway velocity and decay to rest.
+
+In both, g is evaluated without trigonometry: with (u, w) = (cos phi, sin phi),
+g(theta_1) = -b sin(2 phi - 3 pi/2) = b (w^2 - u^2) while phi is in (5 pi/4, 7 pi/4), i.e. w < -|u|,
+and g(theta_2) = b (w^2 - u^2) while w > |u|. At the origin of the phase plane (no sway) the phase is
+undefined and g = 0.
 """
 from __future__ import annotations
 
@@ -47,10 +53,14 @@ class KIKParams:
     """Where theta_i is read from: 'hip' (sway phase plane) or 'leg' (each leg's own)."""
 
 
+PHASE_OFFSET = -0.75 * np.pi
+"""theta_1 = phi + PHASE_OFFSET (see the module docstring)."""
+
+
 def _push(u: float, w: float, b: float) -> tuple[float, float]:
-    """g(theta_1), g(theta_2) for theta_1 = phi - pi/2, theta_2 = theta_1 + pi, (u, w) = (cos, sin) phi."""
-    g = 2.0 * b * u * w
-    return (g if (u < 0.0 and w < 0.0) else 0.0), (g if (u > 0.0 and w > 0.0) else 0.0)
+    """g(theta_1), g(theta_2) for theta_1 = phi - 3 pi/4, theta_2 = theta_1 + pi, (u, w) = (cos, sin) phi."""
+    g = b * (w * w - u * u)
+    return (g if w < -abs(u) else 0.0), (g if w > abs(u) else 0.0)
 
 
 def _unit(x: float, v: float, omega: float) -> tuple[float, float]:
@@ -67,21 +77,21 @@ def pushes(state: np.ndarray, p: KIKParams) -> tuple[float, float]:
         return _push(u, w, p.b)
     u1, w1 = _unit(state[2], state[3], np.sqrt(p.k_y))
     u2, w2 = _unit(state[4], state[5], np.sqrt(p.k_y))
-    # each leg's own phase: theta_i = phi_i - pi/2, so leg i pushes in its own quarter (u_i<0, w_i<0)
+    # each leg's own phase: leg i pushes in its own window (w_i < -|u_i|)
     return _push(u1, w1, p.b)[0], _push(u2, w2, p.b)[0]
 
 
 def phases(X: np.ndarray, X_dot: np.ndarray, p: KIKParams) -> np.ndarray:
     """Unwrapped hip-sway phases theta_1, theta_2 (time, 2) from sampled X, X'."""
     phi = np.unwrap(np.arctan2(-np.asarray(X_dot) / np.sqrt(p.k_x), np.asarray(X)))
-    theta_1 = phi - np.pi / 2.0
+    theta_1 = phi + PHASE_OFFSET
     return np.stack([theta_1, theta_1 + np.pi], axis=-1)
 
 
 def leg_phases(Y: np.ndarray, Y_dot: np.ndarray, p: KIKParams) -> np.ndarray:
-    """Unwrapped leg-own phases theta_i = atan2(-Y_i'/Omega_y, Y_i) - pi/2; Y, Y_dot are (time, 2)."""
+    """Unwrapped leg-own phases theta_i = atan2(-Y_i'/Omega_y, Y_i) - 3 pi/4; Y, Y_dot are (time, 2)."""
     phi = np.unwrap(np.arctan2(-np.asarray(Y_dot) / np.sqrt(p.k_y), np.asarray(Y)), axis=0)
-    return phi - np.pi / 2.0
+    return phi + PHASE_OFFSET
 
 
 def rhs(state: np.ndarray, p: KIKParams) -> np.ndarray:

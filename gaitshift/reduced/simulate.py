@@ -95,7 +95,7 @@ def measure(model: ReducedModel, params: Any, batch: Batch, lane: int) -> dict[s
     onsets = [gait_analysis.stance_onsets(batch.t, theta[:, j]) for j in range(theta.shape[1])]
     cls = gait_analysis.classify(onsets, model.legs)
     if isinstance(params, kik.KIKParams):
-        # a KIK leg is in contact while g(theta) > 0: theta in (pi/2, pi)
+        # a KIK leg is in contact while g(theta) > 0: theta in (pi/2, pi) mod 2 pi
         wrapped = np.mod(theta, 2.0 * np.pi)
         stance = (wrapped > np.pi / 2) & (wrapped < np.pi)
         x_max, x_min = batch.acc[lane, 1], batch.acc[lane, 2]
@@ -136,3 +136,11 @@ class ReducedRunner:
         params = [self.model.make_params(self.base, **v) for v in values]
         batch = simulate(self.model, params, np.stack(states), self.settings)
         return [(batch.end_state[i], measure(self.model, params[i], batch, i)) for i in range(len(params))]
+
+
+def run_single(model: ReducedModel, params: Any, *, seed: int = 0,
+               settings: RunSettings = RunSettings()) -> tuple[dict[str, Any], Batch]:
+    """One run from seeded random leg phases: its metrics and its samples."""
+    x0 = model.initial_state(np.random.default_rng(seed))
+    batch = simulate(model, [params], x0[None], settings)
+    return measure(model, params, batch, 0), batch
