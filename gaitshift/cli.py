@@ -1,0 +1,245 @@
+"""The ``gaitshift`` command line: thin over the library.
+
+User mistakes (GaitshiftError, bad arguments) print one line and exit with code 2.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+from .errors import GaitshiftError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too)
+        raise GaitshiftError(f"{self.prog}: {message}")
+
+
+def _value(text: str) -> Any:
+    try:
+        v = float(text)
+    except ValueError:
+        return text
+    return v
+
+
+def _settings(pairs: Sequence[str]) -> dict[str, Any]:
+    out = {}
+    for pair in pairs:
+        if "=" not in pair:
+            raise GaitshiftError(f"--set expects NAME=VALUE, got {pair!r}")
+        k, v = pair.split("=", 1)
+        out[k.strip()] = _value(v.strip())
+    return out
+
+
+def _finite(name: str):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+        return v
+    return parse
+
+
+def _run_settings(args: argparse.Namespace):
+    from .reduced.simulate import RunSettings
+    return RunSettings(t_transient=args.t_transient, t_measure=args.t_measure, dt=args.dt)
+
+
+def _add_time_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--t-transient", type=_finite("--t-transient"), default=100.0, help="discarded time (model units)")
+    p.add_argument("--t-measure", type=_finite("--t-measure"), default=100.0, help="measured time (model units)")
+    p.add_argument("--dt", type=_finite("--dt"), default=0.01, help="RK4 step")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random initial phases and perturbations")
+
+
+def cmd_reduced(args: argparse.Namespace) -> int:
+    from .output.files import versions
+    from .reduced.models import get_model
+    from .reduced.simulate import run_single
+    model = get_model(args.model)
+    values = _settings(args.set)
+    if args.omega is not None:
+        values["omega"] = args.omega
+    params = model.make_params(**values)
+    metrics, batch = run_single(model, params, seed=args.seed, settings=_run_settings(args))
+    if args.plot:
+        from .analysis.gait import display_name
+        from .output import figures
+        from .reduced.simulate import leg_phases
+        figures.phases_figure(args.plot, batch.t, leg_phases(model, params, batch.states[0]), model.leg_names,
+                              f"{model.name}: {display_name(metrics['gait'])}")
+    if args.json:
+        print(json.dumps({"model": model.name, "params": dataclasses.asdict(params), "seed": args.seed,
+                          **metrics, "versions": versions()}))
+    else:
+        print(f"{model.name}  {', '.join(f'{k}={v}' for k, v in dataclasses.asdict(params).items())}")
+        print(f"gait: {metrics['gait']}   v = {metrics['v']:.4f}   stride frequency = {metrics['stride_frequency']:.4f}")
+        if not metrics.get("diverged"):
+            print("relative phase: " + "  ".join(f"{n} {metrics[f'phase_{n}']:.3f}" for n in model.leg_names))
+            print("duty factor:    " + "  ".join(f"{n} {metrics[f'duty_{n}']:.3f}" for n in model.leg_names))
+        if "X_amp" in metrics:
+            print(f"hip sway amplitude X_amp = {metrics['X_amp']:.4f}")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .experiments.sweep import continuation, grid, lanes_for
+    from .output.files import ensure_dir, versions, write_csv, write_json
+    from .reduced.models import get_model
+    from .reduced.simulate import ReducedRunner
+    model = get_model(args.model)
+    param = args.param or model.sweep_default
+    if param not in model.settable_names:
+        raise GaitshiftError(f"unknown parameter {param!r} for {model.name}; valid: {', '.join(model.settable_names)}")
+    values = grid(args.start, args.stop, args.step)
+    second = None
+    if args.map_param:
+        if args.map_param not in model.settable_names:
+            raise GaitshiftError(f"unknown parameter {args.map_param!r}; valid: {', '.join(model.settable_names)}")
+        if None in (args.map_from, args.map_to, args.map_step):
+            raise GaitshiftError("--map-param needs --map-from, --map-to and --map-step")
+        second = (args.map_param, grid(args.map_from, args.map_to, args.map_step))
+    base = model.make_params(**_settings(args.set))
+    # check every grid value before any work
+    for v in (values[0], values[-1]):
+        model.make_params(base, **{param: v})
+    out = ensure_dir(args.out)
+    runner = ReducedRunner(model, base, _run_settings(args))
+    rows = continuation(runner, param, lanes_for(values, args.both_directions, second), seed=args.seed,
+                        perturbation=args.perturbation, progress=not args.no_progress)
+    write_csv(out / "sweep.csv", rows)
+    config = {k: v for k, v in vars(args).items() if k != "func"}
+    write_json(out / "sweep.json", {"config": config, "params": dataclasses.asdict(base),
+                                    "seed": args.seed, "versions": versions()})
+    if args.plot:
+        from .output import figures
+        if second:
+            figures.gait_map_figure(out / "gait_map.png", rows, param, second[0], f"{model.name}")
+        elif model.is_kik:
+            figures.kik_figure(out / "kik.png", rows, param)
+        else:
+            figures.speed_figure(out / "speed.png", rows, param, f"{model.name}: v({param})")
+    print(f"wrote {out / 'sweep.csv'} ({len(rows)} rows)")
+    return 0
+
+
+def cmd_stability(args: argparse.Namespace) -> int:
+    from .analysis import stability
+    from .reduced.models import get_model
+    model = get_model(args.model)
+    if model.is_kik:
+        raise GaitshiftError("stability is defined for the CPG models (biped, quadruped), not KIK")
+    values = _settings(args.set)
+    params = model.make_params(**values)
+    n0 = params.m / len(model.leg_names)
+    # eigenvalues at the user's omega, else halfway to the resting load (where standstill exists)
+    omega = params.omega if "omega" in values and params.omega <= n0 else 0.5 * n0
+    at = dataclasses.replace(params, omega=omega)
+    threshold = stability.standstill_threshold(model, params)
+    eig = stability.standstill_eigenvalues(model, at)
+    out: dict[str, Any] = {"model": model.name, "params": dataclasses.asdict(at),
+                           "eigenvalues": [[z.real, z.imag] for z in eig], "threshold": threshold,
+                           "max_real": float(eig[0].real), "stable": bool(eig[0].real < 0)}
+    if model.name == "reduced-biped":
+        src = stability.source_eigenvalues(at)
+        out["source_eigenvalues"] = [[complex(z).real, complex(z).imag] for z in src]
+        out["source_threshold"] = params.m / 2
+    lo, hi = (stability.simulated_growth(model, dataclasses.replace(params, omega=threshold * f))
+              for f in (0.97, 1.03)) if 0 < threshold < n0 else (None, None)
+    if lo is not None:
+        out["simulation"] = [dataclasses.asdict(lo), dataclasses.asdict(hi)]
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"{model.name} standstill at ω = {omega:g} (m = {params.m:g})")
+    print("numerical eigenvalues: " + "  ".join(f"{z.real:+.5f}{z.imag:+.5f}i" for z in eig))
+    if "source_eigenvalues" in out:
+        print("source's Eq. (6):      " + "  ".join(f"{a:+.5f}{b:+.5f}i" for a, b in out["source_eigenvalues"]))
+    print(f"standstill loses stability at ω = {threshold:.6f}" +
+          (f" (the source claims m/2 = {params.m / 2:g})" if "source_threshold" in out else ""))
+    if lo is not None:
+        print(f"simulation: {lo.outcome} at ω = {lo.omega:.4f} (rate {lo.rate:+.4f}), "
+              f"{hi.outcome} at ω = {hi.omega:.4f} (rate {hi.rate:+.4f})")
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .experiments.reproduce import ReproduceConfig, reproduce
+    rows = reproduce(args.out, ReproduceConfig(seed=args.seed, quick=args.quick), progress=not args.no_progress)
+    counts = {v: sum(r.verdict == v for r in rows) for v in ("reproduced", "not reproduced", "refuted")}
+    print(f"report: {Path(args.out) / 'report.md'}   " + ", ".join(f"{n} {k}" for k, n in counts.items()))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="gaitshift", description="CPG gait transitions: reduced ODE models and MuJoCo bodies.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    r = sub.add_parser("reduced", help="one run of a reduced model: gait, v, frequency, phases")
+    r.add_argument("model", help="quadruped, biped or kik (or reduced-quadruped, ...)")
+    r.add_argument("--omega", type=_finite("--omega"), help="intrinsic joint speed ω")
+    r.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter (repeatable)")
+    r.add_argument("--json", action="store_true", help="print one JSON object")
+    r.add_argument("--plot", metavar="PNG", help="write the Fig. 2 style figure (sin θ and footfalls)")
+    _add_time_options(r)
+    r.set_defaults(func=cmd_reduced)
+
+    s = sub.add_parser("sweep", help="continuation sweep of one parameter (and optionally a 2-D map)")
+    s.add_argument("model", help="reduced-quadruped, reduced-biped or reduced-kik")
+    s.add_argument("--param", help="swept parameter (default: omega; k for KIK)")
+    s.add_argument("--from", dest="start", type=_finite("--from"), required=True)
+    s.add_argument("--to", dest="stop", type=_finite("--to"), required=True)
+    s.add_argument("--step", type=_finite("--step"), required=True)
+    s.add_argument("--both-directions", action="store_true", help="also sweep back down from --to")
+    s.add_argument("--map-param", help="second parameter: one pair of lanes per value (2-D gait map)")
+    s.add_argument("--map-from", type=_finite("--map-from"))
+    s.add_argument("--map-to", type=_finite("--map-to"))
+    s.add_argument("--map-step", type=_finite("--map-step"))
+    s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    s.add_argument("--perturbation", type=_finite("--perturbation"), default=1e-2,
+                   help="std of the Gaussian kick added to each point's start state")
+    s.add_argument("--out", required=True, help="output folder (sweep.csv, sweep.json)")
+    s.add_argument("--plot", action="store_true", help="also write a figure")
+    s.add_argument("--no-progress", action="store_true")
+    _add_time_options(s)
+    s.set_defaults(func=cmd_sweep)
+
+    st = sub.add_parser("stability", help="standstill eigenvalues and threshold (numerical Jacobian)")
+    st.add_argument("model", help="biped or quadruped")
+    st.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    st.add_argument("--json", action="store_true")
+    st.set_defaults(func=cmd_stability)
+
+    rp = sub.add_parser("reproduce", help="every row of the source's table, with a report")
+    rp.add_argument("--out", default="runs/reproduce", help="report folder (default runs/reproduce)")
+    rp.add_argument("--seed", type=int, default=0)
+    rp.add_argument("--quick", action="store_true", help="coarser grids (about a third of the time)")
+    rp.add_argument("--no-progress", action="store_true")
+    rp.set_defaults(func=cmd_reproduce)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except GaitshiftError as e:
+        print(f"gaitshift: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("gaitshift: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

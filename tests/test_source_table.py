@@ -1,0 +1,85 @@
+"""The source's table rows that are single facts (spec section 4), checked directly."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from gaitshift.analysis import stability
+from gaitshift.reduced.models import get_model
+from gaitshift.reduced.simulate import run_single
+
+
+@pytest.mark.parametrize("omega,gait", [(0.6, "walk"), (1.5, "trot"), (3.0, "bound")])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_quadruped_gaits_Q1_Q3(omega, gait, seed):
+    m = get_model("quadruped")
+    metrics, _ = run_single(m, m.make_params(omega=omega), seed=seed)
+    assert metrics["gait"] == gait
+
+
+def test_standstill_has_zero_speed_and_frequency():
+    for name, omega in (("quadruped", 0.2), ("biped", 0.5)):
+        m = get_model(name)
+        metrics, _ = run_single(m, m.make_params(omega=omega))
+        assert metrics["gait"] == "stand"
+        assert abs(metrics["v"]) < 1e-9 and abs(metrics["stride_frequency"]) < 1e-9
+
+
+def _antiphase_threshold(m: float, k: float) -> float:
+    """Derived by hand (README, "Biped standstill"): with c = 2 omega / m and s = -(m/2) sqrt(1 - c^2),
+    the antiphase block [[s, 2c, 0], [0, 0, 1], [c, -k, -gamma]] has characteristic polynomial
+    (lam - s)(lam^2 + gamma lam + k) - 2 c^2, whose constant term -s k - 2 c^2 vanishes at
+    c^2 = u, u^2 + q u - q = 0, q = (m k / 4)^2. The Hurwitz condition a2 a1 > a0 always holds, so this
+    real crossing is the only loss of stability; it does not depend on gamma."""
+    q = (m * k / 4.0) ** 2
+    u = (-q + np.sqrt(q * q + 4 * q)) / 2.0
+    return m / 2.0 * np.sqrt(u)
+
+
+@pytest.mark.parametrize("m,k,gamma", [(2.0, 4.0, 1.0), (3.0, 2.0, 0.5), (1.0, 9.0, 3.0)])
+def test_biped_threshold_matches_the_hand_derivation(m, k, gamma):
+    model = get_model("biped")
+    p = model.make_params(m=m, k_x=k, gamma_x=gamma, omega=0.1)
+    thr = stability.standstill_threshold(model, p)
+    assert thr == pytest.approx(_antiphase_threshold(m, k), abs=1e-7)
+    assert thr < m / 2  # the source's claim (stable iff omega < m/2) is wrong for every m, k
+
+
+def test_biped_in_phase_eigenvalue_is_the_sources_lambda1():
+    model = get_model("biped")
+    for omega in (0.2, 0.5, 0.8):
+        p = model.make_params(omega=omega)
+        eig = stability.standstill_eigenvalues(model, p)
+        lam1 = stability.source_eigenvalues(p)[0]
+        assert np.min(np.abs(eig - lam1)) < 1e-7
+        # the antiphase block's roots solve the coupled cubic, not lam^2 + gamma lam + k
+        c = 2 * omega / p.m
+        s = -(p.m / 2) * np.sqrt(1 - c * c)
+        cubic = np.roots(np.polymul([1, -s], [1, p.gamma_x, p.k_x]) - np.array([0, 0, 0, 2 * c * c]))
+        others = [z for z in eig if abs(z - lam1) > 1e-7]
+        for z in cubic:
+            assert np.min(np.abs(np.array(others) - z)) < 1e-6
+
+
+def test_simulation_confirms_the_threshold():
+    model = get_model("biped")
+    p = model.make_params(omega=0.1)
+    thr = stability.standstill_threshold(model, p)
+    below = stability.simulated_growth(model, dataclasses.replace(p, omega=0.97 * thr))
+    above = stability.simulated_growth(model, dataclasses.replace(p, omega=1.03 * thr))
+    assert below.outcome == "decays" and above.outcome == "grows"
+    for g in (below, above):  # the fitted rate is the leading eigenvalue
+        lead = stability.standstill_eigenvalues(model, dataclasses.replace(p, omega=g.omega))[0].real
+        assert g.rate == pytest.approx(lead, abs=2e-3)
+
+
+def test_kik_gait_is_sustained_antiphase_K1():
+    m = get_model("kik")
+    metrics, batch = run_single(m, m.make_params(), seed=0)
+    assert metrics["gait"] == "walk"
+    assert metrics["phase_R"] == pytest.approx(0.5, abs=0.01)
+    assert metrics["X_amp"] > 0.3 and metrics["v"] > 0.05
+    # sustained: the sway amplitude in the last and the first half of the window agree
+    X = batch.states[0, :, 0]
+    h = X.size // 2
+    assert np.ptp(X[h:]) == pytest.approx(np.ptp(X[:h]), rel=0.02)

@@ -1,0 +1,105 @@
+"""Continuation sweeps and the command line as a user runs them."""
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from gaitshift.cli import main
+from gaitshift.errors import GaitshiftError
+from gaitshift.experiments.sweep import continuation, grid, lanes_for
+from gaitshift.reduced.models import get_model
+from gaitshift.reduced.simulate import ReducedRunner, RunSettings
+
+
+def test_grid():
+    assert grid(0.5, 1.0, 0.25) == (0.5, 0.75, 1.0)
+    assert grid(1.0, 0.5, -0.25) == (1.0, 0.75, 0.5)
+    for bad in ((0, 1, 0), (0, 1, -0.1), (0, float("nan"), 0.1)):
+        with pytest.raises(GaitshiftError):
+            grid(*bad)
+
+
+def test_sweep_shows_hysteresis_and_is_deterministic():
+    model = get_model("quadruped")
+    runner = ReducedRunner(model, settings=RunSettings(100.0, 60.0))
+    lanes = lanes_for(grid(1.6, 2.6, 0.2), True)
+    rows = continuation(runner, "omega", lanes, seed=1, progress=False)
+    again = continuation(runner, "omega", lanes, seed=1, progress=False)
+    assert rows == again
+    up = {r["omega"]: r["gait"] for r in rows if r["direction"] == "up"}
+    down = {r["omega"]: r["gait"] for r in rows if r["direction"] == "down"}
+    assert up[1.6] == "trot" and up[2.6] == "bound"
+    # bistability: coming down, the bound persists where going up was still a trot
+    assert any(up[w] == "trot" and down[w] == "bound" for w in up)
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "gaitshift.cli", *args], capture_output=True, text=True)
+
+
+def test_cli_reduced_json():
+    p = _run("reduced", "quadruped", "--omega", "1.5", "--json")
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["gait"] == "trot" and out["v"] > 0 and out["stride_frequency"] > 0
+
+
+def test_cli_sweep_writes_the_table(tmp_path):
+    p = _run("sweep", "reduced-biped", "--param", "omega", "--from", "0.5", "--to", "1.5", "--step", "0.5",
+             "--both-directions", "--out", str(tmp_path), "--no-progress", "--t-measure", "50")
+    assert p.returncode == 0, p.stderr
+    with open(tmp_path / "sweep.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 6
+    assert {"model", "direction", "omega", "gait", "v", "stride_frequency"} <= set(rows[0])
+    assert {r["direction"] for r in rows} == {"up", "down"}
+    meta = json.loads((tmp_path / "sweep.json").read_text())
+    assert meta["seed"] == 0 and "numpy" in meta["versions"]
+
+
+def test_cli_stability_json():
+    p = _run("stability", "biped", "--json")
+    out = json.loads(p.stdout)
+    assert out["threshold"] == pytest.approx(0.91018, abs=1e-4)
+    assert out["source_threshold"] == 1.0 and out["stable"]
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["reduced", "hexapod"], "valid: reduced-quadruped"),
+    (["reduced", "quadruped", "--set", "m=0"], "mass m must be positive"),
+    (["reduced", "quadruped", "--set", "gamma_y=-1"], "damping gamma_y"),
+    (["reduced", "quadruped", "--omega", "inf"], "finite"),
+    (["reduced", "biped", "--set", "k_psi=1"], "valid: omega, m, gamma_x, k_x"),
+    (["sweep", "reduced-kik", "--param", "k", "--from", "1", "--to", "2", "--step", "0", "--out", "x"], "zero"),
+    (["sweep", "reduced-kik", "--param", "k", "--from", "1", "--to", "2", "--step", "-1", "--out", "x"], "flip"),
+    (["sweep", "reduced-kik", "--param", "nope", "--from", "1", "--to", "2", "--step", "1", "--out", "x"], "valid"),
+])
+def test_bad_input_is_one_line_and_exit_2(args, needle, capsys):
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert needle in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_unwritable_output_leaves_nothing(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["sweep", "reduced-biped", "--from", "1", "--to", "1.2", "--step", "0.1",
+                 "--out", str(blocker / "sub"), "--no-progress"]) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_reproduce_quick_reports_every_row(tmp_path):
+    from gaitshift.experiments.reproduce import ReproduceConfig, reproduce
+    lines = []
+    rows = reproduce(tmp_path, ReproduceConfig(quick=True), progress=False, echo=lines.append)
+    ids = [r.id for r in rows]
+    assert ids == ["Q1", "Q2", "Q3", "Q4", "Q5", "Q6", "Q7", "B1", "B2", "K1", "K2", "K3", "K4"]
+    verdicts = {r.id: r.verdict for r in rows}
+    assert verdicts["B2"] == "refuted"  # the source's Eq. (6) conclusion, checked against numerics
+    assert all(verdicts[i] == "reproduced" for i in ("Q1", "Q2", "Q3", "Q4", "K1"))
+    assert set(verdicts.values()) <= {"reproduced", "not reproduced", "refuted"}
+    report = (tmp_path / "report.md").read_text()
+    assert all(f"| {i} |" in report for i in ids)
+    assert (tmp_path / "fig4_quadruped_speed.png").stat().st_size > 10_000
