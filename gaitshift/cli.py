@@ -93,10 +93,11 @@ def cmd_reduced(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from .experiments.sweep import continuation, grid, lanes_for
+    from .experiments.executor import SweepJob, run_sweep, store_path
+    from .experiments.sweep import grid, lanes_for
     from .output.files import ensure_dir, versions, write_csv, write_json
     from .reduced.models import get_model
-    from .reduced.simulate import ReducedRunner
+    from .reduced.simulate import ReducedRunnerSpec
     model = get_model(args.model)
     param = args.param or model.sweep_default
     if param not in model.settable_names:
@@ -113,14 +114,23 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     # check every grid value before any work
     for v in (values[0], values[-1]):
         model.make_params(base, **{param: v})
+    if second:
+        for v in (second[1][0], second[1][-1]):
+            model.make_params(base, **{second[0]: v})
     out = ensure_dir(args.out)
-    runner = ReducedRunner(model, base, _run_settings(args))
-    rows = continuation(runner, param, lanes_for(values, args.both_directions, second), seed=args.seed,
-                        perturbation=args.perturbation, progress=not args.no_progress)
+    settings = _run_settings(args)
+    lanes = lanes_for(values, args.both_directions, second)
+    # what decides the numbers (not how they are run): a rerun with the same identity resumes
+    identity = {"model": model.name, "param": param, "values": values, "second": second,
+                "both_directions": args.both_directions, "params": dataclasses.asdict(base),
+                "settings": dataclasses.asdict(settings), "seed": args.seed, "perturbation": args.perturbation}
+    job = SweepJob(ReducedRunnerSpec(model.name, base, settings), param, args.seed, args.perturbation,
+                   store_path(out), identity)
+    rows = run_sweep(job, lanes, executor=args.executor, workers=args.workers, scheduler=args.scheduler,
+                     progress=not args.no_progress)
     write_csv(out / "sweep.csv", rows)
-    config = {k: v for k, v in vars(args).items() if k != "func"}
-    write_json(out / "sweep.json", {"config": config, "params": dataclasses.asdict(base),
-                                    "seed": args.seed, "versions": versions()})
+    write_json(out / "sweep.json", {"config": identity, "executor": args.executor, "workers": args.workers,
+                                    "versions": versions()})
     if args.plot:
         from .output import figures
         if second:
@@ -211,6 +221,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, help="output folder (sweep.csv, sweep.json)")
     s.add_argument("--plot", action="store_true", help="also write a figure")
     s.add_argument("--no-progress", action="store_true")
+    s.add_argument("--executor", choices=("serial", "local", "dask"), default="serial",
+                   help="where lanes run: this process (default for reduced models: one compiled batch), "
+                        "local worker processes, or a Dask cluster")
+    s.add_argument("--workers", type=int, help="worker processes / Dask tasks (default: CPU count)")
+    s.add_argument("--scheduler", help="Dask scheduler address, with --executor dask")
     _add_time_options(s)
     s.set_defaults(func=cmd_sweep)
 

@@ -5,6 +5,9 @@ state plus a small seeded Gaussian perturbation (so a symmetric state can leave 
 discards a transient and measures the rest (the runner decides how). Lanes advance together, one
 point at a time, so a batched runner (the reduced models' compiled integrator) runs all lanes in one
 call: the up and the down sweep, and every value of a second parameter in a 2-D map.
+
+Randomness is drawn per (seed, lane id, point): a lane gives the same numbers whether it runs alone,
+in a group, in another process, or resumed from a ``PointStore`` after an interruption.
 """
 from __future__ import annotations
 
@@ -35,6 +38,8 @@ class PointRunner(Protocol):
 
 @dataclass(frozen=True)
 class Lane:
+    id: int
+    """Global lane number: names its random stream and its stored points."""
     direction: str
     """'up' or 'down' (the order of ``values``)."""
     values: tuple[float, ...]
@@ -61,37 +66,59 @@ def lanes_for(values: Sequence[float], both_directions: bool,
               second: tuple[str, Sequence[float]] | None = None) -> list[Lane]:
     """Up lanes (and down lanes) for a 1-D sweep, or for each value of a second parameter."""
     seconds: list[dict[str, float]] = [{}] if second is None else [{second[0]: s} for s in second[1]]
-    lanes = []
+    lanes: list[Lane] = []
     for fixed in seconds:
-        lanes.append(Lane("up", tuple(values), fixed))
+        lanes.append(Lane(len(lanes), "up", tuple(values), fixed))
         if both_directions:
-            lanes.append(Lane("down", tuple(reversed(values)), fixed))
+            lanes.append(Lane(len(lanes), "down", tuple(reversed(values)), fixed))
     return lanes
 
 
 def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed: int = 0,
-                 perturbation: float = 1e-2, progress: bool = True) -> list[dict[str, Any]]:
-    """Run every lane's points in order; one tidy row per (lane, point)."""
+                 perturbation: float = 1e-2, progress: bool = True, store: Any | None = None
+                 ) -> list[dict[str, Any]]:
+    """Run every lane's points in order; one tidy row per (lane, point), ordered by lane and point.
+
+    With a ``store`` (a ``PointStore``), each finished point is saved at once and lanes resume after
+    their last stored point.
+    """
     if not lanes:
         return []
     n_points = len(lanes[0].values)
     if any(len(l.values) != n_points for l in lanes):
         raise ValueError("all lanes must have the same number of points")
-    rngs = [np.random.default_rng([seed, i]) for i in range(len(lanes))]
-    states = [runner.initial_state(r) for r in rngs]
-    rows: list[dict[str, Any]] = []
-    bar = tqdm(total=n_points * len(lanes), desc=f"{runner.name} {param}", unit="pt",
+    rows: dict[tuple[int, int], dict[str, Any]] = {}
+    states: dict[int, Any] = {}
+    next_index: dict[int, int] = {}
+    done = store.done() if store is not None else {}
+    for lane in lanes:
+        n = min(done.get(lane.id, 0), n_points)
+        next_index[lane.id] = n
+        for j in range(n):
+            rows[(lane.id, j)] = store.load(lane.id, j)["row"]
+        states[lane.id] = (store.load(lane.id, n - 1)["end_state"] if n
+                           else runner.initial_state(np.random.default_rng([seed, lane.id])))
+    bar = tqdm(total=n_points * len(lanes), initial=len(rows), desc=f"{runner.name} {param}", unit="pt",
                disable=not progress, leave=False)
     try:
-        for j in range(n_points):
-            starts = [runner.perturb(s, r, perturbation) for s, r in zip(states, rngs)]
-            values = [{**l.fixed, param: l.values[j]} for l in lanes]
-            results = runner.run_points(starts, values)
-            for i, (lane, (end, metrics)) in enumerate(zip(lanes, results)):
-                states[i] = end
-                rows.append({"model": runner.name, "direction": lane.direction, "lane": i, "index": j,
-                             **values[i], **metrics})
-            bar.update(len(lanes))
+        while True:
+            pending = [l for l in lanes if next_index[l.id] < n_points]
+            if not pending:
+                break
+            j = min(next_index[l.id] for l in pending)
+            batch = [l for l in pending if next_index[l.id] == j]
+            starts = [runner.perturb(states[l.id], np.random.default_rng([seed, l.id, j]), perturbation)
+                      for l in batch]
+            values = [{**l.fixed, param: l.values[j]} for l in batch]
+            for lane, v, (end, metrics) in zip(batch, values, runner.run_points(starts, values)):
+                row = {"model": runner.name, "direction": lane.direction, "lane": lane.id, "index": j,
+                       **v, **metrics}
+                if store is not None:
+                    store.save(lane.id, j, row, end)
+                rows[(lane.id, j)] = row
+                states[lane.id] = end
+                next_index[lane.id] = j + 1
+            bar.update(len(batch))
     finally:
         bar.close()
-    return rows
+    return [rows[k] for k in sorted(rows)]

@@ -26,8 +26,14 @@ def _save(fig: plt.Figure, path: str | os.PathLike) -> None:
 
 
 def phases_figure(path: str | os.PathLike, t: np.ndarray, theta: np.ndarray, leg_names: Sequence[str],
-                  title: str, window: float = 20.0) -> None:
-    """Fig. 2 style: sin(theta_i) over time (left) and the footfall diagram, stance = sin < 0 (right)."""
+                  title: str, strides: float = 3.0) -> None:
+    """Fig. 2 style: sin(theta_i) over time (left) and the footfall diagram, stance = sin < 0 (right).
+
+    Shows the last ``strides`` strides (all of the window when the legs stand).
+    """
+    span = float(t[-1] - t[0])
+    advance = float(np.mean(theta[-1] - theta[0])) / (2.0 * np.pi)
+    window = span if advance <= strides else span * strides / advance
     keep = t >= t[-1] - window
     t, theta = t[keep], theta[keep]
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.2), gridspec_kw={"width_ratios": [1.3, 1]})

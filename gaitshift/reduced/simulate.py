@@ -144,3 +144,16 @@ def run_single(model: ReducedModel, params: Any, *, seed: int = 0,
     x0 = model.initial_state(np.random.default_rng(seed))
     batch = simulate(model, [params], x0[None], settings)
     return measure(model, params, batch, 0), batch
+
+
+@dataclass(frozen=True)
+class ReducedRunnerSpec:
+    """Picklable recipe for a ``ReducedRunner`` (what sweep workers receive)."""
+
+    model: str
+    base: Any
+    settings: RunSettings = RunSettings()
+
+    def build(self) -> ReducedRunner:
+        from .models import get_model
+        return ReducedRunner(get_model(self.model), self.base, self.settings)

@@ -1,0 +1,72 @@
+"""A folder of finished sweep points, one file each, written atomically: the basis of resuming.
+
+``DIR/points/L0003-P00012.pkl`` holds lane 3's point 12: its table row and its end state (the next
+point's start). A sweep killed at any moment (Ctrl-C, kill -9) leaves only whole files, so rerunning
+the same command picks up each lane after its last finished point. The folder also keeps the sweep's
+identity (``identity.json``): resuming a different sweep into it is an error, not a silent mix.
+Point files are pickles: the store is gaitshift's own scratch space, not an exchange format (the
+table is ``sweep.csv``).
+"""
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import re
+from pathlib import Path
+from typing import Any
+
+from ..errors import GaitshiftError
+from ..output.files import atomic_path, ensure_dir
+
+_NAME = re.compile(r"L(\d{4})-P(\d{5})\.pkl$")
+
+
+class PointStore:
+    def __init__(self, root: str | os.PathLike, identity: dict[str, Any]) -> None:
+        self.root = ensure_dir(root)
+        self.points = ensure_dir(self.root / "points")
+        ident = self.root / "identity.json"
+        text = json.dumps(identity, sort_keys=True, default=str)
+        if ident.exists():
+            if ident.read_text() != text:
+                raise GaitshiftError(f"{self.root} holds points of a different sweep; use another --out "
+                                     f"or delete {self.root} to start over")
+        else:
+            with atomic_path(ident) as tmp:
+                tmp.write_text(text)
+
+    def _path(self, lane: int, index: int) -> Path:
+        return self.points / f"L{lane:04d}-P{index:05d}.pkl"
+
+    def save(self, lane: int, index: int, row: dict[str, Any], end_state: Any) -> None:
+        with atomic_path(self._path(lane, index)) as tmp:
+            with open(tmp, "wb") as f:
+                pickle.dump({"row": row, "end_state": end_state}, f, protocol=pickle.HIGHEST_PROTOCOL)
+
+    def done(self) -> dict[int, int]:
+        """For each lane with finished points, how many consecutive points from 0 are finished."""
+        have: dict[int, set[int]] = {}
+        for p in self.points.iterdir():
+            m = _NAME.match(p.name)
+            if m:
+                have.setdefault(int(m.group(1)), set()).add(int(m.group(2)))
+        out = {}
+        for lane, idx in have.items():
+            n = 0
+            while n in idx:
+                n += 1
+            out[lane] = n
+        return out
+
+    def count(self) -> int:
+        return sum(1 for p in self.points.iterdir() if _NAME.match(p.name))
+
+    def load(self, lane: int, index: int) -> dict[str, Any]:
+        with open(self._path(lane, index), "rb") as f:
+            return pickle.load(f)
+
+    def rows(self) -> list[dict[str, Any]]:
+        """Every finished row, ordered by lane and point."""
+        done = self.done()
+        return [self.load(lane, j)["row"] for lane in sorted(done) for j in range(done[lane])]

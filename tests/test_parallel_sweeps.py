@@ -1,0 +1,81 @@
+"""Sweeps at scale: worker processes, Dask, and resuming after kill -9 lose nothing and change nothing."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from gaitshift.errors import GaitshiftError
+from gaitshift.experiments.executor import SweepJob, run_sweep
+from gaitshift.experiments.store import PointStore
+from gaitshift.experiments.sweep import grid, lanes_for
+from gaitshift.reduced.models import get_model
+from gaitshift.reduced.simulate import ReducedRunnerSpec, RunSettings
+
+SETTINGS = RunSettings(t_transient=20.0, t_measure=20.0)
+
+
+def _job(tmp, name="s"):
+    m = get_model("quadruped")
+    identity = {"test": "parallel", "settings": str(SETTINGS)}
+    return SweepJob(ReducedRunnerSpec(m.name, m.make_params(), SETTINGS), "omega", 3, 0.01,
+                    str(tmp / name), identity)
+
+
+LANES = lanes_for(grid(1.0, 2.6, 0.4), True, ("gamma_x", (2.0, 3.0)))
+
+
+def test_local_workers_give_the_serial_table(tmp_path):
+    serial = run_sweep(_job(tmp_path, "a"), LANES, executor="serial", progress=False)
+    local = run_sweep(_job(tmp_path, "b"), LANES, executor="local", workers=2, progress=False)
+    assert len(serial) == len(LANES) * 5
+    assert serial == local
+
+
+def test_dask_local_cluster_gives_the_serial_table(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    serial = run_sweep(_job(tmp_path, "a"), LANES, executor="serial", progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        dask_rows = run_sweep(_job(tmp_path, "b"), LANES, executor="dask", workers=2,
+                              scheduler=cluster.scheduler_address, progress=False)
+    assert serial == dask_rows
+
+
+def test_dask_without_scheduler_is_a_user_error(tmp_path):
+    with pytest.raises(GaitshiftError, match="--scheduler"):
+        run_sweep(_job(tmp_path), LANES, executor="dask", progress=False)
+
+
+def test_store_refuses_a_different_sweep(tmp_path):
+    PointStore(tmp_path, {"a": 1})
+    with pytest.raises(GaitshiftError, match="different sweep"):
+        PointStore(tmp_path, {"a": 2})
+
+
+def _sweep_cmd(out):
+    return [sys.executable, "-m", "gaitshift.cli", "sweep", "reduced-quadruped", "--from", "0.5", "--to", "4.5",
+            "--step", "0.1", "--both-directions", "--t-transient", "50", "--t-measure", "150",
+            "--no-progress", "--out", str(out)]
+
+
+def test_killed_sweep_resumes_to_the_same_table(tmp_path):
+    whole = tmp_path / "whole"
+    assert subprocess.run(_sweep_cmd(whole), capture_output=True).returncode == 0
+    cut = tmp_path / "cut"
+    proc = subprocess.Popen(_sweep_cmd(cut), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    points = cut / "store" / "points"
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        if points.exists() and len(os.listdir(points)) >= 12:
+            break
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    n_before = len([p for p in os.listdir(points) if p.endswith(".pkl")])
+    assert 12 <= n_before < 82, "the kill must land part-way"
+    assert not (cut / "sweep.csv").exists()
+    assert subprocess.run(_sweep_cmd(cut), capture_output=True).returncode == 0
+    assert (cut / "sweep.csv").read_text() == (whole / "sweep.csv").read_text()
