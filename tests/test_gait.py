@@ -69,3 +69,23 @@ def test_metrics():
     assert metrics.stride_frequency(t, theta) == pytest.approx(0.5)
     np.testing.assert_allclose(metrics.duty_factor(metrics.in_stance(theta)), 0.5, atol=2e-3)
     assert metrics.stride_frequency_from_onsets([np.array([1.0, 3.0, 5.0]), np.array([])]) == pytest.approx(0.25)
+
+
+def test_transitions_hysteresis_and_agreement():
+    from gaitshift.analysis import transitions as tr
+    up = ["stand", "walk", "other", "trot", "trot", "bound"]
+    down = ["stand", "walk", "trot", "bound", "bound", "bound"]
+    xs = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    rows = [{"direction": "up", "w": x, "gait": g} for x, g in zip(xs, up)]
+    rows += [{"direction": "down", "w": x, "gait": g} for x, g in zip(xs, down)]
+    assert [(t.value, t.before, t.after) for t in tr.transitions(rows, "w", "up", skip=("other",))] == \
+        [(1.0, "stand", "walk"), (3.0, "walk", "trot"), (5.0, "trot", "bound")]
+    h = {(x.lower, x.upper): x for x in tr.hysteresis(rows, "w")}
+    # sweeping down, the trot is first seen at 2.0: hysteresis width 3
+    assert h[("trot", "bound")].up == 5.0 and h[("trot", "bound")].down == 2.0
+    assert h[("trot", "bound")].width == 3.0
+    assert h[("walk", "trot")].down == 1.0
+    assert tr.differing(rows, "w") == [2.0, 3.0, 4.0]
+    assert tr.agreement(rows, rows, "w", "w") == 1.0
+    other = [dict(r, gait="pronk") if r["w"] == 5.0 else r for r in rows]
+    assert tr.agreement(rows, other, "w", "w") == pytest.approx(10 / 12)  # both directions at w = 5

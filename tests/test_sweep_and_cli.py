@@ -56,7 +56,7 @@ def test_cli_sweep_writes_the_table(tmp_path):
     assert {"model", "direction", "omega", "gait", "v", "stride_frequency"} <= set(rows[0])
     assert {r["direction"] for r in rows} == {"up", "down"}
     meta = json.loads((tmp_path / "sweep.json").read_text())
-    assert meta["seed"] == 0 and "numpy" in meta["versions"]
+    assert meta["config"]["seed"] == 0 and "numpy" in meta["versions"]
 
 
 def test_cli_stability_json():

@@ -20,6 +20,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from ..analysis import stability
+from ..analysis.transitions import differing, in_sweep_order, transitions
 from ..analysis.gait import display_name
 from ..output import figures
 from ..output.files import ensure_dir, versions, write_csv, write_json, write_text
@@ -51,36 +52,18 @@ class SweepResult:
     rows: list[dict[str, Any]]
 
     def direction(self, d: str) -> list[dict[str, Any]]:
-        return sorted((r for r in self.rows if r["direction"] == d), key=lambda r: r[self.param],
-                      reverse=(d == "down"))
+        return in_sweep_order(self.rows, self.param, d)
 
     def transitions(self, d: str) -> list[tuple[float, str, str]]:
         """(value, from gait, to gait) at each change along direction d, in sweep order."""
-        rs = self.direction(d)
-        return [(b[self.param], a["gait"], b["gait"]) for a, b in zip(rs, rs[1:]) if a["gait"] != b["gait"]]
+        return [(t.value, t.before, t.after) for t in transitions(self.rows, self.param, d)]
 
     def first_reaching(self, d: str, gait: str) -> float | None:
         """The first value, in sweep order, at which the gait appears (None if never)."""
-        for r in self.direction(d):
-            if r["gait"] == gait:
-                return r[self.param]
-        return None
-
-    def first_leaving(self, d: str, gait: str) -> float | None:
-        """The first value, after the gait has appeared, at which it has gone."""
-        seen = False
-        for r in self.direction(d):
-            if r["gait"] == gait:
-                seen = True
-            elif seen:
-                return r[self.param]
-        return None
+        return next((r[self.param] for r in self.direction(d) if r["gait"] == gait), None)
 
     def differing(self) -> list[float]:
-        """Values where the up and the down sweep end in different gaits."""
-        up = {r[self.param]: r["gait"] for r in self.direction("up")}
-        down = {r[self.param]: r["gait"] for r in self.direction("down")}
-        return sorted(x for x in up if x in down and up[x] != down[x])
+        return differing(self.rows, self.param)
 
 
 def _fmt_transitions(ts: Sequence[tuple[float, str, str]]) -> str:

@@ -1,0 +1,84 @@
+"""Gait transitions, hysteresis and agreement, read from sweep tables (rows of dicts).
+
+Shared by ``reproduce`` (the reduced models) and ``compare`` (reduced against embodied).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Iterable, Sequence
+
+Row = dict[str, Any]
+
+
+def in_sweep_order(rows: Iterable[Row], param: str, direction: str) -> list[Row]:
+    """One direction's rows, in the order the sweep visited them."""
+    return sorted((r for r in rows if r["direction"] == direction), key=lambda r: float(r[param]),
+                  reverse=(direction == "down"))
+
+
+@dataclass(frozen=True)
+class Transition:
+    value: float
+    """The first swept value at which the new gait is seen."""
+    before: str
+    after: str
+
+
+def transitions(rows: Iterable[Row], param: str, direction: str, skip: Sequence[str] = ()) -> list[Transition]:
+    """Changes of gait along one direction; gaits in ``skip`` (e.g. 'other') are stepped over."""
+    out: list[Transition] = []
+    prev: str | None = None
+    for r in in_sweep_order(rows, param, direction):
+        g = r["gait"]
+        if g in skip:
+            continue
+        if prev is not None and g != prev:
+            out.append(Transition(float(r[param]), prev, g))
+        prev = g
+    return out
+
+
+@dataclass(frozen=True)
+class Hysteresis:
+    lower: str
+    """The gait on the low side of the transition."""
+    upper: str
+    up: float
+    """Where lower -> upper happens sweeping up (NaN if it does not)."""
+    down: float
+    """Where upper -> lower happens sweeping down (NaN if it does not)."""
+
+    @property
+    def width(self) -> float:
+        return self.up - self.down
+
+
+def hysteresis(rows: Sequence[Row], param: str, skip: Sequence[str] = ("other",)) -> list[Hysteresis]:
+    """Pair each up transition A->B with the down transition B->A (first occurrence of each)."""
+    up = transitions(rows, param, "up", skip)
+    down = {(t.after, t.before): t.value for t in reversed(transitions(rows, param, "down", skip))}
+    out = [Hysteresis(t.before, t.after, t.value, down.pop((t.before, t.after), math.nan)) for t in up]
+    out += [Hysteresis(lo, hi, math.nan, v) for (lo, hi), v in down.items()]
+    return out
+
+
+def differing(rows: Sequence[Row], param: str) -> list[float]:
+    """Values at which the up and the down sweep end in different gaits."""
+    up = {float(r[param]): r["gait"] for r in rows if r["direction"] == "up"}
+    down = {float(r[param]): r["gait"] for r in rows if r["direction"] == "down"}
+    return sorted(x for x in up if x in down and up[x] != down[x])
+
+
+def agreement(a: Sequence[Row], b: Sequence[Row], key_a: str, key_b: str, ndigits: int = 6) -> float:
+    """Fraction of grid points (direction, value) present in both tables where the gaits agree.
+
+    ``key_a``/``key_b`` name the column that holds each table's value on the common axis (for the
+    body, the reduced-model omega its omega maps to).
+    """
+    ga = {(r["direction"], round(float(r[key_a]), ndigits)): r["gait"] for r in a}
+    gb = {(r["direction"], round(float(r[key_b]), ndigits)): r["gait"] for r in b}
+    common = ga.keys() & gb.keys()
+    if not common:
+        raise ValueError("the two sweeps share no grid point")
+    return sum(ga[k] == gb[k] for k in common) / len(common)
