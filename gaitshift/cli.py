@@ -67,11 +67,15 @@ def cmd_reduced(args: argparse.Namespace) -> int:
     from .reduced.models import get_model
     from .reduced.simulate import run_single
     model = get_model(args.model)
+    args.reference = args.reference or model.leg_names[0]
     values = _settings(args.set)
     if args.omega is not None:
         values["omega"] = args.omega
     params = model.make_params(**values)
-    metrics, batch = run_single(model, params, seed=args.seed, settings=_run_settings(args))
+    if args.reference not in model.leg_names:
+        raise GaitshiftError(f"unknown leg {args.reference!r} for {model.name}; valid: {', '.join(model.leg_names)}")
+    metrics, batch = run_single(model, params, seed=args.seed, settings=_run_settings(args),
+                                reference=model.leg_names.index(args.reference))
     if args.plot:
         from .analysis.gait import display_name
         from .output import figures
@@ -201,6 +205,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter (repeatable)")
     r.add_argument("--json", action="store_true", help="print one JSON object")
     r.add_argument("--plot", metavar="PNG", help="write the Fig. 2 style figure (sin θ and footfalls)")
+    r.add_argument("--reference", default=None, metavar="LEG",
+                   help="leg the relative phases are measured against (default LF; biped L)")
     _add_time_options(r)
     r.set_defaults(func=cmd_reduced)
 

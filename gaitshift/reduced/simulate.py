@@ -84,8 +84,12 @@ def leg_phases(model: ReducedModel, params: Any, states: np.ndarray) -> np.ndarr
     return states[:, : len(model.leg_names)]
 
 
-def measure(model: ReducedModel, params: Any, batch: Batch, lane: int) -> dict[str, Any]:
-    """Metrics of one lane: gait, relative phases, speed v, stride frequency, duty factors."""
+def measure(model: ReducedModel, params: Any, batch: Batch, lane: int, reference: int = 0) -> dict[str, Any]:
+    """Metrics of one lane: gait, relative phases, speed v, stride frequency, duty factors.
+
+    Relative phases are reported against leg ``reference`` (0 = LF / L); the gait templates are
+    defined against leg 0, so the classification itself does not depend on it.
+    """
     states = batch.states[lane]
     out: dict[str, Any] = {}
     if not np.all(np.isfinite(states)):
@@ -106,8 +110,8 @@ def measure(model: ReducedModel, params: Any, batch: Batch, lane: int) -> dict[s
     out["v"] = float(batch.acc[lane, 0] / batch.n_measure)
     out["stride_frequency"] = metrics.stride_frequency(batch.t, theta)
     out["diverged"] = False
-    for name, ph, lock, duty in zip(model.leg_names, cls.relative_phase, cls.locking,
-                                    metrics.duty_factor(stance)):
+    rel = (cls.relative_phase - cls.relative_phase[reference]) % 1.0
+    for name, ph, lock, duty in zip(model.leg_names, rel, cls.locking, metrics.duty_factor(stance)):
         out[f"phase_{name}"] = float(ph)
         out[f"locking_{name}"] = float(lock)
         out[f"duty_{name}"] = float(duty)
@@ -138,12 +142,12 @@ class ReducedRunner:
         return [(batch.end_state[i], measure(self.model, params[i], batch, i)) for i in range(len(params))]
 
 
-def run_single(model: ReducedModel, params: Any, *, seed: int = 0,
-               settings: RunSettings = RunSettings()) -> tuple[dict[str, Any], Batch]:
+def run_single(model: ReducedModel, params: Any, *, seed: int = 0, settings: RunSettings = RunSettings(),
+               reference: int = 0) -> tuple[dict[str, Any], Batch]:
     """One run from seeded random leg phases: its metrics and its samples."""
     x0 = model.initial_state(np.random.default_rng(seed))
     batch = simulate(model, [params], x0[None], settings)
-    return measure(model, params, batch, 0), batch
+    return measure(model, params, batch, 0, reference), batch
 
 
 @dataclass(frozen=True)
