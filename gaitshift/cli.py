@@ -15,6 +15,9 @@ from typing import Any, Sequence
 from .errors import GaitshiftError
 
 
+EMBODIED_MODELS = ("embodied-quadruped", "embodied-biped")
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too)
         raise GaitshiftError(f"{self.prog}: {message}")
@@ -96,24 +99,77 @@ def cmd_reduced(args: argparse.Namespace) -> int:
     return 0
 
 
+def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[float, ...],
+                        second: tuple[str, tuple[float, ...]] | None, out: Path) -> tuple[Any, dict[str, Any]]:
+    from .experiments.embodied_runner import SETTABLE, EmbodiedRunnerSpec
+    from .experiments.episode import EpisodeConfig
+    body = args.model.removeprefix("embodied-")
+    overrides = _settings(args.set)
+    for name in (param,) + ((second[0],) if second else ()):
+        if name not in SETTABLE:
+            raise GaitshiftError(f"unknown parameter {name!r} for {args.model}; valid: {', '.join(SETTABLE)}")
+    # validate the fixed settings and the grid's ends before any work
+    for v in (values[0], values[-1]):
+        EpisodeConfig(model=body, **{**overrides, param: v})
+    spec = EmbodiedRunnerSpec(body, segment_duration=args.duration, slow_duration=args.slow_duration,
+                              overrides=overrides)
+    identity = {"model": args.model, "param": param, "values": values, "second": second,
+                "both_directions": args.both_directions, "spec": dataclasses.asdict(spec),
+                "seed": args.seed, "perturbation": args.perturbation}
+    return spec, identity
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .experiments.executor import SweepJob, run_sweep, store_path
     from .experiments.sweep import grid, lanes_for
     from .output.files import ensure_dir, versions, write_csv, write_json
+    values = grid(args.start, args.stop, args.step)
+    second = None
+    if args.map_param:
+        if None in (args.map_from, args.map_to, args.map_step):
+            raise GaitshiftError("--map-param needs --map-from, --map-to and --map-step")
+        second = (args.map_param, grid(args.map_from, args.map_to, args.map_step))
+    lanes = lanes_for(values, args.both_directions, second)
+    if args.model in EMBODIED_MODELS:
+        param = args.param or "omega"
+        for name, v in (("--duration", args.duration), ("--slow-duration", args.slow_duration)):
+            if not v > 0:
+                raise GaitshiftError(f"{name} must be positive, got {v}")
+        out = ensure_dir(args.out)
+        spec, identity = _embodied_sweep_job(args, param, values, second, out)
+        executor = args.executor or "local"
+        is_kik = False
+    else:
+        spec, identity, param, is_kik = _reduced_sweep_job(args, values, second)
+        out = ensure_dir(args.out)
+        executor = args.executor or "serial"
+    job = SweepJob(spec, param, args.seed, args.perturbation, store_path(out), identity)
+    rows = run_sweep(job, lanes, executor=executor, workers=args.workers, scheduler=args.scheduler,
+                     progress=not args.no_progress)
+    write_csv(out / "sweep.csv", rows)
+    write_json(out / "sweep.json", {"config": identity, "executor": executor, "workers": args.workers,
+                                    "versions": versions()})
+    if args.plot:
+        from .output import figures
+        if second:
+            figures.gait_map_figure(out / "gait_map.png", rows, param, second[0], args.model)
+        elif is_kik:
+            figures.kik_figure(out / "kik.png", rows, param)
+        else:
+            figures.speed_figure(out / "speed.png", rows, param, f"{args.model}: v({param})")
+    print(f"wrote {out / 'sweep.csv'} ({len(rows)} rows)")
+    return 0
+
+
+def _reduced_sweep_job(args: argparse.Namespace, values: tuple[float, ...],
+                       second: tuple[str, tuple[float, ...]] | None) -> tuple[Any, dict[str, Any], str, bool]:
     from .reduced.models import get_model
     from .reduced.simulate import ReducedRunnerSpec
     model = get_model(args.model)
     param = args.param or model.sweep_default
-    if param not in model.settable_names:
-        raise GaitshiftError(f"unknown parameter {param!r} for {model.name}; valid: {', '.join(model.settable_names)}")
-    values = grid(args.start, args.stop, args.step)
-    second = None
-    if args.map_param:
-        if args.map_param not in model.settable_names:
-            raise GaitshiftError(f"unknown parameter {args.map_param!r}; valid: {', '.join(model.settable_names)}")
-        if None in (args.map_from, args.map_to, args.map_step):
-            raise GaitshiftError("--map-param needs --map-from, --map-to and --map-step")
-        second = (args.map_param, grid(args.map_from, args.map_to, args.map_step))
+    for name in (param,) + ((second[0],) if second else ()):
+        if name not in model.settable_names:
+            raise GaitshiftError(f"unknown parameter {name!r} for {model.name}; valid: {', '.join(model.settable_names)}")
     base = model.make_params(**_settings(args.set))
     # check every grid value before any work
     for v in (values[0], values[-1]):
@@ -121,30 +177,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if second:
         for v in (second[1][0], second[1][-1]):
             model.make_params(base, **{second[0]: v})
-    out = ensure_dir(args.out)
     settings = _run_settings(args)
-    lanes = lanes_for(values, args.both_directions, second)
     # what decides the numbers (not how they are run): a rerun with the same identity resumes
     identity = {"model": model.name, "param": param, "values": values, "second": second,
                 "both_directions": args.both_directions, "params": dataclasses.asdict(base),
                 "settings": dataclasses.asdict(settings), "seed": args.seed, "perturbation": args.perturbation}
-    job = SweepJob(ReducedRunnerSpec(model.name, base, settings), param, args.seed, args.perturbation,
-                   store_path(out), identity)
-    rows = run_sweep(job, lanes, executor=args.executor, workers=args.workers, scheduler=args.scheduler,
-                     progress=not args.no_progress)
-    write_csv(out / "sweep.csv", rows)
-    write_json(out / "sweep.json", {"config": identity, "executor": args.executor, "workers": args.workers,
-                                    "versions": versions()})
-    if args.plot:
-        from .output import figures
-        if second:
-            figures.gait_map_figure(out / "gait_map.png", rows, param, second[0], f"{model.name}")
-        elif model.is_kik:
-            figures.kik_figure(out / "kik.png", rows, param)
-        else:
-            figures.speed_figure(out / "speed.png", rows, param, f"{model.name}: v({param})")
-    print(f"wrote {out / 'sweep.csv'} ({len(rows)} rows)")
-    return 0
+    return ReducedRunnerSpec(model.name, base, settings), identity, param, model.is_kik
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
@@ -211,7 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_reduced)
 
     s = sub.add_parser("sweep", help="continuation sweep of one parameter (and optionally a 2-D map)")
-    s.add_argument("model", help="reduced-quadruped, reduced-biped or reduced-kik")
+    s.add_argument("model", help="reduced-quadruped, reduced-biped, reduced-kik, embodied-quadruped or embodied-biped")
     s.add_argument("--param", help="swept parameter (default: omega; k for KIK)")
     s.add_argument("--from", dest="start", type=_finite("--from"), required=True)
     s.add_argument("--to", dest="stop", type=_finite("--to"), required=True)
@@ -227,11 +265,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, help="output folder (sweep.csv, sweep.json)")
     s.add_argument("--plot", action="store_true", help="also write a figure")
     s.add_argument("--no-progress", action="store_true")
-    s.add_argument("--executor", choices=("serial", "local", "dask"), default="serial",
+    s.add_argument("--executor", choices=("serial", "local", "dask"),
                    help="where lanes run: this process (default for reduced models: one compiled batch), "
-                        "local worker processes, or a Dask cluster")
+                        "local worker processes (default for embodied models), or a Dask cluster")
     s.add_argument("--workers", type=int, help="worker processes / Dask tasks (default: CPU count)")
     s.add_argument("--scheduler", help="Dask scheduler address, with --executor dask")
+    s.add_argument("--duration", type=_finite("--duration"), default=20.0,
+                   help="embodied: simulated seconds per point (metrics from the second half)")
+    s.add_argument("--slow-duration", type=_finite("--slow-duration"), default=40.0,
+                   help="embodied: seconds per point below omega 0.9 (slow strides)")
     _add_time_options(s)
     s.set_defaults(func=cmd_sweep)
 

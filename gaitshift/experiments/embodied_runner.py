@@ -1,0 +1,112 @@
+"""The sweep's ``PointRunner`` for the embodied bodies: one MuJoCo segment per point.
+
+A point continues from the previous point's end state (MuJoCo state, CPG phases, hip targets) with
+its phases kicked by the sweep's seeded perturbation; the first point starts from the home pose
+with phases drawn from the lane's random stream. A point whose body fell or diverged is recorded as
+such, and the next point of that lane restarts from home (a fall is an outcome, not a crash).
+
+Rows carry the reduced-model axis (``omega``, in reduced units omega_m) beside ``omega_rad_s``, and
+the interface columns ``gait`` (from the CPG phases, the reduced model's own definition), ``v``
+(forward speed, m/s) and ``stride_frequency`` (Hz), plus the body's own metrics, flattened.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..errors import GaitshiftError
+
+SETTABLE = ("omega", "sigma", "m", "gain_roll", "gain_pitch", "gain_twist", "hip_amplitude", "lift_height",
+            "fore_push", "amp_omega_ref")
+"""Episode parameters a sweep may vary or --set."""
+
+
+@dataclass(frozen=True)
+class Fresh:
+    """A lane's start before its first point: home pose, phases from this seed."""
+
+    seed: int
+
+
+@dataclass(frozen=True)
+class EmbodiedRunnerSpec:
+    """Picklable recipe for an ``EmbodiedRunner`` (what sweep workers receive)."""
+
+    model: str = "quadruped"
+    segment_duration: float = 20.0
+    """Simulated seconds per point; metrics from the second half (EpisodeConfig.transient)."""
+    slow_duration: float = 40.0
+    """Seconds per point below ``slow_below`` (strides are slow near locking)."""
+    slow_below: float = 0.9
+    overrides: dict[str, Any] = field(default_factory=dict)
+    """EpisodeConfig fields held fixed (feedback, gains, model_file, ...)."""
+
+    def build(self) -> "EmbodiedRunner":
+        return EmbodiedRunner(self)
+
+
+def _flatten(metrics: dict[str, Any], legs: Sequence[str]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in metrics.items():
+        if k in ("model", "window_s", "mujoco_warnings"):
+            continue
+        if isinstance(v, dict):
+            if k.endswith("_detail"):
+                src = k[: -len("_detail")].replace("gait_", "")
+                for leg, ph, lock in zip(legs, v.get("relative_phase", []), v.get("locking", [])):
+                    out[f"phase_{src}_{leg}"] = ph
+                    out[f"locking_{src}_{leg}"] = lock
+            else:
+                out.update({f"{k}_{kk}": vv for kk, vv in v.items()})
+        elif isinstance(v, (list, tuple)):
+            out.update({f"{k}_{leg}": vv for leg, vv in zip(legs, v)})
+        else:
+            out[k] = v
+    out["mujoco_warnings"] = sum(metrics.get("mujoco_warnings", {}).values())
+    return out
+
+
+class EmbodiedRunner:
+    def __init__(self, spec: EmbodiedRunnerSpec) -> None:
+        from . import episode  # mujoco is imported only where a body is simulated
+        self._episode = episode
+        self.spec = spec
+        self.name = f"embodied-{spec.model}"
+        self.base = episode.EpisodeConfig(model=spec.model, record=False, **spec.overrides)
+        self.legs = ("LF", "RF", "LH", "RH") if spec.model == "quadruped" else ("L", "R")
+
+    def initial_state(self, rng: np.random.Generator) -> Any:
+        return Fresh(int(rng.integers(0, 2**31 - 1)))
+
+    def perturb(self, state: Any, rng: np.random.Generator, scale: float) -> Any:
+        if isinstance(state, Fresh):
+            return state
+        theta = tuple(float(t) for t in np.asarray(state.theta) + rng.normal(0.0, scale, len(state.theta)))
+        return dataclasses.replace(state, theta=theta)
+
+    def config_for(self, values: dict[str, float], seed: int) -> Any:
+        unknown = [k for k in values if k not in SETTABLE]
+        if unknown:
+            raise GaitshiftError(f"unknown parameter {unknown[0]!r} for {self.name}; valid: {', '.join(SETTABLE)}")
+        omega = float(values.get("omega", self.base.omega))
+        duration = self.spec.slow_duration if omega < self.spec.slow_below else self.spec.segment_duration
+        return dataclasses.replace(self.base, **values, duration=duration, seed=seed)
+
+    def run_points(self, states: Sequence[Any], values: Sequence[dict[str, float]]
+                   ) -> list[tuple[Any, dict[str, Any]]]:
+        out = []
+        for state, v in zip(states, values):
+            fresh = isinstance(state, Fresh)
+            cfg = self.config_for(v, state.seed if fresh else self.base.seed)
+            end, metrics = self._episode.run_segment(None if fresh else state, cfg)
+            row = _flatten(metrics, self.legs)
+            row.update(gait=metrics.get("gait_cpg") or "other", v=metrics.get("forward_speed_m_s"),
+                       stride_frequency=metrics.get("stride_frequency_hz"), restarted=fresh)
+            bad = metrics.get("fell") or metrics.get("diverged")
+            if bad:
+                row["gait"] = "fell" if metrics.get("fell") else "diverged"
+            out.append((Fresh(cfg.seed + 1) if bad else end, row))
+        return out
