@@ -233,6 +233,18 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .experiments.compare import CompareConfig, run_compare
+    from .reduced.simulate import RunSettings
+    cfg = CompareConfig(body=args.body, param=args.param, start=args.start, stop=args.stop, step=args.step,
+                        both_directions=args.both_directions, seed=args.seed, segment_duration=args.duration,
+                        slow_duration=args.slow_duration, overrides=_settings(args.set),
+                        reduced_settings=RunSettings(t_transient=args.t_transient, t_measure=args.t_measure))
+    run_compare(args.out, cfg, executor=args.executor, workers=args.workers, scheduler=args.scheduler,
+                progress=not args.no_progress)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="gaitshift", description="CPG gait transitions: reduced ODE models and MuJoCo bodies.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -289,6 +301,26 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="coarser grids (about a third of the time)")
     rp.add_argument("--no-progress", action="store_true")
     rp.set_defaults(func=cmd_reproduce)
+    c = sub.add_parser("compare", help="reduced and embodied sweeps on one grid, with a report")
+    c.add_argument("body", help="quadruped or biped")
+    c.add_argument("--param", default="omega")
+    c.add_argument("--from", dest="start", type=_finite("--from"), required=True)
+    c.add_argument("--to", dest="stop", type=_finite("--to"), required=True)
+    c.add_argument("--step", type=_finite("--step"), required=True)
+    c.add_argument("--both-directions", action="store_true")
+    c.add_argument("--out", required=True)
+    c.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="body settings held fixed")
+    c.add_argument("--duration", type=_finite("--duration"), default=20.0, help="body seconds per point")
+    c.add_argument("--slow-duration", type=_finite("--slow-duration"), default=40.0,
+                   help="body seconds per point below omega 0.9")
+    c.add_argument("--t-transient", type=_finite("--t-transient"), default=100.0)
+    c.add_argument("--t-measure", type=_finite("--t-measure"), default=100.0)
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--executor", choices=("serial", "local", "dask"), default="local")
+    c.add_argument("--workers", type=int)
+    c.add_argument("--scheduler")
+    c.add_argument("--no-progress", action="store_true")
+    c.set_defaults(func=cmd_compare)
     return p
 
 

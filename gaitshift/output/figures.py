@@ -125,3 +125,75 @@ def eigenvalue_figure(path: str | os.PathLike, omegas: np.ndarray, numeric: np.n
     ax.axvline(claimed, color="tab:orange", ls=":", label=f"source's claim {claimed:g}")
     ax.set_xlabel("ω"); ax.set_ylabel("max Re λ"); ax.legend(fontsize=8); ax.set_title("Biped standstill")
     _save(fig, path)
+
+
+def gait_bands_figure(path: str | os.PathLike, tables: dict[str, Sequence[dict[str, Any]]], param: str,
+                      title: str) -> None:
+    """One coloured strip per (model, direction): the gait at each swept value, side by side."""
+    strips = [(f"{name} {d}", [r for r in rows if r["direction"] == d])
+              for name, rows in tables.items() for d in ("up", "down")]
+    fig, ax = plt.subplots(figsize=(10, 0.55 * len(strips) + 1.4))
+    seen: dict[str, Any] = {}
+    for i, (label, rs) in enumerate(strips):
+        xs = sorted(float(r[param]) for r in rs)
+        step = min(np.diff(xs)) if len(xs) > 1 else 1.0
+        for r in rs:
+            g = r["gait"]
+            h = ax.barh(i, step, left=float(r[param]) - step / 2, color=GAIT_COLORS.get(g, "#ffbf00"),
+                        edgecolor="white", linewidth=0.3)
+            seen.setdefault(display_name(g), h)
+    ax.set_yticks(range(len(strips)), [s[0] for s in strips]); ax.invert_yaxis()
+    ax.set_xlabel(f"{param} (reduced units; body at sigma × {param} rad/s)")
+    ax.legend(seen.values(), seen.keys(), fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    ax.set_title(title)
+    _save(fig, path)
+
+
+def compare_speed_figure(path: str | os.PathLike, reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]],
+                         param: str, body_key: str, title: str) -> None:
+    """v of both models against the shared axis: normalised by each one's peak (left), raw (right)."""
+    from ..analysis.compare import peak_normalised
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4))
+    b2 = b.twinx()
+    for rows, key, name, ls, axis in ((reduced, "v", "reduced", "-", b), (body, body_key, "embodied", "--", b2)):
+        norm = peak_normalised(rows, key)
+        for d, color in (("up", "tab:red"), ("down", "tab:green")):
+            idx = sorted((i for i, r in enumerate(rows) if r["direction"] == d), key=lambda i: float(rows[i][param]))
+            x = [float(rows[i][param]) for i in idx]
+            a.plot(x, [norm[i] for i in idx], ls, color=color, lw=1.2, label=f"{name} {d}")
+            axis.plot(x, [float(rows[i][key]) if rows[i].get(key) not in (None, "") else np.nan for i in idx], ls,
+                      color=color, lw=1.2)
+    a.set_xlabel(param); a.set_ylabel("v / peak v"); a.legend(fontsize=8)
+    b.set_xlabel(param); b.set_ylabel("reduced v (model units), solid"); b2.set_ylabel(f"embodied {body_key}, dashed")
+    fig.suptitle(title)
+    _save(fig, path)
+
+
+def relative_phase_figure(path: str | os.PathLike, tables: dict[str, tuple[Sequence[dict[str, Any]], str]],
+                          param: str, legs: Sequence[str], title: str) -> None:
+    """Relative phase of each leg against the first, per model ({name: (rows, column prefix)})."""
+    fig, axes = plt.subplots(1, len(legs) - 1, figsize=(4.2 * (len(legs) - 1), 3.6), squeeze=False)
+    markers = {"up": "o", "down": "x"}
+    for ax, leg in zip(axes[0], legs[1:]):
+        for (name, (rows, prefix)), color in zip(tables.items(), ("tab:blue", "tab:orange")):
+            for d in ("up", "down"):
+                rs = [r for r in rows if r["direction"] == d and r.get(f"{prefix}{leg}") not in (None, "", "nan")]
+                ax.scatter([float(r[param]) for r in rs], [float(r[f"{prefix}{leg}"]) for r in rs], s=12,
+                           marker=markers[d], color=color, label=f"{name} {d}")
+        ax.set_ylim(-0.05, 1.05); ax.set_xlabel(param); ax.set_title(f"{leg} vs {legs[0]} (cycles)", fontsize=9)
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(title)
+    _save(fig, path)
+
+
+def cot_figure(path: str | os.PathLike, rows: Sequence[dict[str, Any]], speed_key: str, cot_key: str,
+               title: str) -> None:
+    """Cost of transport against speed, one colour per gait (Hoyt & Taylor's plot)."""
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for g in sorted({r["gait"] for r in rows}):
+        pts = sorted((float(r[speed_key]), float(r[cot_key])) for r in rows
+                     if r["gait"] == g and r.get(cot_key) not in (None, "", "None") and r.get(speed_key) not in (None, ""))
+        if pts:
+            ax.plot(*zip(*pts), "o-", ms=4, color=GAIT_COLORS.get(g, "#ffbf00"), label=display_name(g))
+    ax.set_xlabel(speed_key); ax.set_ylabel("cost of transport"); ax.set_title(title); ax.legend(fontsize=8)
+    _save(fig, path)

@@ -1,0 +1,80 @@
+"""Embodied against reduced: the numbers of the comparison, computed from the two sweep tables.
+
+Both tables share the reduced model's axis ``omega`` (omega_m; the body runs at omega_rad_s =
+sigma * omega_m, see README "Time-scale mapping"). Everything here is a pure function of the rows,
+so a report can be recomputed from its CSV files and checked.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+from .transitions import agreement, differing, hysteresis, in_sweep_order
+
+Row = dict[str, Any]
+
+
+def _f(x: Any) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def peak_normalised(rows: Sequence[Row], key: str) -> list[float]:
+    """Values of ``key`` divided by the largest finite value over all rows (NaN where missing)."""
+    vals = np.array([_f(r.get(key)) for r in rows])
+    top = np.nanmax(np.abs(vals)) if np.any(np.isfinite(vals)) else math.nan
+    return list(vals / top) if top and math.isfinite(top) else [math.nan] * len(rows)
+
+
+def transition_table(rows: Sequence[Row], param: str = "omega") -> list[dict[str, Any]]:
+    """Each transition between named gaits ('other' stepped over): where up, where down, width."""
+    return [{"lower": h.lower, "upper": h.upper, "up": h.up, "down": h.down, "width": h.width}
+            for h in hysteresis(rows, param)]
+
+
+def cot_minima(rows: Sequence[Row], speed_key: str = "forward_speed_m_s",
+               cot_key: str = "cost_of_transport") -> list[dict[str, Any]]:
+    """Hoyt & Taylor's test per gait: is the cost of transport lowest at a speed *inside* the gait's range?
+
+    A gait with fewer than 3 points with a cost cannot be tested (interior = None).
+    """
+    out = []
+    gaits = sorted({r["gait"] for r in rows})
+    for g in gaits:
+        pts = sorted(((_f(r.get(speed_key)), _f(r.get(cot_key))) for r in rows if r["gait"] == g),
+                     key=lambda p: p[0])
+        pts = [p for p in pts if math.isfinite(p[0]) and math.isfinite(p[1]) and p[1] > 0]
+        if len(pts) < 3:
+            out.append({"gait": g, "points": len(pts), "min_speed": None, "min_cot": None, "interior": None})
+            continue
+        i = int(np.argmin([p[1] for p in pts]))
+        out.append({"gait": g, "points": len(pts), "min_speed": pts[i][0], "min_cot": pts[i][1],
+                    "interior": 0 < i < len(pts) - 1})
+    return out
+
+
+def summarize(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> dict[str, Any]:
+    """Everything the comparison report states, from the two tables."""
+    gaits_by = lambda rows, d: [(_f(r[param]), r["gait"]) for r in in_sweep_order(rows, param, d)]  # noqa: E731
+    return {
+        "agreement": agreement(reduced, body, param, param),
+        "agreement_up": agreement([r for r in reduced if r["direction"] == "up"],
+                                  [r for r in body if r["direction"] == "up"], param, param),
+        "transitions": {"reduced": transition_table(reduced, param), "embodied": transition_table(body, param)},
+        "hysteresis_points": {"reduced": differing(reduced, param), "embodied": differing(body, param)},
+        "gaits": {"reduced": {d: gaits_by(reduced, d) for d in ("up", "down")},
+                  "embodied": {d: gaits_by(body, d) for d in ("up", "down")}},
+        "peak_v": {"reduced": _peak(reduced, param, "v"),
+                   "embodied": _peak(body, param, "forward_speed_body_lengths_s")},
+        "cot_minima": cot_minima(body),
+        "falls": sum(1 for r in body if str(r.get("fell")) in ("True", "true", "1")),
+    }
+
+
+def _peak(rows: Sequence[Row], param: str, key: str) -> dict[str, Any]:
+    best = max(rows, key=lambda r: _f(r.get(key)) if math.isfinite(_f(r.get(key))) else -math.inf)
+    return {param: _f(best[param]), key: _f(best.get(key)), "gait": best["gait"], "direction": best["direction"]}

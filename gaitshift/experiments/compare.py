@@ -1,0 +1,131 @@
+"""``gaitshift compare``: the reduced and the embodied model swept on the same grid, side by side.
+
+Time-scale mapping: the body's controller integrates d(theta)/dt = sigma * (omega_m - N cos theta)
+(sigma in 1/s), so one unit of reduced time is 1/sigma seconds of body time and the body's phase
+speed is omega_rad_s = sigma * omega_m. sigma is chosen so that the body's trunk modes, measured by
+impulse responses and mapped to reduced time (omega_n / sigma), sit at the reduced springs' sqrt(k)
+(docs/embodied.md). Both sweeps run on the grid of omega_m; tables and figures carry the raw axes too
+(reduced omega in inverse model time, body omega in rad/s).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from ..analysis.compare import summarize
+from ..analysis.gait import display_name
+from ..errors import GaitshiftError
+from ..output import figures
+from ..output.files import ensure_dir, versions, write_csv, write_json, write_text
+from ..reduced.models import get_model
+from ..reduced.simulate import ReducedRunnerSpec, RunSettings
+from .embodied_runner import EmbodiedRunnerSpec
+from .executor import SweepJob, run_sweep, store_path
+from .sweep import grid, lanes_for
+
+BODIES = ("quadruped", "biped")
+
+
+@dataclass(frozen=True)
+class CompareConfig:
+    body: str = "quadruped"
+    param: str = "omega"
+    start: float = 0.3
+    stop: float = 4.5
+    step: float = 0.3
+    both_directions: bool = True
+    seed: int = 0
+    perturbation: float = 1e-2
+    segment_duration: float = 20.0
+    slow_duration: float = 40.0
+    reduced_settings: RunSettings = field(default_factory=RunSettings)
+    overrides: dict[str, Any] = field(default_factory=dict)
+    """EpisodeConfig fields held fixed for the body (feedback, gains, ...)."""
+
+    def __post_init__(self) -> None:
+        if self.body not in BODIES:
+            raise GaitshiftError(f"unknown body {self.body!r}; valid: {', '.join(BODIES)}")
+        if self.param != "omega":
+            raise GaitshiftError("compare sweeps omega, the one parameter both models share by meaning")
+        for name in ("segment_duration", "slow_duration"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise GaitshiftError(f"{name} must be positive, got {v}")
+
+
+def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "local", workers: int | None = None,
+                scheduler: str | None = None, progress: bool = True,
+                echo: Callable[[str], None] = print) -> dict[str, Any]:
+    out = ensure_dir(out)
+    values = grid(cfg.start, cfg.stop, cfg.step)
+    lanes = lanes_for(values, cfg.both_directions)
+    model = get_model(cfg.body)
+    base = model.make_params()
+    for v in (values[0], values[-1]):
+        model.make_params(base, omega=v)
+    common = {"values": values, "both_directions": cfg.both_directions, "seed": cfg.seed,
+              "perturbation": cfg.perturbation}
+    rspec = ReducedRunnerSpec(model.name, base, cfg.reduced_settings)
+    rjob = SweepJob(rspec, "omega", cfg.seed, cfg.perturbation, store_path(out / "reduced"),
+                    {**common, "model": model.name, "settings": dataclasses.asdict(cfg.reduced_settings)})
+    reduced = run_sweep(rjob, lanes, executor="serial", progress=progress)
+    write_csv(out / "reduced" / "sweep.csv", reduced)
+
+    bspec = EmbodiedRunnerSpec(cfg.body, cfg.segment_duration, cfg.slow_duration, overrides=dict(cfg.overrides))
+    bjob = SweepJob(bspec, "omega", cfg.seed, cfg.perturbation, store_path(out / "embodied"),
+                    {**common, "spec": dataclasses.asdict(bspec)})
+    body = run_sweep(bjob, lanes, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
+    write_csv(out / "embodied" / "sweep.csv", body)
+
+    summary = summarize(reduced, body)
+    sigma = float(body[0]["sigma"]) if body else math.nan
+    write_json(out / "summary.json", {"config": dataclasses.asdict(cfg), "sigma": sigma, "summary": summary,
+                                      "versions": versions()})
+    _figures(out, cfg, model.leg_names, reduced, body)
+    _report(out, cfg, sigma, summary)
+    echo(f"agreement {summary['agreement']:.2f} over {len(reduced)} grid points; report {out / 'report.md'}")
+    return summary
+
+
+def _figures(out: Path, cfg: CompareConfig, legs: tuple[str, ...], reduced: list[dict], body: list[dict]) -> None:
+    figures.gait_bands_figure(out / "gaits.png", {"reduced": reduced, "embodied": body}, "omega",
+                              f"{cfg.body}: gaits, reduced vs embodied")
+    figures.compare_speed_figure(out / "speed.png", reduced, body, "omega", "forward_speed_body_lengths_s",
+                                 f"{cfg.body}: speed (reduced v; body in body lengths / s)")
+    figures.relative_phase_figure(out / "phases.png", {"reduced": (reduced, "phase_"), "embodied": (body, "phase_cpg_")},
+                                  "omega", legs, f"{cfg.body}: relative phases")
+    figures.cot_figure(out / "cot.png", body, "forward_speed_m_s", "cost_of_transport",
+                       f"embodied {cfg.body}: cost of transport by gait")
+
+
+def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any]) -> None:
+    def fmt(x: float) -> str:
+        return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:g}"
+    lines = [f"# Embodied vs reduced {cfg.body}", "",
+             f"Grid: ω_m = {cfg.start:g} … {cfg.stop:g} by {cfg.step:g}, up and down; body at ω = σ·ω_m rad/s "
+             f"with σ = {sigma:g} 1/s (one reduced time unit = {1 / sigma:.3f} s of body time). Body points: "
+             f"{cfg.segment_duration:g} s ({cfg.slow_duration:g} s below ω_m 0.9), metrics from the second half.", "",
+             f"**Agreement** (fraction of grid points, both directions, where both models give the same gait): "
+             f"**{s['agreement']:.2f}** (up only: {s['agreement_up']:.2f}). Body falls: {s['falls']}.", "",
+             "![gaits](gaits.png)", "", "## Transitions (first ω_m of the new gait; 'other' stepped over)", "",
+             "| model | lower | upper | ω up | ω down | hysteresis width |", "|---|---|---|---|---|---|"]
+    for name in ("reduced", "embodied"):
+        for t in s["transitions"][name]:
+            lines.append(f"| {name} | {display_name(t['lower'])} | {display_name(t['upper'])} | {fmt(t['up'])} | "
+                         f"{fmt(t['down'])} | {fmt(t['width'])} |")
+    pv = s["peak_v"]
+    lines += ["", "## Speed", "",
+              f"Peak reduced v {pv['reduced']['v']:.3f} at ω_m {pv['reduced']['omega']:g} ({pv['reduced']['gait']}); "
+              f"peak body speed {pv['embodied']['forward_speed_body_lengths_s']:.3f} body lengths/s at ω_m "
+              f"{pv['embodied']['omega']:g} ({pv['embodied']['gait']}).", "", "![speed](speed.png)", "",
+              "![phases](phases.png)", "", "## Cost of transport (Hoyt & Taylor: a minimum inside each gait)", "",
+              "| gait | points | speed at min (m/s) | min CoT | minimum inside the gait's range |", "|---|---|---|---|---|"]
+    for c in s["cot_minima"]:
+        inside = {True: "yes", False: "no (at an end)", None: "too few points"}[c["interior"]]
+        lines.append(f"| {display_name(c['gait'])} | {c['points']} | {fmt(c['min_speed'])} | {fmt(c['min_cot'])} | {inside} |")
+    lines += ["", "![cot](cot.png)", "", "Tables: `reduced/sweep.csv`, `embodied/sweep.csv`; numbers: `summary.json` "
+              "(recomputable with `gaitshift.analysis.compare.summarize`)."]
+    write_text(out / "report.md", "\n".join(lines) + "\n")

@@ -1,0 +1,56 @@
+"""The embodied-vs-reduced comparison: its numbers come from its tables, and a model agrees with itself."""
+import json
+
+import pytest
+
+from gaitshift.analysis.compare import cot_minima, summarize
+from gaitshift.errors import GaitshiftError
+from gaitshift.experiments.compare import CompareConfig, run_compare
+from gaitshift.output.files import read_csv
+from gaitshift.reduced.simulate import RunSettings
+
+
+@pytest.fixture(scope="module")
+def comparison(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cmp")
+    cfg = CompareConfig(body="quadruped", start=1.0, stop=2.0, step=1.0, segment_duration=3.0, slow_duration=3.0,
+                        reduced_settings=RunSettings(t_transient=50.0, t_measure=50.0))
+    summary = run_compare(out, cfg, executor="serial", progress=False, echo=lambda s: None)
+    return out, summary
+
+
+def test_report_numbers_are_recomputed_from_the_tables(comparison):
+    out, summary = comparison
+    reduced = read_csv(out / "reduced" / "sweep.csv")
+    body = read_csv(out / "embodied" / "sweep.csv")
+    assert len(reduced) == len(body) == 4
+    again = summarize(reduced, body)
+    stored = json.loads((out / "summary.json").read_text())["summary"]
+    assert json.dumps(again, sort_keys=True, default=str) == json.dumps(stored, sort_keys=True, default=str)
+    report = (out / "report.md").read_text()
+    assert f"**{stored['agreement']:.2f}**" in report
+    for name in ("gaits.png", "speed.png", "phases.png", "cot.png"):
+        assert (out / name).stat().st_size > 5000
+
+
+def test_a_model_compared_with_itself_scores_one(comparison):
+    out, _ = comparison
+    reduced = read_csv(out / "reduced" / "sweep.csv")
+    s = summarize(reduced, reduced)
+    assert s["agreement"] == 1.0
+    assert s["transitions"]["reduced"] == s["transitions"]["embodied"]
+
+
+def test_cot_minimum_inside_a_gait():
+    rows = [{"gait": "trot", "forward_speed_m_s": v, "cost_of_transport": c}
+            for v, c in ((0.1, 3.0), (0.2, 2.0), (0.3, 2.5))]
+    rows += [{"gait": "bound", "forward_speed_m_s": v, "cost_of_transport": c}
+             for v, c in ((0.4, 3.0), (0.5, 2.0), (0.6, 1.5))]
+    got = {c["gait"]: c for c in cot_minima(rows)}
+    assert got["trot"]["interior"] is True and got["trot"]["min_speed"] == 0.2
+    assert got["bound"]["interior"] is False
+
+
+def test_compare_rejects_other_parameters():
+    with pytest.raises(GaitshiftError, match="omega"):
+        CompareConfig(param="gamma_x")
