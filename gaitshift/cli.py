@@ -233,6 +233,68 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _video_options(args: argparse.Namespace):
+    from .experiments.media import VideoOptions
+    if not args.fps > 0:
+        raise GaitshiftError(f"--fps must be positive, got {args.fps:g}")
+    if args.width < 1 or args.height < 1:
+        raise GaitshiftError(f"--width and --height must be positive, got {args.width}x{args.height}")
+    return VideoOptions(fps=args.fps, width=args.width, height=args.height, camera=args.camera,
+                        overlay=not args.no_overlay, shadows=args.shadows)
+
+
+def _add_media_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--video", metavar="MP4|GIF", help="render the episode to a video")
+    p.add_argument("--rrd", metavar="RRD", help="save a rerun recording (open it with `rerun FILE`)")
+    p.add_argument("--fps", type=_finite("--fps"), default=30.0)
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--camera", help="a model camera (default: a free camera tracking the trunk)")
+    p.add_argument("--no-overlay", action="store_true", help="no stance/swing boxes in the video")
+    p.add_argument("--shadows", action="store_true", help="render shadows (about 5x slower on a CPU)")
+
+
+def _write_media(args: argparse.Namespace, config: dict[str, Any], traj: dict[str, Any]) -> None:
+    from .experiments import media
+    if args.video:
+        n = media.write_episode_video(args.video, config, traj, _video_options(args))
+        print(f"video: {args.video} ({n} frames)")
+    if args.rrd:
+        media.write_episode_recording(args.rrd, config, traj)
+        print(f"recording: {args.rrd} (open with: rerun {args.rrd})")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .experiments.episode import EpisodeConfig, run_episode, save
+    if args.video or args.rrd:
+        _video_options(args)  # bad media options fail before the simulation
+    overrides = _settings(args.set)
+    cfg = EpisodeConfig(model=args.model, omega=args.omega, duration=args.duration, seed=args.seed,
+                        feedback=args.feedback, control_period=args.control_period,
+                        model_file=args.model_file, **overrides)
+    result = run_episode(cfg)
+    out = save(result, args.out)
+    if args.json:
+        print(json.dumps(result.metrics, default=float))
+    else:
+        m = result.metrics
+        print(f"{args.model} ω_m={cfg.omega:g} ({cfg.omega_rad_s:.2f} rad/s), {cfg.duration:g} s, seed {cfg.seed}: "
+              f"gait {m.get('gait_cpg')} (phases) / {m.get('gait_contacts')} (contacts); "
+              f"v = {m.get('forward_speed_m_s') or 0:.3f} m/s; fell: {m['fell']}; saved {out}")
+    _write_media(args, dataclasses.asdict(cfg), result.trajectory)
+    return 0
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from .experiments.media import load_run
+    if not (args.video or args.rrd):
+        raise GaitshiftError("render needs --video and/or --rrd")
+    _video_options(args)
+    config, traj = load_run(args.run_dir)
+    _write_media(args, config, traj)
+    return 0
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import CompareConfig, run_compare
     from .reduced.simulate import RunSettings
@@ -301,6 +363,25 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="coarser grids (about a third of the time)")
     rp.add_argument("--no-progress", action="store_true")
     rp.set_defaults(func=cmd_reproduce)
+    e = sub.add_parser("run", help="one embodied episode: metrics, trajectory, optional video and recording")
+    e.add_argument("model", help="quadruped or biped")
+    e.add_argument("--omega", type=_finite("--omega"), default=1.5, help="reduced-unit ω_m (body: σ·ω_m rad/s)")
+    e.add_argument("--duration", type=_finite("--duration"), default=20.0, help="simulated seconds")
+    e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--feedback", default="trunk", help="trunk (g_x, g_y, ψ from the trunk) or tegotae (foot loads)")
+    e.add_argument("--control-period", type=_finite("--control-period"), default=0.01, help="s; a multiple of the timestep")
+    e.add_argument("--model-file", help="an MJCF to use instead of the packaged body (same names)")
+    e.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="episode settings (gains, σ, ...)")
+    e.add_argument("--out", default="runs/episode", help="folder for config.json, metrics.json, trajectory.npz")
+    e.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    _add_media_options(e)
+    e.set_defaults(func=cmd_run)
+
+    rd = sub.add_parser("render", help="video / recording of a saved run, without simulating again")
+    rd.add_argument("run_dir")
+    _add_media_options(rd)
+    rd.set_defaults(func=cmd_render)
+
     c = sub.add_parser("compare", help="reduced and embodied sweeps on one grid, with a report")
     c.add_argument("body", help="quadruped or biped")
     c.add_argument("--param", default="omega")
