@@ -14,6 +14,7 @@ from gaitshift.reduced.simulate import RunSettings
 def comparison(tmp_path_factory):
     out = tmp_path_factory.mktemp("cmp")
     cfg = CompareConfig(body="quadruped", start=1.0, stop=2.0, step=1.0, segment_duration=3.0, slow_duration=3.0,
+                        recordings=1, recording_duration=2.0,
                         reduced_settings=RunSettings(t_transient=50.0, t_measure=50.0))
     summary = run_compare(out, cfg, executor="serial", progress=False, echo=lambda s: None)
     return out, summary
@@ -26,6 +27,8 @@ def test_report_numbers_are_recomputed_from_the_tables(comparison):
     assert len(reduced) == len(body) == 4
     again = summarize(reduced, body)
     stored = json.loads((out / "summary.json").read_text())["summary"]
+    recordings = stored.pop("recordings")  # files, not numbers
+    assert recordings and all((out / name).stat().st_size > 10_000 for name in recordings)
     assert json.dumps(again, sort_keys=True, default=str) == json.dumps(stored, sort_keys=True, default=str)
     report = (out / "report.md").read_text()
     assert f"**{stored['agreement']:.2f}**" in report

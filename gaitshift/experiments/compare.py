@@ -15,7 +15,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
+
 from ..analysis.compare import summarize
+from ..analysis.transitions import in_sweep_order
 from ..analysis.gait import display_name
 from ..errors import GaitshiftError
 from ..output import figures
@@ -44,6 +47,9 @@ class CompareConfig:
     reduced_settings: RunSettings = field(default_factory=RunSettings)
     overrides: dict[str, Any] = field(default_factory=dict)
     """EpisodeConfig fields held fixed for the body (feedback, gains, ...)."""
+    recordings: int = 3
+    """Episodes recorded side by side (body + reduced, one .rrd each): one per gait of the body's up sweep."""
+    recording_duration: float = 10.0
 
     def __post_init__(self) -> None:
         if self.body not in BODIES:
@@ -82,12 +88,53 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "local",
 
     summary = summarize(reduced, body)
     sigma = float(body[0]["sigma"]) if body else math.nan
+    summary["recordings"] = _recordings(out, cfg, model, body, sigma) if cfg.recordings else []
     write_json(out / "summary.json", {"config": dataclasses.asdict(cfg), "sigma": sigma, "summary": summary,
                                       "versions": versions()})
     _figures(out, cfg, model.leg_names, reduced, body)
     _report(out, cfg, sigma, summary)
     echo(f"agreement {summary['agreement']:.2f} over {len(reduced)} grid points; report {out / 'report.md'}")
     return summary
+
+
+def _chosen(body: list[dict[str, Any]], n: int) -> list[tuple[str, float]]:
+    """(gait, omega) at the middle of each named gait's band in the body's up sweep, up to n."""
+    bands: dict[str, list[float]] = {}
+    for r in in_sweep_order(body, "omega", "up"):
+        if r["gait"] not in ("stand", "other", "fell", "diverged"):
+            bands.setdefault(r["gait"], []).append(float(r["omega"]))
+    return [(g, ws[len(ws) // 2]) for g, ws in list(bands.items())[:n]]
+
+
+def _recordings(out: Path, cfg: CompareConfig, model: Any, body: list[dict[str, Any]], sigma: float) -> list[str]:
+    """One .rrd per chosen omega: the body's episode and the reduced run on one timeline.
+
+    Reduced time is mapped to body seconds (t / sigma) and starts with the episode; both start from
+    their own seeded random phases, so what is compared is the settled pattern, not the phase.
+    """
+    from ..reduced.simulate import run_single
+    from .episode import EpisodeConfig, run_episode
+    from .media import write_episode_recording
+    paths = []
+    for gait, omega in _chosen(body, cfg.recordings):
+        ecfg = EpisodeConfig(model=cfg.body, omega=omega, duration=cfg.recording_duration, seed=cfg.seed,
+                             **cfg.overrides)
+        episode = run_episode(ecfg)
+        params = model.make_params(omega=omega)
+        t_span = cfg.recording_duration * sigma
+        settings = RunSettings(t_transient=0.0, t_measure=round(t_span / 0.05) * 0.05, dt=0.01, sample_dt=0.05)
+        _, batch = run_single(model, params, seed=cfg.seed, settings=settings)
+        theta = batch.states[0, :, : len(model.leg_names)]
+        loads = np.stack([model.loads_of(s, params) for s in batch.states[0]])
+        reduced = {"theta": theta, "sin_theta": np.sin(theta), "model_loads": loads}
+        for i, name in enumerate(model.state_names):
+            if name in ("g_x", "g_y", "psi"):
+                reduced[name] = batch.states[0, :, i]
+        path = out / f"episode_{gait}_omega{omega:g}.rrd"
+        write_episode_recording(path, dataclasses.asdict(ecfg), episode.trajectory, reduced=reduced,
+                                reduced_times=batch.t / sigma)
+        paths.append(path.name)
+    return paths
 
 
 def _figures(out: Path, cfg: CompareConfig, legs: tuple[str, ...], reduced: list[dict], body: list[dict]) -> None:
@@ -126,6 +173,9 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any]) -> N
     for c in s["cot_minima"]:
         inside = {True: "yes", False: "no (at an end)", None: "too few points"}[c["interior"]]
         lines.append(f"| {display_name(c['gait'])} | {c['points']} | {fmt(c['min_speed'])} | {fmt(c['min_cot'])} | {inside} |")
+    if s.get("recordings"):
+        lines += ["", "## Recordings (body and reduced model on one timeline; open with `rerun FILE`)", ""]
+        lines += [f"- `{p}`" for p in s["recordings"]]
     lines += ["", "![cot](cot.png)", "", "Tables: `reduced/sweep.csv`, `embodied/sweep.csv`; numbers: `summary.json` "
               "(recomputable with `gaitshift.analysis.compare.summarize`)."]
     write_text(out / "report.md", "\n".join(lines) + "\n")

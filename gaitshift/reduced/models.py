@@ -78,6 +78,11 @@ class ReducedModel:
         validate(params)
         return params
 
+    def loads_of(self, state: np.ndarray, params: Any) -> np.ndarray:
+        """Leg loads N_i at a state (CPG models)."""
+        module = quadruped if self.params_cls is quadruped.QuadrupedParams else biped
+        return module.loads(state, params)
+
     def param_vector(self, params: Any) -> np.ndarray:
         """Kernel parameter vector: numeric fields in order (KIK's phase source as 0 hip / 1 leg)."""
         out = []
