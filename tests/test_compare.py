@@ -29,6 +29,9 @@ def test_report_numbers_are_recomputed_from_the_tables(comparison):
     stored = json.loads((out / "summary.json").read_text())["summary"]
     recordings = stored.pop("recordings")  # files, not numbers
     assert recordings and all((out / name).stat().st_size > 10_000 for name in recordings)
+    from rerun.chunk import RrdReader
+    entities = {str(c.entity_path) for c in RrdReader(out / recordings[0]).stream()}
+    assert {"/series/theta", "/reduced/theta", "/reduced/g_x", "/footfall/LF"} <= entities  # side by side
     assert json.dumps(again, sort_keys=True, default=str) == json.dumps(stored, sort_keys=True, default=str)
     report = (out / "report.md").read_text()
     assert f"**{stored['agreement']:.2f}**" in report
