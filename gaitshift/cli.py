@@ -157,6 +157,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             figures.kik_figure(out / "kik.png", rows, param)
         else:
             figures.speed_figure(out / "speed.png", rows, param, f"{args.model}: v({param})")
+    from .analysis.transitions import gait_table
+    print("\n".join(gait_table(rows, param)))
     print(f"wrote {out / 'sweep.csv'} ({len(rows)} rows)")
     return 0
 

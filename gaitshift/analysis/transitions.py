@@ -82,3 +82,20 @@ def agreement(a: Sequence[Row], b: Sequence[Row], key_a: str, key_b: str, ndigit
     if not common:
         raise ValueError("the two sweeps share no grid point")
     return sum(ga[k] == gb[k] for k in common) / len(common)
+
+
+ABBREVIATIONS = {"stand": "St", "walk": "Wk", "trot": "Tr", "pace": "Pc", "bound": "Bd", "pronk": "Pk",
+                 "hop": "Hp", "other": "--", "fell": "F", "diverged": "D"}
+"""Two-letter gait names for compact tables ('--': stepping, but no template fits)."""
+
+
+def gait_table(rows: Sequence[Row], param: str, key: str = "gait") -> list[str]:
+    """Text lines: the swept values, then each direction's gaits under them."""
+    values = sorted({float(r[param]) for r in rows})
+    lines = [f"{param:>6} " + " ".join(f"{v:>4g}" for v in values)]
+    for d in ("up", "down"):
+        by = {float(r[param]): r.get(key) for r in rows if r["direction"] == d}
+        if by:
+            lines.append(f"{d:>6} " + " ".join(f"{ABBREVIATIONS.get(by.get(v), '??') if v in by else '':>4}"
+                                               for v in values))
+    return lines

@@ -24,6 +24,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
+from gaitshift.controllers import kernel as _k
 from gaitshift.errors import GaitshiftError
 from gaitshift.models.names import BodySpec
 
@@ -85,6 +88,8 @@ class CPGController:
         self.loads = [params.m / n] * n
         """Model loads N_i used in the last update (dimensionless)."""
         self.contact = [True] * n
+        self.lift_scale = 1.0
+        """Multiplies the lift target; the episode ramps it 0 -> 1 over a fresh start."""
         self._ax, self._ay, self._apsi = spec.a_x, spec.a_y, spec.a_psi
         self._fore = spec.fore_legs
         self._weight = weight
@@ -92,53 +97,115 @@ class CPGController:
         om = params.omega
         self._amp = params.hip_amplitude * (min(1.0, params.amp_omega_ref / om) if om > 0 else 1.0)
         self._rate = 2.0 * self._amp * om / math.pi
+        # constants of the hot path, looked up once
+        self._om, self._sg = om, params.sigma
+        self._tegotae = params.feedback == "tegotae"
+        self._tegotae_k = params.m / weight
+        self._base = params.m / n
+        self._thresh_min = params.contact_min * self._stand_load
+        self._contact_mean = params.contact_mean
+        self._lo, self._hi = -params.back_limit * self._amp, params.fwd_limit * self._amp
+        self._swing_rate = params.swing_rate
+        self._gated = params.hip_mode == "gated"
+        self._push = params.fore_push
+        self._lift = params.lift_height
 
     def model_loads(self, g_x: float, g_y: float, psi: float, foot_loads: list[float]) -> list[float]:
         """N_i from the trunk state (Eq. (1)/(3)-(4)) or from the foot loads (tegotae)."""
-        p = self.p
-        if p.feedback == "tegotae":
-            k = p.m / self._weight
+        if self._tegotae:
+            k = self._tegotae_k
             return [k * f for f in foot_loads]
-        base = p.m / self.n
-        ax, ay, apsi = self._ax, self._ay, self._apsi
-        return [base + ax[i] * g_x + ay[i] * g_y + apsi[i] * psi for i in range(self.n)]
+        base = self._base
+        return [base + ax * g_x + ay * g_y + ap * psi
+                for ax, ay, ap in zip(self._ax, self._ay, self._apsi)]
 
     def advance_phases(self, loads: list[float], dt: float) -> None:
         """One RK4 step of d theta/dt = omega - sigma N cos theta per leg, loads held over dt."""
-        om, sg = self.p.omega, self.p.sigma
+        om, sg, cos = self._om, self._sg, math.cos
+        h = 0.5 * dt
         th = self.theta
-        for i in range(self.n):
-            b = sg * loads[i]
+        for i, n_i in enumerate(loads):
+            b = sg * n_i
             x = th[i]
-            k1 = om - b * math.cos(x)
-            k2 = om - b * math.cos(x + 0.5 * dt * k1)
-            k3 = om - b * math.cos(x + 0.5 * dt * k2)
-            k4 = om - b * math.cos(x + dt * k3)
+            k1 = om - b * cos(x)
+            k2 = om - b * cos(x + h * k1)
+            k3 = om - b * cos(x + h * k2)
+            k4 = om - b * cos(x + dt * k3)
             th[i] = x + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
         self.loads = loads
 
+    # --- compiled hot path ----------------------------------------------------------------
+    def bind(self, ctrl: np.ndarray, feet: np.ndarray, hip_act: list[int], lift_act: list[int]) -> None:
+        """Prepare the compiled update: ``ctrl`` (data.ctrl) and ``feet`` (the touch-sensor view)
+        are MuJoCo arrays read and written in place; the state moves into numpy arrays."""
+        self._k_theta = np.array(self.theta, dtype=float)
+        self._k_hip = np.array(self.hip, dtype=float)
+        self._k_contact = np.zeros(self.n, dtype=np.bool_)
+        self._k_loads = np.zeros(self.n)
+        self._k_ctrl, self._k_feet = ctrl, feet
+        self._k_hip_act = np.asarray(hip_act, dtype=np.int64)
+        self._k_lift_act = np.asarray(lift_act, dtype=np.int64)
+        p = np.zeros(_k.N_PARAMS)
+        p[_k.P_OMEGA], p[_k.P_SIGMA], p[_k.P_BASE] = self._om, self._sg, self._base
+        p[_k.P_TEGOTAE], p[_k.P_TEGOTAE_K] = float(self._tegotae), self._tegotae_k
+        p[_k.P_THRESH_MIN], p[_k.P_CONTACT_MEAN] = self._thresh_min, self._contact_mean
+        p[_k.P_RATE], p[_k.P_SWING_RATE] = self._rate, self._swing_rate
+        p[_k.P_LO], p[_k.P_HI], p[_k.P_AMP] = self._lo, self._hi, self._amp
+        p[_k.P_GATED], p[_k.P_PUSH], p[_k.P_LIFT] = float(self._gated), self._push, self._lift
+        self._k_p = p
+        self._k_arrays = (np.asarray(self._ax, float), np.asarray(self._ay, float),
+                          np.asarray(self._apsi, float), np.asarray(self._fore, dtype=np.bool_))
+
+    def step_bound(self, g_x: float, g_y: float, psi: float, dt: float) -> None:
+        """The compiled update (after bind): same result as update_reference to rounding.
+        State lives in the bound arrays (theta_array, hip_array, contact_array, loads_array)."""
+        ax, ay, apsi, fore = self._k_arrays
+        _k.control_step(self._k_theta, self._k_hip, self._k_contact, self._k_loads, self._k_p,
+                        ax, ay, apsi, fore, self._k_feet, g_x, g_y, psi, dt, self.lift_scale,
+                        self._k_ctrl, self._k_hip_act, self._k_lift_act)
+
+    def unbind(self) -> None:
+        """Copy the compiled state back into the plain lists (theta, hip, contact, loads)."""
+        self.theta = self._k_theta.tolist()
+        self.hip = self._k_hip.tolist()
+        self.contact = self._k_contact.tolist()
+        self.loads = self._k_loads.tolist()
+
+    # --- plain-Python reference -----------------------------------------------------------
     def update(self, g_x: float, g_y: float, psi: float, foot_loads: list[float], dt: float,
                ctrl, hip_act: list[int], lift_act: list[int]) -> None:
-        """Advance the phases by dt with the measured state and write joint targets into ctrl."""
+        """Alias of update_reference (plain Python, for tests and one-off use)."""
+        self.update_reference(g_x, g_y, psi, foot_loads, dt, ctrl, hip_act, lift_act)
+
+    def update_reference(self, g_x: float, g_y: float, psi: float, foot_loads: list[float],
+                         dt: float, ctrl, hip_act: list[int], lift_act: list[int]) -> None:
+        """Advance the phases by dt with the measured state and write joint targets into ctrl.
+
+        Plain floats and lists only: the obvious version the compiled kernel is checked against."""
         self.advance_phases(self.model_loads(g_x, g_y, psi, foot_loads), dt)
-        p = self.p
-        mean = sum(foot_loads) / self.n
-        thresh = max(p.contact_min * self._stand_load, p.contact_mean * mean)
-        amp, rate = self._amp, self._rate
-        lo, hi = -p.back_limit * amp, p.fwd_limit * amp
-        gated = p.hip_mode == "gated"
-        for i in range(self.n):
-            s = math.sin(self.theta[i])
+        thresh = max(self._thresh_min, self._contact_mean * sum(foot_loads) / self.n)
+        back, fwd = self._rate * dt, self._swing_rate * self._rate * dt
+        lo, hi, amp = self._lo, self._hi, self._amp
+        gated, push, fore = self._gated, self._push, self._fore
+        lift = self.lift_scale * self._lift
+        sin, cos = math.sin, math.cos
+        hip, contact = self.hip, self.contact
+        for i, th in enumerate(self.theta):
+            s = sin(th)
             c = foot_loads[i] > thresh
-            self.contact[i] = c
-            h = self.hip[i]
+            contact[i] = c
             if not gated:
-                h = -amp * math.cos(self.theta[i])
+                h = -amp * cos(th)
             elif c:
+                h = hip[i]
                 if s < 0.0:
-                    h = max(lo, h - rate * dt)
+                    h = h - back
+                    if h < lo:
+                        h = lo
             else:
-                h = min(hi, h + p.swing_rate * rate * dt)
-            self.hip[i] = h
-            ctrl[hip_act[i]] = h - (p.fore_push if (c and self._fore[i]) else 0.0)
-            ctrl[lift_act[i]] = p.lift_height * s if s > 0.0 else 0.0
+                h = hip[i] + fwd
+                if h > hi:
+                    h = hi
+            hip[i] = h
+            ctrl[hip_act[i]] = h - push if (c and fore[i]) else h
+            ctrl[lift_act[i]] = lift * s if s > 0.0 else 0.0

@@ -2,8 +2,8 @@
 
 Units. ``omega`` is in the reduced model's units (omega_m, so ``--omega 1.5`` means the same
 thing for the reduced and the embodied quadruped); the body's phase speed is sigma * omega rad/s
-(sigma = ``EpisodeConfig.sigma``, 10.5 by default, i.e. one model time unit = 1/sigma s). Times,
-speeds and frequencies in the outputs are physical (s, m/s, Hz).
+(sigma = ``EpisodeConfig.sigma``; default 10.5 for the quadruped, 4 for the biped, i.e. one model
+time unit = 1/sigma s). Times, speeds and frequencies in the outputs are physical (s, m/s, Hz).
 
 Continuation. ``run_segment(state, config)`` starts from the end state of the previous sweep point
 (``state=None``: the ``home`` keyframe and seeded random phases) and returns the new end state and
@@ -16,7 +16,6 @@ import dataclasses
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,6 +28,9 @@ from gaitshift.analysis import gait as gait_mod
 from gaitshift.analysis import metrics as metrics_mod
 from gaitshift.controllers.cpg import FEEDBACK_MODES, HIP_MODES, ControllerParams, CPGController
 from gaitshift.errors import GaitshiftError
+from gaitshift.output.files import atomic_path, ensure_dir, versions, write_json
+from gaitshift.reduced.biped import BipedParams
+from gaitshift.reduced.quadruped import QuadrupedParams
 from gaitshift.models.body import DEFAULT_GAINS, Body, TrunkGains, load_model
 from gaitshift.models.names import SPECS, model_path
 
@@ -51,12 +53,12 @@ MODEL_DEFAULTS: dict[str, dict[str, Any]] = {
     # The notes' matched body: sigma 10.5 puts the trunk modes near the reduced springs in mapped
     # time; A, H, fore push and the gated hip as in embodied-notes sections 3-4.
     "quadruped": {"sigma": 10.5, "hip_amplitude": 0.2, "lift_height": 0.05, "fore_push": 0.15,
-                  "hip_mode": "gated"},
+                  "hip_mode": "gated", "amp_omega_ref": 20.0, "trunk_filter": False},
     # The biped steps slower (sigma 4: 0.8-1.6 Hz strides over its walk range) with a small lift
     # and sweep; faster, higher or wider stepping tipped it over sideways (docs/embodied.md).
     # Phase-driven hip: the gated hip drifts to -1.5 A while standing, which tips a biped forward.
-    "biped": {"sigma": 4.0, "hip_amplitude": 0.1, "lift_height": 0.03, "fore_push": 0.0,
-              "hip_mode": "phase"},
+    "biped": {"sigma": 4.0, "hip_amplitude": 0.1, "lift_height": 0.04, "fore_push": 0.0,
+              "hip_mode": "phase", "amp_omega_ref": 20.0, "trunk_filter": False},
 }
 
 
@@ -94,6 +96,18 @@ class EpisodeConfig:
     """rad, fore-leg backward offset in contact. None = model default (0 for the biped)."""
     hip_mode: str | None = None
     """'gated' (contact-gated hip) or 'phase' (-A cos theta). None = model default."""
+    amp_omega_ref: float | None = None
+    """rad/s above which the hip amplitude shrinks as amp_omega_ref / omega. None = model default."""
+    trunk_filter: bool | None = None
+    """Pass the measured g_x, g_y, psi through second-order low-passes with the reduced springs'
+    k and gamma in mapped time (unit static gain): g'' = -gamma g' + k (g_meas - g). This puts the
+    springs' lag back in software for a body whose own modes are too stiff (the biped's roll mode
+    sits at 11 model units vs the reduced 2). None = model default: off for both. On the biped
+    it made fresh starts fall more (omega_m 3: 10 of 10 seeds vs 1 of 10), docs/embodied.md."""
+    start_ramp: float = 1.0
+    """s over which the foot lift ramps from 0 to H on a fresh start (not on a continuation):
+    seeded random phases can put every foot into swing at t = 0, and a biped dropped that way
+    falls (1 of 3 seeds did without the ramp)."""
     transient: float = 0.5
     """Fraction of the duration discarded before metrics (gaits, speeds) are computed."""
     record: bool = True
@@ -105,7 +119,7 @@ class EpisodeConfig:
         if self.feedback not in FEEDBACK_MODES:
             raise GaitshiftError(f"unknown feedback {self.feedback!r}; valid: {', '.join(FEEDBACK_MODES)}")
         for name in ("omega", "duration", "control_period", "sigma", "m", "hip_amplitude",
-                     "lift_height"):
+                     "lift_height", "amp_omega_ref"):
             v = getattr(self, name)
             if v is None and name in MODEL_DEFAULTS[self.model]:
                 continue
@@ -121,6 +135,8 @@ class EpisodeConfig:
             v = getattr(self, name)
             if v is not None and (not isinstance(v, (int, float)) or not math.isfinite(v)):
                 raise GaitshiftError(f"{name} must be a finite number or None, got {v!r}")
+        if not (math.isfinite(self.start_ramp) and self.start_ramp >= 0):
+            raise GaitshiftError(f"start_ramp must be a finite number >= 0, got {self.start_ramp!r}")
         if not 0.0 <= self.transient < 1.0:
             raise GaitshiftError(f"transient must be in [0, 1), got {self.transient!r}")
 
@@ -145,7 +161,8 @@ class EpisodeConfig:
         return ControllerParams(omega_m=float(self.omega), sigma=float(r("sigma")), m=float(self.m),
                                 feedback=self.feedback, hip_amplitude=float(r("hip_amplitude")),
                                 lift_height=float(r("lift_height")), fore_push=float(r("fore_push")),
-                                hip_mode=str(r("hip_mode")))
+                                hip_mode=str(r("hip_mode")),
+                                amp_omega_ref=float(r("amp_omega_ref")))
 
 
 @dataclass(frozen=True)
@@ -158,8 +175,16 @@ class EpisodeState:
     qvel: np.ndarray
     act: np.ndarray
     ctrl: np.ndarray
+    qacc_warmstart: np.ndarray
+    """The constraint solver's warm start: carried so a continued segment is bit-identical to one
+    uninterrupted run."""
+    sensordata: np.ndarray
+    """Carried because the touch sensors are acceleration-stage: after mj_step1 they still hold
+    the values of the last mj_step2, which a restore cannot recompute."""
     theta: tuple[float, ...]
     hip: tuple[float, ...]
+    trunk_filter: tuple[float, ...] = ()
+    """(g_x, g_y, psi, and their rates) of the software trunk filter, when it is on."""
 
 
 @dataclass(frozen=True)
@@ -169,10 +194,6 @@ class EpisodeResult:
     trajectory: dict[str, np.ndarray]
     end_state: EpisodeState
     versions: dict[str, str] = field(default_factory=dict)
-
-
-def versions() -> dict[str, str]:
-    return {"mujoco": mujoco.__version__, "numpy": np.__version__, "gaitshift": gaitshift.__version__}
 
 
 def control_substeps(control_period: float, timestep: float) -> int:
@@ -235,81 +256,141 @@ def _simulate(config: EpisodeConfig, state: EpisodeState | None) -> EpisodeResul
     else:
         if state.model != config.model:
             raise GaitshiftError(f"state is for {state.model!r}, config for {config.model!r}")
+        if state.qpos.shape != (model.nq,) or state.qvel.shape != (model.nv,) \
+                or state.ctrl.shape != (model.nu,):
+            raise GaitshiftError("state does not fit this model (qpos/qvel/ctrl sizes differ); "
+                                 "continue only with the model file that produced it")
         mujoco.mj_resetData(model, data)
         data.qpos[:] = state.qpos
         data.qvel[:] = state.qvel
         data.act[:] = state.act
         data.ctrl[:] = state.ctrl
+        data.qacc_warmstart[:] = state.qacc_warmstart
+        data.sensordata[:] = state.sensordata
         data.time = state.time
         theta0, hip0 = list(state.theta), list(state.hip)
-    mujoco.mj_forward(model, data)
+    # Loop invariant: the kinematics and sensors in data match qpos/qvel (mj_step1 done), so the
+    # controller reads the current state, not the one a physics step earlier.
+    mujoco.mj_step1(model, data)
     ctrl_p = config.controller_params()
     cpg = CPGController(spec, ctrl_p, theta0, body.weight, hip0)
 
-    # Preallocated records, one row per control update (the state *before* the update).
+    # Records, one row per control update (the state *before* the update): preallocated arrays
+    # filled by array-to-array copies (no per-step allocation) plus a list of scalar tuples.
     rec = config.record
     T = n_ctrl + 1
     t_rec = np.zeros(T)
     theta_rec = np.zeros((T, n))
     load_rec = np.zeros((T, n))
     foot_rec = np.zeros((T, n))
-    g_rec = np.zeros((T, 3))
     cont_rec = np.zeros((T, n), dtype=bool)
-    x_rec = np.zeros(T)
+    af_rec = np.zeros((T, model.nu))
+    av_rec = np.zeros((T, model.nu))
+    ctrl_rec = np.zeros((T, model.nu))
     qpos_rec = np.zeros((T, model.nq)) if rec else None
     qvel_rec = np.zeros((T, model.nv)) if rec else None
+    scal_l: list[tuple[float, float, float, float]] = []     # g_x, g_y, psi, forward distance
 
     ctrl = data.ctrl
-    hip_act, lift_act = body.hip_act, body.lift_act
+    touch = body.touch
+    cpg.bind(ctrl, touch, body.hip_act, body.lift_act)
+    theta_a, load_a, cont_a = cpg._k_theta, cpg._k_loads, cpg._k_contact
     act_force, act_vel = data.actuator_force, data.actuator_velocity
+    warn_badqacc = data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]
     fall_h = FALL_HEIGHT_FRACTION * spec.standing_height
-    work = 0.0
     fell, diverged, fall_time = False, False, None
-    x0 = body.com_x()
+    # Forward distance: CoM displacement projected on the current heading, accumulated per
+    # control period, so a body that turns is still measured along its own forward axis.
+    fwd, cx_prev, cy_prev = 0.0, body.com_x(), body.com_y()
+    ramp_steps = int(round(config.start_ramp / dt)) if state is None else 0
+    mj_step, mj_step1, mj_step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
+    snapshot, heading, step = body.snapshot, body.heading, cpg.step_bound
+    isfinite = math.isfinite
+    filt = bool(config.resolved("trunk_filter"))
+    sg = float(config.resolved("sigma"))
+    if spec.kind == "quadruped":
+        qp = QuadrupedParams()
+        kk, gg = (qp.k_x, qp.k_y, qp.k_psi), (qp.gamma_x, qp.gamma_y, qp.gamma_psi)
+    else:
+        bp = BipedParams()
+        kk, gg = (bp.k_x, 1.0, 1.0), (bp.gamma_x, 1.0, 1.0)
+    fw = [k_ * sg * sg for k_ in kk]        # (rad/s)^2 in physical time
+    fc = [g_ * sg for g_ in gg]             # 1/s
+    g0 = body.trunk_state() if state is None else state.trunk_filter
+    fg, fv = list(g0[:3]), (list(g0[3:]) if len(g0) > 3 else [0.0, 0.0, 0.0])
     k_done = 0
     for k in range(T):
-        g_x, g_y, psi = body.trunk_state()
-        feet = body.foot_loads()
+        g_x, g_y, psi, cx, cy, z, up = snapshot()
+        if filt:
+            # semi-implicit Euler in physical time: v += dt (-c v + w2 (meas - g)); g += dt v
+            fv[0] += dt * (-fc[0] * fv[0] + fw[0] * (g_x - fg[0])); fg[0] += dt * fv[0]
+            fv[1] += dt * (-fc[1] * fv[1] + fw[1] * (g_y - fg[1])); fg[1] += dt * fv[1]
+            fv[2] += dt * (-fc[2] * fv[2] + fw[2] * (psi - fg[2])); fg[2] += dt * fv[2]
+            g_x, g_y, psi = fg[0], fg[1], fg[2]
         t_rec[k] = data.time
-        theta_rec[k] = cpg.theta
-        foot_rec[k] = feet
-        g_rec[k] = (g_x, g_y, psi)
-        x_rec[k] = body.com_x() - x0
+        theta_rec[k] = theta_a
+        foot_rec[k] = touch
+        hx, hy = heading()
+        fwd += (cx - cx_prev) * hx + (cy - cy_prev) * hy
+        cx_prev, cy_prev = cx, cy
+        scal_l.append((g_x, g_y, psi, fwd))
+        af_rec[k] = act_force
+        av_rec[k] = act_vel
         if rec:
             qpos_rec[k] = data.qpos
             qvel_rec[k] = data.qvel
         k_done = k + 1
-        if k == n_ctrl:
-            load_rec[k] = cpg.model_loads(g_x, g_y, psi, feet)
+        stop = False
+        if k > 0:
+            if not isfinite(z) or (k % 10 == 0 and warn_badqacc.number):
+                diverged = stop = True
+            elif z < fall_h or up < FALL_UPRIGHT_MIN:
+                fell, stop, fall_time = True, True, float(data.time)
+        if stop or k == n_ctrl:
+            load_rec[k] = cpg.model_loads(g_x, g_y, psi, touch.tolist())
+            cont_rec[k] = cont_a
             break
-        cpg.update(g_x, g_y, psi, feet, dt, ctrl, hip_act, lift_act)
-        load_rec[k] = cpg.loads
-        cont_rec[k] = cpg.contact
-        mujoco.mj_step(model, data, nstep=nsub)
-        # Positive actuator work, sampled once per control period (a documented estimate).
-        p = act_force * act_vel
-        work += float(p[p > 0.0].sum()) * dt
-        z = body.height()
-        if not math.isfinite(z) or data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-            diverged = True
-            break
-        if z < fall_h or body.upright() < FALL_UPRIGHT_MIN:
-            fell, fall_time = True, float(data.time)
-            break
+        if ramp_steps and k <= ramp_steps:
+            cpg.lift_scale = k / ramp_steps
+        step(g_x, g_y, psi, dt)
+        load_rec[k] = load_a
+        cont_rec[k] = cont_a
+        ctrl_rec[k] = ctrl
+        # mj_step1 + mj_step2 is mj_step; splitting it keeps the loop invariant at no extra cost.
+        mj_step2(model, data)
+        if nsub > 1:
+            mj_step(model, data, nstep=nsub - 1)
+        mj_step1(model, data)
+    cpg.unbind()
+    if not filt:
+        # keep the filter state meaningful should a later segment switch the filter on
+        fg, fv = [g_x, g_y, psi], [0.0, 0.0, 0.0]
+    if warn_badqacc.number:
+        diverged = True
+    # Positive actuator work: power sampled once per control period (a documented estimate:
+    # the samples are the actuator forces and velocities at the control instants).
+    pw = af_rec[:k_done] * av_rec[:k_done]
+    work = float(np.sum(pw[pw > 0.0])) * dt
+    scal = np.asarray(scal_l, dtype=float).reshape(-1, 4)
+    g_rec = scal[:, :3]
+    x_rec = scal[:, 3]
     sl = slice(0, k_done)
     traj = {
         "time": t_rec[sl], "theta": theta_rec[sl], "sin_theta": np.sin(theta_rec[sl]),
         "model_loads": load_rec[sl], "foot_loads": foot_rec[sl],
         "g_x": g_rec[sl, 0], "g_y": g_rec[sl, 1], "psi": g_rec[sl, 2],
         "contact": foot_rec[sl] > CONTACT_FRACTION * body.weight / n,
-        "gated_contact": cont_rec[sl], "com_x": x_rec[sl],
+        "gated_contact": cont_rec[sl], "forward_distance": x_rec[sl],
     }
     traj["forward_speed"] = np.gradient(x_rec[sl], t_rec[sl]) if k_done > 1 else np.zeros(k_done)
+    traj["ctrl"] = ctrl_rec[sl]
     if rec:
         traj["qpos"] = qpos_rec[sl]
         traj["qvel"] = qvel_rec[sl]
     end = EpisodeState(config.model, float(data.time), data.qpos.copy(), data.qvel.copy(),
-                       data.act.copy(), data.ctrl.copy(), tuple(cpg.theta), tuple(cpg.hip))
+                       data.act.copy(), data.ctrl.copy(), data.qacc_warmstart.copy(),
+                       data.sensordata.copy(),
+                       tuple(cpg.theta), tuple(cpg.hip), tuple(fg) + tuple(fv))
     metrics = _metrics(config, spec, body.weight, traj, work, fell, fall_time, diverged,
                        _warning_counts(data), dt)
     if not rec:
@@ -377,7 +458,7 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
     g_cpg = gait_mod.classify(cpg_onsets, legs)
     g_con = gait_mod.classify(td, legs)
     span = float(tw[-1] - tw[0])
-    dist = float(traj["com_x"][w][-1] - traj["com_x"][w][0])
+    dist = float(traj["forward_distance"][w][-1] - traj["forward_distance"][w][0])
     v = dist / span if span > 0 else 0.0
     work_w = work * (span / max(float(t[-1] - t[0]), dt))  # whole-episode work scaled to the window
     out.update({
@@ -401,41 +482,12 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
 # Saving
 
 
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def _atomic_write(path: Path, write) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def save(result: EpisodeResult, out_dir: str | os.PathLike) -> Path:
     """Write config.json, metrics.json and trajectory.npz into out_dir, each atomically."""
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise GaitshiftError(f"cannot create output directory {str(out)!r}: {exc.strerror}") from None
-    cfg = {"config": dataclasses.asdict(result.config), "versions": result.versions,
-           "seed": result.config.seed}
-    met = dict(result.metrics, versions=result.versions, seed=result.config.seed)
-
-    def js(obj):
-        return lambda fh: fh.write(json.dumps(obj, indent=2, default=_json_default).encode())
-
-    _atomic_write(out / "config.json", js(cfg))
-    _atomic_write(out / "metrics.json", js(met))
-    _atomic_write(out / "trajectory.npz", lambda fh: np.savez_compressed(fh, **result.trajectory))
+    out = ensure_dir(out_dir)
+    write_json(out / "config.json", {"config": dataclasses.asdict(result.config), "versions": result.versions,
+                                      "seed": result.config.seed})
+    write_json(out / "metrics.json", dict(result.metrics, versions=result.versions, seed=result.config.seed))
+    with atomic_path(out / "trajectory.npz") as tmp, open(tmp, "wb") as fh:
+        np.savez_compressed(fh, **result.trajectory)
     return out

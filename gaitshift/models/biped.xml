@@ -5,7 +5,7 @@
   Sizes and masses (SI units):
     pelvis     0.14 x 0.28 x 0.10 m box, 6.0 kg
     hips       at y = +-0.10 m, 0.05 m below the pelvis centre
-    hip roll   passive hinge about +x ("<leg>_roll"), stiffness 60 N m/rad, damping 10 N m s/rad:
+    hip roll   passive hinge about +x ("<leg>_roll"), stiffness 150 N m/rad, damping 10 N m s/rad:
                in single support the pelvis droops toward the lifted leg (the lateral sway that
                g_x reads); in double support the lift servos carry the roll.
     hip        fore-aft SLIDE along +x ("<leg>_hip", q > 0 moves the foot forward), servo with gear
@@ -14,13 +14,16 @@
                A slide rather than a pitch hinge: with a flat stance foot a hinge would pitch the
                pelvis instead of moving it forward; the slide keeps the pelvis level and the
                stance foot flat, so single support stays statically stable.
-    lift       slide along +z ("<leg>_lift", q > 0 lifts the foot), servo kp 4000 N/m, kv 40 N s/m
+    lift       slide along +z ("<leg>_lift", q > 0 lifts the foot), servo kp 12000 N/m, kv 150 N s/m
+               (stiff so a single stance leg sags < 1 cm and a 4 cm lift clears the floor)
     legs       0.40 m from hip to sole, 1.2 kg each (thigh 0.4, shank 0.5, foot 0.3)
-    feet       wide boxes ("snowshoes") 0.22 x 0.30 x 0.024 m, centred 0.06 m inboard of the hip, so
-               one foot alone holds the centre of mass with a 9 cm margin inboard and 19 cm outboard
-               (statically stable single support; no hidden supports). The two feet overlap in y and
-               do not collide with each other (robot geoms touch only the floor). Narrower feet
-               (0.17 m, 0.24 m) tipped over sideways within 1-7 s of stepping: docs/embodied.md.
+    feet       large boxes ("snowshoes") 0.36 long x 0.30 wide x 0.024 m, centred 0.06 m inboard of
+               the hip and 0.02 m forward, so one foot alone holds the centre of mass with a 9 cm
+               margin inboard and 19 cm outboard (statically stable single support; no hidden
+               supports). The two feet overlap in y and do not collide with each other (robot geoms
+               touch only the floor). Narrower feet (0.17 m, 0.24 m) tipped over sideways within
+               1-7 s of stepping; 0.22 m long feet let an in-phase start rock in pitch and fall
+               (4-5 of 10 fresh seeds at omega_m 2-3, vs 0-1 with 0.36 m): docs/embodied.md.
 -->
 <mujoco model="gaitshift_biped">
   <compiler angle="radian" autolimits="true"/>
@@ -40,7 +43,7 @@
     <default class="robot">
       <geom contype="2" conaffinity="1" friction="1.0 0.02 0.001" condim="3"/>
       <default class="roll">
-        <joint type="hinge" axis="1 0 0" range="-0.4 0.4" stiffness="60" damping="10" armature="0.01"/>
+        <joint type="hinge" axis="1 0 0" range="-0.4 0.4" stiffness="150" damping="10" armature="0.01"/>
       </default>
       <default class="hip">
         <joint type="slide" axis="1 0 0" range="-0.15 0.15" damping="0.5" armature="0.01"/>
@@ -48,7 +51,7 @@
       </default>
       <default class="lift">
         <joint type="slide" axis="0 0 1" range="-0.02 0.10" armature="0.01"/>
-        <position kp="4000" kv="40" ctrlrange="0 0.08"/>
+        <position kp="12000" kv="150" ctrlrange="0 0.08"/>
       </default>
       <default class="thigh">
         <geom type="capsule" size=".025" fromto="0 0 0 0 0 -.15" mass="0.4" material="leg"/>
@@ -57,8 +60,8 @@
         <geom type="capsule" size=".02" fromto="0 0 -.10 0 0 -.376" mass="0.5" material="leg"/>
       </default>
       <default class="foot">
-        <geom type="box" size=".11 .15 .012" mass="0.3" material="foot"/>
-        <site type="box" size=".115 .155 .02" rgba="1 0 0 .2"/>
+        <geom type="box" size=".18 .15 .012" mass="0.3" material="foot"/>
+        <site type="box" size=".185 .155 .02" rgba="1 0 0 .2"/>
       </default>
     </default>
   </default>
@@ -112,6 +115,6 @@
 
   <keyframe>
     <!-- qpos order: root (7), L_roll L_hip L_lift, R_roll R_hip R_lift -->
-    <key name="home" qpos="0 0 .4412 1 0 0 0  -.0016 0 .0083  .0016 0 .0083" ctrl="0 0 0 0"/>
+    <key name="home" qpos="0 0 .4468 1 0 0 0  -.0007 0 .0028  .0007 0 .0028" ctrl="0 0 0 0"/>
   </keyframe>
 </mujoco>

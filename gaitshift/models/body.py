@@ -37,13 +37,14 @@ class TrunkGains:
     k_twist: float
 
 
-# Calibrated by calibrate_gains() on the packaged bodies (lift fraction 0.2 of H = 5 cm; values
-# rounded to 3 digits; docs/embodied.md lists the measured angles). Re-run after changing a body.
-# Measured static angles at lift 0.2 H = 1 cm: quadruped roll -0.02569 (left legs), pitch +0.01304
-# (fore legs), twist +0.05807 (LF + RH); biped roll -0.02020 (left leg). The biped has no g_y or
-# psi in Eq. (3)-(4), so its pitch and twist gains are 0.
+# Calibrated by calibrate_gains() on the packaged bodies at their default lift heights H (5 cm
+# quadruped, 4 cm biped; see experiments/episode.py MODEL_DEFAULTS), lift 0.2 H. The gains scale
+# as 1/H: sin(theta) = 1 means a lift of H. Re-run after changing a body or H.
+# Measured static angles: quadruped roll -0.02569 rad (left legs up 1 cm), pitch +0.01304 (fore
+# legs), twist +0.05807 (LF + RH); biped roll -0.01793 (left leg up 0.8 cm). The biped has no g_y
+# or psi in Eq. (3)-(4), so its pitch and twist gains are 0.
 QUADRUPED_GAINS = TrunkGains(k_roll=-3.89, k_pitch=-1.92, k_twist=-1.72)
-BIPED_GAINS = TrunkGains(k_roll=-2.48, k_pitch=0.0, k_twist=0.0)
+BIPED_GAINS = TrunkGains(k_roll=-2.79, k_pitch=0.0, k_twist=0.0)
 DEFAULT_GAINS = {"quadruped": QUADRUPED_GAINS, "biped": BIPED_GAINS}
 
 
@@ -119,6 +120,19 @@ class Body:
         g = self.gains
         return g.k_roll * self.roll(), g.k_pitch * self.pitch(), g.k_twist * self.twist()
 
+    def snapshot(self) -> tuple[float, float, float, float, float, float, float]:
+        """Everything the control loop reads except the foot loads (see ``touch``), in one call:
+        (g_x, g_y, psi, com x, com y, height, upright)."""
+        g = self.gains
+        return (g.k_roll * self.roll(), g.k_pitch * self.pitch(), g.k_twist * self.twist(),
+                float(self._com[0]), float(self._com[1]),
+                float(self._root_xpos[2]), float(self._root_xmat[8]))
+
+    @property
+    def touch(self) -> np.ndarray:
+        """The touch-sensor slice of data.sensordata (a view, leg order, N): for compiled code."""
+        return self._touch
+
     # --- feet ---------------------------------------------------------------------------------
     def foot_loads(self) -> list[float]:
         """Normal force on each foot (N), leg order, from the touch sensors."""
@@ -128,6 +142,17 @@ class Body:
     def com_x(self) -> float:
         """Forward (world x) position of the whole body's centre of mass (m)."""
         return float(self._com[0])
+
+    def com_y(self) -> float:
+        """Lateral (world y) position of the whole body's centre of mass (m)."""
+        return float(self._com[1])
+
+    def heading(self) -> tuple[float, float]:
+        """Unit vector (world x, y) of the root body's forward axis projected on the floor."""
+        x = self._root_xmat
+        hx, hy = float(x[0]), float(x[3])
+        n = math.hypot(hx, hy)
+        return (hx / n, hy / n) if n > 1e-9 else (1.0, 0.0)
 
     def height(self) -> float:
         """Root body height (m)."""

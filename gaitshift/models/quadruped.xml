@@ -17,7 +17,7 @@
                kp 2500 N/m, kv 20 N s/m, range -0.02 .. 0.10 m
     suspension fixed tendons couple the four lift joints in each trunk mode's pattern (an
                interconnected suspension) so each mode gets its own stiffness and damping:
-               roll (+ - + -) k 190 N/m c 32 N s/m, pitch (+ + - -) k 190 N/m c 6 N s/m,
+               roll (+ - + -) k 190 N/m c 50 N s/m, pitch (+ + - -) k 190 N/m c 6 N s/m,
                twist (+ - - +) c 8 N s/m, heave (+ + + +) c 20 N s/m.
                Per-leg dampers alone would give every mode zeta proportional to omega_n.
   Standing height: trunk centre 0.275 m with the feet just touching; it sags 0.9 cm under load
@@ -126,7 +126,7 @@
 
   <tendon>
     <!-- interconnected suspension: one tendon per trunk mode, length = sum(coef * lift) -->
-    <fixed name="susp_roll" stiffness="190" damping="32" springlength="0">
+    <fixed name="susp_roll" stiffness="190" damping="50" springlength="0">
       <joint joint="LF_lift" coef="1"/><joint joint="RF_lift" coef="-1"/>
       <joint joint="LH_lift" coef="1"/><joint joint="RH_lift" coef="-1"/>
     </fixed>

@@ -78,7 +78,7 @@ def read_csv(path: str | os.PathLike) -> list[dict[str, str]]:
 
 
 def _jsonable(x: Any) -> Any:
-    if hasattr(x, "tolist"):
+    if hasattr(x, "tolist"):  # numpy scalars and arrays
         return x.tolist()
     if hasattr(x, "__dataclass_fields__"):
         import dataclasses

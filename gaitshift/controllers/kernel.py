@@ -1,0 +1,72 @@
+"""Compiled (numba) twin of CPGController.update: the per-control-period hot path.
+
+Same arithmetic as the plain-Python reference (cpg.CPGController.update_reference), in the same
+order, so the two agree to rounding (tests/test_embodied.py checks it). Compiled because the
+Python version cost ~12 us per control period, a quarter of the physics time at 5 substeps.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# layout of the constant parameter vector passed to the kernel
+P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, P_RATE, \
+    P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT = range(15)
+N_PARAMS = 15
+
+
+@njit(cache=True, nogil=True)
+def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads: np.ndarray,
+                 p: np.ndarray, ax: np.ndarray, ay: np.ndarray, apsi: np.ndarray,
+                 fore: np.ndarray, feet: np.ndarray, g_x: float, g_y: float, psi: float,
+                 dt: float, lift_scale: float, ctrl: np.ndarray, hip_act: np.ndarray,
+                 lift_act: np.ndarray) -> None:
+    n = theta.shape[0]
+    # model loads N_i
+    if p[P_TEGOTAE] > 0.5:
+        for i in range(n):
+            loads[i] = p[P_TEGOTAE_K] * feet[i]
+    else:
+        for i in range(n):
+            loads[i] = p[P_BASE] + ax[i] * g_x + ay[i] * g_y + apsi[i] * psi
+    # one RK4 step per phase, loads held
+    om, sg = p[P_OMEGA], p[P_SIGMA]
+    h = 0.5 * dt
+    for i in range(n):
+        b = sg * loads[i]
+        x = theta[i]
+        k1 = om - b * math.cos(x)
+        k2 = om - b * math.cos(x + h * k1)
+        k3 = om - b * math.cos(x + h * k2)
+        k4 = om - b * math.cos(x + dt * k3)
+        theta[i] = x + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+    # joint targets
+    total = 0.0
+    for i in range(n):
+        total += feet[i]
+    thresh = max(p[P_THRESH_MIN], p[P_CONTACT_MEAN] * total / n)
+    back = p[P_RATE] * dt
+    fwd = p[P_SWING_RATE] * p[P_RATE] * dt
+    lift = lift_scale * p[P_LIFT]
+    for i in range(n):
+        th = theta[i]
+        s = math.sin(th)
+        c = feet[i] > thresh
+        contact[i] = c
+        if p[P_GATED] < 0.5:
+            hh = -p[P_AMP] * math.cos(th)
+        elif c:
+            hh = hip[i]
+            if s < 0.0:
+                hh = hh - back
+                if hh < p[P_LO]:
+                    hh = p[P_LO]
+        else:
+            hh = hip[i] + fwd
+            if hh > p[P_HI]:
+                hh = p[P_HI]
+        hip[i] = hh
+        ctrl[hip_act[i]] = hh - p[P_PUSH] if (c and fore[i]) else hh
+        ctrl[lift_act[i]] = lift * s if s > 0.0 else 0.0

@@ -1,0 +1,270 @@
+"""Embodied bodies, controller and episodes: model hygiene, standing, the controller against the
+reduced equation, determinism, continuation, a trot, a detected fall, saving and bad input."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import xml.etree.ElementTree as ET
+
+import mujoco
+import numpy as np
+import pytest
+from numpy.testing import assert_array_equal
+from scipy.integrate import solve_ivp
+
+from gaitshift.analysis import gait as gait_mod
+from gaitshift.controllers.cpg import ControllerParams, CPGController
+from gaitshift.errors import GaitshiftError
+from gaitshift.experiments.episode import (EpisodeConfig, control_substeps, run_episode,
+                                           run_segment, save)
+from gaitshift.models.names import QUADRUPED, SPECS, model_path
+from gaitshift.reduced.quadruped import QuadrupedParams, loads as reduced_loads
+
+NAMED_TAGS = {"body", "joint", "freejoint", "geom", "site", "camera", "light", "position", "motor",
+              "touch", "fixed", "key", "material", "texture"}
+
+
+# --- model hygiene --------------------------------------------------------------------------
+@pytest.mark.parametrize("kind", sorted(SPECS))
+def test_every_element_named_and_cameras_present(kind):
+    root = ET.parse(model_path(kind)).getroot()
+    # elements inside <default> are class templates, not model elements
+    templates = {id(e) for d in root.iter("default") for e in d.iter() if e is not d}
+    # <joint joint=.. coef=..> inside a fixed tendon is a tendon term, not a joint
+    templates |= {id(e) for f in root.iter("fixed") for e in f}
+    unnamed = [e.tag for e in root.iter() if e.tag in NAMED_TAGS and id(e) not in templates
+               and not e.get("name")]
+    assert unnamed == []
+    model = mujoco.MjModel.from_xml_path(str(model_path(kind)))
+    modes = [int(model.cam_mode[i]) for i in range(model.ncam)]
+    assert int(mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM) in modes, "tracking camera"
+    assert int(mujoco.mjtCamLight.mjCAMLIGHT_FIXED) in modes, "fixed camera"
+    assert model.vis.global_.offwidth >= 1280 and model.vis.global_.offheight >= 720
+    assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home") >= 0
+    assert model.opt.timestep == 0.002
+
+
+# --- standing -------------------------------------------------------------------------------
+@pytest.mark.parametrize("kind", sorted(SPECS))
+def test_stands_still_at_zero_omega(kind):
+    """omega = 0 for 5 s: no fall, and over the last 2 s the body moves < 1 mm and its speed
+    is < 1 mm/s (a settled load-feedback fixed point; the first ~0.5 s is the start ramp)."""
+    r = run_episode(EpisodeConfig(model=kind, omega=0.0, duration=5.0, seed=3))
+    m, tr = r.metrics, r.trajectory
+    assert not m["fell"] and not m["diverged"]
+    last = tr["time"] >= tr["time"][-1] - 2.0
+    xyz = tr["qpos"][last, :3]
+    assert np.max(np.linalg.norm(xyz - xyz[-1], axis=1)) < 1e-3
+    assert np.max(np.abs(tr["qvel"][-1])) < 1e-3
+    assert m["gait_cpg"] == "stand"
+    assert abs(tr["qpos"][-1, 2] - SPECS[kind].standing_height) < 0.02
+
+
+# --- controller vs the reduced equation -----------------------------------------------------
+def _inputs(t):
+    return 0.3 * math.sin(2.0 * t), 0.1 * math.cos(3.0 * t), 0.2 * math.sin(1.3 * t + 0.5)
+
+
+def _controller(sigma, theta0):
+    p = ControllerParams(omega_m=1.5, sigma=sigma)
+    return CPGController(QUADRUPED, p, list(theta0), weight=100.0)
+
+
+def _reduced_theta(theta0, t_end, g_of_t):
+    """Eq. (1) with prescribed g_x, g_y, psi, N_i from the reduced module's own loads()."""
+    p = QuadrupedParams(omega=1.5)
+
+    def f(t, th):
+        gx, gy, ps = g_of_t(t)
+        state = np.concatenate([th, [gx, 0.0, gy, 0.0, ps, 0.0]])
+        return p.omega - reduced_loads(state, p) * np.cos(th)
+
+    return f
+
+
+def test_controller_matches_reduced_equation_zoh():
+    """Fed inputs held over each control period, the controller's RK4 phases equal an accurate
+    solve_ivp of Eq. (1) with the same held inputs to 1e-6 rad (RK4 error at dt = 0.01 is
+    ~1e-9 per step; the bound leaves room for 2000 steps)."""
+    theta0 = [0.3, 2.0, 4.0, 5.5]
+    dt, n = 0.01, 2000
+    c = _controller(1.0, theta0)
+    th = np.array(theta0)
+    for k in range(n):
+        g = _inputs(k * dt)
+        c.advance_phases(c.model_loads(*g, [0.0] * 4), dt)
+        sol = solve_ivp(_reduced_theta(None, None, lambda t, g=g: g), (0.0, dt), th,
+                        rtol=1e-12, atol=1e-12)
+        th = sol.y[:, -1]
+    np.testing.assert_allclose(c.theta, th, atol=1e-6)
+
+
+def test_controller_time_mapping_and_convergence():
+    """With sigma = 10.5 in seconds, theta(t) is the reduced theta at tau = sigma t; against a
+    continuous-input solve_ivp the zero-order-hold error is first order in the control period:
+    it halves with the period, and at 10 ms (0.105 model time units) it is 0.23 rad after 21 model
+    time units (measured; bound 0.3). The hold delays each input by half a period; with
+    |dN/dtau| <= 1.2 here that is <= 0.06 in N per step, and the stance attractor keeps it from
+    adding up."""
+    theta0 = [0.3, 2.0, 4.0, 5.5]
+    sigma, t_end = 10.5, 2.0            # 2 s = 21 model time units
+    ref = solve_ivp(_reduced_theta(None, None, _inputs), (0.0, sigma * t_end), theta0,
+                    rtol=1e-10, atol=1e-10).y[:, -1]
+    errs = []
+    for dt in (0.01, 0.005):
+        c = _controller(sigma, theta0)
+        for k in range(int(round(t_end / dt))):
+            c.advance_phases(c.model_loads(*_inputs(sigma * k * dt), [0.0] * 4), dt)
+        errs.append(float(np.max(np.abs(np.array(c.theta) - ref))))
+    assert errs[0] < 0.3
+    assert 1.6 < errs[0] / errs[1] < 2.5
+
+
+def test_tegotae_loads_are_measured_foot_loads():
+    p = ControllerParams(omega_m=1.0, feedback="tegotae")
+    c = CPGController(QUADRUPED, p, [0.0] * 4, weight=100.0)
+    # N_i = m F_i / (M g): standing evenly gives m/4 per leg
+    assert c.model_loads(0.9, 0.9, 0.9, [25.0] * 4) == pytest.approx([0.5] * 4)
+    assert c.model_loads(0.0, 0.0, 0.0, [50.0, 0.0, 50.0, 0.0]) == pytest.approx([1.0, 0, 1.0, 0])
+
+
+# --- episodes -------------------------------------------------------------------------------
+def test_determinism_same_seed_identical_arrays():
+    cfg = EpisodeConfig(omega=1.5, duration=3.0, seed=7)
+    a, b = run_episode(cfg), run_episode(cfg)
+    assert a.trajectory.keys() == b.trajectory.keys()
+    for k in a.trajectory:
+        assert_array_equal(a.trajectory[k], b.trajectory[k])
+    c = run_episode(dataclasses.replace(cfg, seed=8))
+    assert not np.array_equal(a.trajectory["theta"][0], c.trajectory["theta"][0])
+
+
+def test_continuation_equals_one_run():
+    """run_segment(end state of 2 s) for 2 s more is bit-identical to one 4 s episode."""
+    cfg = EpisodeConfig(omega=2.5, duration=4.0, seed=1)
+    whole = run_episode(cfg)
+    s1, _ = run_segment(None, dataclasses.replace(cfg, duration=2.0))
+    s2, _ = run_segment(s1, dataclasses.replace(cfg, duration=2.0))
+    assert s2.time == pytest.approx(whole.end_state.time, abs=1e-12)
+    assert_array_equal(s2.qpos, whole.end_state.qpos)
+    assert s2.theta == whole.end_state.theta
+
+
+def test_trot_range_shows_diagonal_pairing():
+    """omega_m = 1.5: the CPG phases trot (LF with RH, RF with LH, pairs in antiphase, 0.1 cycle
+    tolerance as in analysis.gait) and the fore feet's real touchdowns alternate; it moves forward."""
+    r = run_episode(EpisodeConfig(omega=1.5, duration=12.0, seed=0))
+    m = r.metrics
+    assert not m["fell"]
+    assert m["gait_cpg"] == "trot"
+    rel = np.array(m["gait_cpg_detail"]["relative_phase"])
+    d = gait_mod.circular_distance
+    assert d(rel[3], 0.0) < 0.1 and d(rel[1], 0.5) < 0.1 and d(rel[2], 0.5) < 0.1
+    # debounced real touchdowns (metrics' gait_contacts_detail): RF against LF
+    con = m["gait_contacts_detail"]
+    assert d(con["relative_phase"][1], 0.5) < 0.1 and con["locking"][1] > 0.9
+    assert m["forward_speed_m_s"] > 0.05
+
+
+def test_absurd_gains_fall_is_detected_and_reported(tmp_path):
+    """A 5 rad hip sweep and 0.5 m lift (servos saturate at their ranges) topples the body: the
+    episode ends early with fell = True, no exception, and the outputs still save."""
+    cfg = EpisodeConfig(omega=1.5, duration=10.0, hip_amplitude=5.0, lift_height=0.5)
+    r = run_episode(cfg)
+    assert r.metrics["fell"] is True
+    assert r.metrics["fall_time"] < 10.0
+    assert r.trajectory["time"][-1] < 10.0
+    save(r, tmp_path)
+    assert json.loads((tmp_path / "metrics.json").read_text())["fell"] is True
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_biped_walks_without_falling(seed):
+    """The biped in its walk range (omega_m = 2, sigma = 4) for 30 s from a fresh seeded start:
+    no fall, CPG walk (legs in antiphase), real stepping (each foot off the ground > 15 % of the
+    time), forward motion. (10 of 10 seeds pass at omega_m 2; docs/embodied.md section 7.)"""
+    r = run_episode(EpisodeConfig(model="biped", omega=2.0, duration=30.0, seed=seed, record=False))
+    m = r.metrics
+    assert not m["fell"] and not m["diverged"]
+    assert m["gait_cpg"] == "walk"
+    assert max(m["duty_factor_contacts"]) < 0.85
+    assert m["forward_speed_m_s"] > 0.05
+
+
+def test_save_writes_atomic_outputs(tmp_path):
+    r = run_episode(EpisodeConfig(omega=1.0, duration=1.0, seed=2))
+    out = save(r, tmp_path / "run")
+    assert sorted(p.name for p in out.iterdir()) == ["config.json", "metrics.json", "trajectory.npz"]
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["seed"] == 2 and cfg["config"]["omega"] == 1.0
+    assert {"mujoco", "numpy", "gaitshift"} <= set(cfg["versions"])
+    met = json.loads((out / "metrics.json").read_text())
+    assert met["versions"]["mujoco"] == mujoco.__version__
+    z = np.load(out / "trajectory.npz")
+    for key in ("time", "qpos", "qvel", "theta", "sin_theta", "model_loads", "foot_loads", "g_x",
+                "g_y", "psi", "contact", "forward_speed"):
+        assert key in z.files
+    assert_array_equal(z["qpos"], r.trajectory["qpos"])
+
+
+# --- bad input ------------------------------------------------------------------------------
+@pytest.mark.parametrize("kw", [
+    {"model": "hexapod"}, {"omega": float("nan")}, {"omega": -1.0}, {"duration": float("inf")},
+    {"duration": -2.0}, {"duration": 0.0}, {"control_period": 0.0}, {"feedback": "vision"},
+    {"hip_mode": "wiggle"}, {"gain_roll": float("nan")},
+])
+def test_bad_config_raises_one_line_error(kw):
+    with pytest.raises(GaitshiftError) as e:
+        EpisodeConfig(**kw)
+    assert "\n" not in str(e.value)
+
+
+def test_control_period_must_be_multiple_of_timestep():
+    assert control_substeps(0.01, 0.002) == 5
+    with pytest.raises(GaitshiftError, match="multiple"):
+        control_substeps(0.003, 0.002)
+    with pytest.raises(GaitshiftError, match="multiple"):
+        run_episode(EpisodeConfig(control_period=0.003, duration=0.1))
+
+
+def test_missing_or_malformed_model_file(tmp_path):
+    with pytest.raises(GaitshiftError, match="does not exist"):
+        run_episode(EpisodeConfig(model_file=str(tmp_path / "nope.xml"), duration=0.1))
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<mujoco><worldbody><bogus/></worldbody></mujoco>")
+    with pytest.raises(GaitshiftError) as e:
+        run_episode(EpisodeConfig(model_file=str(bad), duration=0.1))
+    assert "\n" not in str(e.value) and "bogus" in str(e.value)
+    # well-formed MJCF without the names a quadruped needs
+    empty = tmp_path / "empty.xml"
+    empty.write_text('<mujoco><worldbody><geom name="g" size=".1"/></worldbody>'
+                     '<keyframe><key name="home"/></keyframe></mujoco>')
+    with pytest.raises(GaitshiftError, match="named"):
+        run_episode(EpisodeConfig(model_file=str(empty), duration=0.1))
+
+
+@pytest.mark.parametrize("feedback, hip_mode", [("trunk", "gated"), ("tegotae", "gated"),
+                                                ("trunk", "phase")])
+def test_compiled_update_matches_python_reference(feedback, hip_mode):
+    """The numba kernel and the plain-Python update give the same phases, hip targets, contact
+    flags and ctrl over 300 random control periods (1e-12: same operations, same order)."""
+    rng = np.random.default_rng(5)
+    p = ControllerParams(omega_m=2.0, feedback=feedback, hip_mode=hip_mode)
+    theta0 = list(rng.uniform(0, 2 * np.pi, 4))
+    ref = CPGController(QUADRUPED, p, theta0, weight=104.0)
+    fast = CPGController(QUADRUPED, p, theta0, weight=104.0)
+    ctrl_ref, ctrl_fast, feet = np.zeros(8), np.zeros(8), np.zeros(4)
+    hip_act, lift_act = [0, 1, 2, 3], [4, 5, 6, 7]
+    fast.bind(ctrl_fast, feet, hip_act, lift_act)
+    for _ in range(300):
+        g = rng.normal(0, 0.2, 3)
+        feet[:] = rng.uniform(0, 60, 4)
+        ref.update_reference(*g, feet.tolist(), 0.01, ctrl_ref, hip_act, lift_act)
+        fast.step_bound(*g, 0.01)
+        np.testing.assert_allclose(ctrl_fast, ctrl_ref, rtol=0, atol=1e-12)
+    fast.unbind()
+    np.testing.assert_allclose(fast.theta, ref.theta, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.hip, ref.hip, rtol=0, atol=1e-12)
+    assert fast.contact == ref.contact
+    np.testing.assert_allclose(fast.loads, ref.loads, rtol=0, atol=1e-12)

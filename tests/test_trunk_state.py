@@ -1,0 +1,139 @@
+"""Trunk-state reader: attitude conventions, read-out signs against spec section 1, foot loads."""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from gaitshift.models.body import (DEFAULT_GAINS, Body, TrunkGains, calibrate_gains, load_model,
+                                   static_attitude)
+from gaitshift.experiments.episode import MODEL_DEFAULTS
+from gaitshift.models.names import BIPED, QUADRUPED, model_path
+from gaitshift.reduced.biped import BipedParams
+from gaitshift.reduced.quadruped import A_PSI, A_X, A_Y, QuadrupedParams
+
+
+@pytest.fixture(scope="module")
+def quad():
+    return load_model(model_path("quadruped"))
+
+
+@pytest.fixture(scope="module")
+def biped():
+    return load_model(model_path("biped"))
+
+
+def _posed(model, spec, quat, twist=0.0):
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    data.qpos[3:7] = quat
+    if spec.twist_joint:
+        data.qpos[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "twist")]] = twist
+    mujoco.mj_forward(model, data)
+    return Body(model, data, spec, TrunkGains(1.0, 1.0, 1.0))
+
+
+def _quat(axis, angle):
+    q = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(q, np.asarray(axis, float), angle)
+    return q
+
+
+def test_attitude_conventions_kinematic(quad):
+    """roll > 0 = right side down, pitch > 0 = nose down, twist = the hinge angle (exact)."""
+    b = _posed(quad, QUADRUPED, _quat([1, 0, 0], 0.1))
+    assert b.roll() == pytest.approx(0.1, abs=1e-12)
+    assert b.pitch() == pytest.approx(0.0, abs=1e-12)
+    # right side down: the right hip (y < 0) is lower than the left
+    rf = b.data.xpos[mujoco.mj_name2id(quad, mujoco.mjtObj.mjOBJ_BODY, "RF_thigh")][2]
+    lf = b.data.xpos[mujoco.mj_name2id(quad, mujoco.mjtObj.mjOBJ_BODY, "LF_thigh")][2]
+    assert rf < lf
+    b = _posed(quad, QUADRUPED, _quat([0, 1, 0], 0.1))
+    assert b.pitch() == pytest.approx(0.1, abs=1e-12)
+    nose = b.data.xpos[mujoco.mj_name2id(quad, mujoco.mjtObj.mjOBJ_BODY, "LF_thigh")][2]
+    tail = b.data.xpos[mujoco.mj_name2id(quad, mujoco.mjtObj.mjOBJ_BODY, "LH_thigh")][2]
+    assert nose < tail
+    b = _posed(quad, QUADRUPED, np.array([1.0, 0, 0, 0]), twist=0.2)
+    assert b.twist() == 0.2
+    # twist > 0 puts the LF and RH corners down relative to the RF and LH corners
+    z = {leg: b.data.xpos[mujoco.mj_name2id(quad, mujoco.mjtObj.mjOBJ_BODY, f"{leg}_thigh")][2]
+         for leg in QUADRUPED.leg_names}
+    assert z["RH"] < z["LH"]
+    # trunk roll is the mean of the halves: the hind half alone rolled by 0.2
+    assert b.roll() == pytest.approx(0.1, abs=1e-9)
+
+
+def _loads(g, spec_a):
+    ax, ay, apsi = spec_a
+    return 0.5 + ax * g[0] + ay * g[1] + apsi * g[2]
+
+
+@pytest.mark.parametrize("pattern, unloaded", [
+    ((1, 0, 1, 0), (0, 2)),   # lift the left legs: the right legs take the load (A_x)
+    ((1, 1, 0, 0), (0, 1)),   # lift the fore legs: the hind legs take it (A_y)
+    ((1, 0, 0, 1), (0, 3)),   # lift the LF-RH diagonal: the other diagonal takes it (A_psi)
+])
+def test_static_lift_signs_quadruped(quad, pattern, unloaded):
+    """A static lift pattern unloads the lifted legs in N_i = m/4 + A g, as the reduced springs do."""
+    a = 0.4  # 2 cm: larger than the calibration lift, all feet still down
+    roll, pitch, twist = static_attitude(quad, QUADRUPED, [a * p for p in pattern])
+    k = DEFAULT_GAINS["quadruped"]
+    g = (k.k_roll * roll, k.k_pitch * pitch, k.k_twist * twist)
+    n = _loads(g, (A_X, A_Y, A_PSI))
+    lifted = [i for i in range(4) if pattern[i]]
+    others = [i for i in range(4) if not pattern[i]]
+    assert set(lifted) == set(unloaded)
+    assert max(n[lifted]) < 0.5 < min(n[others])
+    # and the size: the reduced springs' static answer g = F/k, F = sum(-A_i s_i); linear within
+    # 15 % at twice the calibration lift (the body is not perfectly linear: contact, servo sag)
+    p = QuadrupedParams()
+    s = np.asarray(pattern, float) * a
+    g_ref = np.array([-(A_X @ s) / p.k_x, -(A_Y @ s) / p.k_y, -(A_PSI @ s) / p.k_psi])
+    main = int(np.argmax(np.abs(g_ref)))
+    assert g[main] == pytest.approx(g_ref[main], rel=0.15)
+
+
+def test_calibration_reproduces_default_gains(quad, biped):
+    """The stored gains are what calibrate_gains gives on the packaged bodies (to rounding)."""
+    for model, spec in ((quad, QUADRUPED), (biped, BIPED)):
+        g = calibrate_gains(model, spec, MODEL_DEFAULTS[spec.kind]["lift_height"])
+        d = DEFAULT_GAINS[spec.kind]
+        assert g.k_roll == pytest.approx(d.k_roll, abs=0.01)
+        if spec.kind == "quadruped":
+            assert g.k_pitch == pytest.approx(d.k_pitch, abs=0.01)
+            assert g.k_twist == pytest.approx(d.k_twist, abs=0.01)
+        assert d.k_roll < 0   # a trunk tilts toward a lifted leg: negative gains (notes section 1)
+
+
+def test_biped_left_lift_loads_right(biped):
+    """Lifting the left leg gives g_x > 0, i.e. N_R = m/2 + g_x > N_L (Eq. (3)-(4)); the real
+    touch loads agree."""
+    data = mujoco.MjData(biped)
+    mujoco.mj_resetDataKeyframe(biped, data, 0)
+    b = Body(biped, data, BIPED, DEFAULT_GAINS["biped"])
+    data.ctrl[b.lift_act[0]] = 0.02
+    mujoco.mj_step(biped, data, nstep=1500)
+    g_x = b.trunk_state()[0]
+    assert g_x > 0
+    m = BipedParams().m
+    assert m / 2 + g_x > m / 2 - g_x
+    f = b.foot_loads()
+    assert f[1] > f[0]
+
+
+def test_foot_loads_carry_the_weight(quad, biped):
+    """Standing still, the touch sensors sum to the body's weight (1 %) and share it evenly."""
+    for model, spec in ((quad, QUADRUPED), (biped, BIPED)):
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        mujoco.mj_step(model, data, nstep=1000)
+        b = Body(model, data, spec, DEFAULT_GAINS[spec.kind])
+        f = b.foot_loads()
+        assert all(isinstance(v, float) for v in f)
+        assert sum(f) == pytest.approx(b.weight, rel=0.01)
+        assert max(f) - min(f) < 0.05 * b.weight / spec.n_legs
+        # and the level trunk reads g = 0
+        assert all(abs(v) < 1e-3 for v in b.trunk_state())
+        assert math.isclose(b.upright(), 1.0, abs_tol=1e-4)
