@@ -3,7 +3,12 @@
 Continuation is sequential along the swept parameter, so parallel work is lanes (directions, values
 of a second parameter). Each configuration runs the same lanes into a fresh store; medians of repeats.
 
-    python benchmarks/sweeps.py [--model reduced-quadruped|embodied-quadruped] [--repeats 3]
+    python benchmarks/sweeps.py [--model embodied-quadruped|reduced-quadruped] [--repeats 3]
+
+Local workers are started (spawn) by every sweep, about 1 s each (importing mujoco, numba, and
+loading the cached kernels), and that start-up is part of the time measured; Dask's workers are
+started once, before the timing, as a cluster's are. The default workload (4 lanes x 13 points x
+20 s of body time, ~16 s of work) is large enough for the start-up to amortise.
 """
 from __future__ import annotations
 
@@ -28,8 +33,8 @@ def _job(model: str, store: Path) -> tuple[SweepJob, list]:
         lanes = lanes_for(grid(0.5, 4.0, 0.25), True, ("gamma_x", (2.0, 3.0)))
     else:
         from gaitshift.experiments.embodied_runner import EmbodiedRunnerSpec
-        spec = EmbodiedRunnerSpec(model.removeprefix("embodied-"), segment_duration=4.0)
-        lanes = lanes_for(grid(0.6, 3.0, 0.6), True)
+        spec = EmbodiedRunnerSpec(model.removeprefix("embodied-"), segment_duration=20.0, slow_duration=20.0)
+        lanes = lanes_for(grid(0.6, 4.2, 0.3), True, ("hip_amplitude", (0.18, 0.22)))
     return SweepJob(spec, "omega", 0, 0.01, str(store), {"benchmark": model}), lanes
 
 
@@ -46,14 +51,14 @@ def timed(model: str, executor: str, workers: int, scheduler: str | None = None)
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--model", default="reduced-quadruped")
+    ap.add_argument("--model", default="embodied-quadruped")
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
     med = lambda f: statistics.median(f() for _ in range(args.repeats))  # noqa: E731
     one = med(lambda: timed(args.model, "local", 1)[0])
     two = med(lambda: timed(args.model, "local", 2)[0])
-    _, n = timed(args.model, "serial", 1)
-    print(f"{args.model}: {n} points")
+    serial, n = timed(args.model, "serial", 1)
+    print(f"{args.model}: {n} points; in this process (no workers): {serial:.2f} s")
     print(f"local, 1 worker : {one:.2f} s  ({n / one:.1f} points/s)")
     print(f"local, 2 workers: {two:.2f} s  ({n / two:.1f} points/s)   speed-up {one / two:.2f}x")
     try:
@@ -65,7 +70,7 @@ def main() -> None:
         timed(args.model, "dask", 2, cluster.scheduler_address)  # workers import gaitshift once
         dask = med(lambda: timed(args.model, "dask", 2, cluster.scheduler_address)[0])
     print(f"dask, 2 workers : {dask:.2f} s  ({n / dask:.1f} points/s)   "
-          f"overhead vs local {1000 * (dask - two) / n:+.1f} ms/point")
+          f"per point vs local 2 workers {1000 * (dask - two) / n:+.1f} ms (local includes its start-up)")
 
 
 if __name__ == "__main__":

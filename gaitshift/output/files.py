@@ -5,6 +5,7 @@ A crash or a Ctrl-C never leaves a half-written file under the final name.
 from __future__ import annotations
 
 import contextlib
+import functools
 import csv
 import json
 import os
@@ -86,12 +87,20 @@ def _jsonable(x: Any) -> Any:
     return str(x)
 
 
-def versions() -> dict[str, str]:
-    """Versions of gaitshift and the packages whose numbers it reports (no imports needed)."""
-    out = {}
+@functools.lru_cache(maxsize=1)
+def _versions() -> tuple[tuple[str, str], ...]:
+    out = []
     for pkg in ("gaitshift", "numpy", "numba", "scipy", "mujoco", "rerun-sdk", "matplotlib"):
         try:
-            out[pkg] = metadata.version(pkg)
+            out.append((pkg, metadata.version(pkg)))
         except metadata.PackageNotFoundError:
-            out[pkg] = "not installed"
-    return out
+            out.append((pkg, "not installed"))
+    return tuple(out)
+
+
+def versions() -> dict[str, str]:
+    """Versions of gaitshift and the packages whose numbers it reports (no imports needed).
+
+    Read once per process: the metadata look-up costs ~40 ms, more than a short episode.
+    """
+    return dict(_versions())
