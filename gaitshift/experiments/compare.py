@@ -150,7 +150,7 @@ def _figures(out: Path, cfg: CompareConfig, legs: tuple[str, ...], reduced: list
 
 def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any]) -> None:
     def fmt(x: float) -> str:
-        return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:g}"
+        return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3g}"
     lines = [f"# Embodied vs reduced {cfg.body}", "",
              f"Grid: ω_m = {cfg.start:g} … {cfg.stop:g} by {cfg.step:g}, up and down; body at ω = σ·ω_m rad/s "
              f"with σ = {sigma:g} 1/s (one reduced time unit = {1 / sigma:.3f} s of body time). Body points: "
