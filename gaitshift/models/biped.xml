@@ -32,6 +32,8 @@
     <global offwidth="1280" offheight="720"/>
   </visual>
   <asset>
+    <!-- a sky gradient, so videos do not show a black void behind the body -->
+    <texture name="sky" type="skybox" builtin="gradient" rgb1=".55 .7 .85" rgb2=".08 .1 .15" width="256" height="256"/>
     <texture name="grid" type="2d" builtin="checker" rgb1=".2 .3 .4" rgb2=".3 .4 .5" width="300" height="300"/>
     <material name="grid" texture="grid" texrepeat="8 8" reflectance=".1"/>
     <material name="pelvis" rgba=".4 .6 .75 1"/>
