@@ -100,7 +100,7 @@ def cmd_reduced(args: argparse.Namespace) -> int:
 
 
 def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[float, ...],
-                        second: tuple[str, tuple[float, ...]] | None, out: Path) -> tuple[Any, dict[str, Any]]:
+                        second: tuple[str, tuple[float, ...]] | None) -> tuple[Any, dict[str, Any]]:
     from .experiments.embodied_runner import SETTABLE, EmbodiedRunnerSpec
     from .experiments.episode import EpisodeConfig
     body = args.model.removeprefix("embodied-")
@@ -135,8 +135,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         for name, v in (("--duration", args.duration), ("--slow-duration", args.slow_duration)):
             if not v > 0:
                 raise GaitshiftError(f"{name} must be positive, got {v}")
+        spec, identity = _embodied_sweep_job(args, param, values, second)
         out = ensure_dir(args.out)
-        spec, identity = _embodied_sweep_job(args, param, values, second, out)
         executor = args.executor or "local"
         is_kik = False
     else:
@@ -268,12 +268,13 @@ def _write_media(args: argparse.Namespace, config: dict[str, Any], traj: dict[st
 
 def cmd_run(args: argparse.Namespace) -> int:
     from .experiments.episode import EpisodeConfig, run_episode, save
-    if args.video or args.rrd:
-        _video_options(args)  # bad media options fail before the simulation
+    from .experiments.media import check_outputs
     overrides = _settings(args.set)
     cfg = EpisodeConfig(model=args.model, omega=args.omega, duration=args.duration, seed=args.seed,
                         feedback=args.feedback, control_period=args.control_period,
                         model_file=args.model_file, **overrides)
+    if args.video or args.rrd:  # bad media options fail before the simulation
+        check_outputs(dataclasses.asdict(cfg), args.video, args.rrd, _video_options(args))
     result = run_episode(cfg)
     out = save(result, args.out)
     if args.json:
@@ -288,11 +289,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from .experiments.media import load_run
+    from .experiments.media import check_outputs, load_run
     if not (args.video or args.rrd):
         raise GaitshiftError("render needs --video and/or --rrd")
-    _video_options(args)
     config, traj = load_run(args.run_dir)
+    check_outputs(config, args.video, args.rrd, _video_options(args))
     _write_media(args, config, traj)
     return 0
 

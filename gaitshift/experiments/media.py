@@ -59,6 +59,23 @@ def _footfall(traj: Mapping[str, np.ndarray]) -> np.ndarray | None:
     return np.asarray(traj["contact"], dtype=bool) if "contact" in traj else None
 
 
+def check_outputs(config: Mapping[str, Any], video: str | None, rrd: str | None,
+                  opts: VideoOptions = VideoOptions()) -> None:
+    """Fail before any simulation if a video or recording could not be written: suffix, folder
+    (created like --out), permissions, and a frame size the model's framebuffer cannot hold."""
+    from ..output.files import ensure_dir
+    from ..output.render import check_frame_size
+    from ..output.video import SUFFIXES, prepare_output
+    for path, suffixes in ((video, SUFFIXES), (rrd, (".rrd",))):
+        if path:
+            ensure_dir(Path(path).parent if str(Path(path).parent) else ".")
+            _, probe = prepare_output(path, suffixes)
+            probe.unlink()
+    if video:
+        model, _ = _model_and_legs(config)
+        check_frame_size(model, opts.width, opts.height)
+
+
 def write_episode_video(path: str | os.PathLike, config: Mapping[str, Any], traj: Mapping[str, np.ndarray],
                         opts: VideoOptions = VideoOptions()) -> int:
     """Render the saved trajectory to ``path`` (.mp4 or .gif); returns the number of frames."""

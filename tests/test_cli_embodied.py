@@ -1,0 +1,54 @@
+"""`gaitshift run` / `render` / embodied `sweep` as a user runs them: outputs, and bad input."""
+import json
+import subprocess
+import sys
+
+import imageio.v3 as iio
+import pytest
+
+from gaitshift.cli import main
+
+
+def test_run_json_then_render_without_simulating(tmp_path):
+    out = tmp_path / "run"
+    p = subprocess.run([sys.executable, "-m", "gaitshift.cli", "run", "quadruped", "--omega", "1.5",
+                        "--duration", "2", "--out", str(out), "--json"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    metrics = json.loads(p.stdout)
+    assert {"gait_cpg", "gait_contacts", "forward_speed_m_s", "cost_of_transport", "fell"} <= set(metrics)
+    assert sorted(x.name for x in out.iterdir()) == ["config.json", "metrics.json", "trajectory.npz"]
+    video = tmp_path / "again.gif"
+    assert main(["render", str(out), "--video", str(video), "--fps", "10", "--width", "160",
+                 "--height", "120"]) == 0
+    frames = iio.imread(video, index=None)
+    # 2 s at 10 fps, one frame per 0.1 s of trajectory (Pillow may merge identical frames)
+    assert 15 <= frames.shape[0] <= 21 and frames.shape[1:3] == (120, 160)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["run", "hexapod"], "valid: quadruped, biped"),
+    (["run", "quadruped", "--omega", "-1"], "omega"),
+    (["run", "quadruped", "--duration", "nan"], "finite"),
+    (["run", "quadruped", "--control-period", "0.003"], "whole multiple"),
+    (["run", "quadruped", "--model-file", "/nonexistent/body.xml"], "does not exist"),
+    (["run", "quadruped", "--video", "x.mp4", "--fps", "0"], "--fps"),
+    (["run", "quadruped", "--video", "x.mp4", "--width", "4000", "--height", "3000"], "offwidth"),
+    (["run", "quadruped", "--rrd", "x.txt"], "suffix"),
+    (["render", "/nonexistent", "--video", "x.mp4"], "not a gaitshift run folder"),
+    (["sweep", "embodied-quadruped", "--param", "gamma_x", "--from", "1", "--to", "2", "--step", "1"], "valid"),
+])
+def test_bad_input_one_line_exit_2_no_output(args, needle, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    argv = args + (["--out", str(tmp_path / "out")] if args[0] in ("run", "sweep") else [])
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert needle in err and err.count("\n") == 1 and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []  # nothing written, not even the --out folder
+
+
+def test_malformed_mjcf_gives_mujocos_message_on_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<mujoco><worldbody><geom type='sphere'/></worldbody>")
+    assert main(["run", "quadruped", "--model-file", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "XML" in err and err.count("\n") == 1
