@@ -298,6 +298,43 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_modes(args: argparse.Namespace) -> int:
+    import math as _m
+    from .experiments.episode import MODEL_DEFAULTS
+    from .models.body import load_model, measure_modes
+    from .models.names import SPECS, model_path
+    from .reduced.biped import BipedParams
+    from .reduced.quadruped import QuadrupedParams
+    if args.model not in SPECS:
+        raise GaitshiftError(f"unknown model {args.model!r}; valid: {', '.join(SPECS)}")
+    if args.method not in ("lift_step", "torque_impulse"):
+        raise GaitshiftError(f"unknown method {args.method!r}; valid: lift_step, torque_impulse")
+    model = load_model(args.model_file or str(model_path(args.model)))
+    sigma = float(MODEL_DEFAULTS[args.model]["sigma"])
+    if args.model == "quadruped":
+        q = QuadrupedParams()
+        springs = {"roll": (q.k_x, q.gamma_x), "pitch": (q.k_y, q.gamma_y), "twist": (q.k_psi, q.gamma_psi)}
+    else:
+        b = BipedParams()
+        springs = {"roll": (b.k_x, b.gamma_x)}
+    modes = measure_modes(model, SPECS[args.model], args.method)
+    rows = []
+    for name, mode in modes.items():
+        k, g = springs[name]
+        rows.append({"mode": name, "omega_n_rad_s": mode.omega_n, "omega_n_model": mode.omega_n / sigma,
+                     "zeta": mode.zeta, "fit_residual": mode.rms_residual,
+                     "spring_sqrt_k": _m.sqrt(k), "spring_zeta": g / (2 * _m.sqrt(k))})
+    if args.json:
+        print(json.dumps({"model": args.model, "sigma": sigma, "method": args.method, "modes": rows}))
+        return 0
+    print(f"{args.model} trunk modes ({args.method}), mapped with sigma = {sigma:g} 1/s")
+    print(f"{'mode':6} {'omega_n rad/s':>13} {'omega_n/sigma':>13} {'zeta':>6} {'spring sqrt(k)':>15} {'spring zeta':>12}")
+    for r in rows:
+        print(f"{r['mode']:6} {r['omega_n_rad_s']:13.2f} {r['omega_n_model']:13.2f} {r['zeta']:6.2f} "
+              f"{r['spring_sqrt_k']:15.2f} {r['spring_zeta']:12.2f}")
+    return 0
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import CompareConfig, run_compare
     from .reduced.simulate import RunSettings
@@ -384,6 +421,13 @@ def build_parser() -> argparse.ArgumentParser:
     rd.add_argument("run_dir")
     _add_media_options(rd)
     rd.set_defaults(func=cmd_render)
+
+    mo = sub.add_parser("modes", help="the body's trunk modes (impulse/step response fits) beside the reduced springs")
+    mo.add_argument("model", help="quadruped or biped")
+    mo.add_argument("--method", default="lift_step", help="lift_step (the CPG's forcing channel) or torque_impulse")
+    mo.add_argument("--model-file")
+    mo.add_argument("--json", action="store_true")
+    mo.set_defaults(func=cmd_modes)
 
     c = sub.add_parser("compare", help="reduced and embodied sweeps on one grid, with a report")
     c.add_argument("body", help="quadruped or biped")

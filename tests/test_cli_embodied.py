@@ -52,3 +52,14 @@ def test_malformed_mjcf_gives_mujocos_message_on_one_line(tmp_path, capsys):
     assert main(["run", "quadruped", "--model-file", str(bad), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "XML" in err and err.count("\n") == 1
+
+
+def test_modes_reports_the_body_beside_the_springs(capsys):
+    assert main(["modes", "quadruped", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    modes = {m["mode"]: m for m in out["modes"]}
+    assert set(modes) == {"roll", "pitch", "twist"}
+    # the roll mode is matched to the lateral spring (sqrt k = 2, zeta 0.75) within 10 %
+    assert modes["roll"]["omega_n_model"] == pytest.approx(2.0, rel=0.1)
+    assert modes["roll"]["zeta"] == pytest.approx(0.75, rel=0.1)
+    assert modes["roll"]["fit_residual"] < 0.2
