@@ -47,9 +47,6 @@ TEMPLATES = {"quadruped": QUADRUPED_TEMPLATES, "biped": BIPED_TEMPLATES}
 SOURCE_NAMES = {"bound": "gallop", "hop": "both legs together"}
 """The source's word where it differs from the field's ("gallop" is, by its description, a bound)."""
 
-QUADRUPED_GAITS = ("stand", "walk", "trot", "pace", "bound", "pronk", "other")
-BIPED_GAITS = ("stand", "walk", "hop", "other")
-GAITS = {"quadruped": QUADRUPED_GAITS, "biped": BIPED_GAITS}
 
 
 def display_name(gait: str) -> str:

@@ -40,16 +40,20 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     except OSError as e:
         raise GaitshiftError(f"cannot write {final}: {e.strerror}") from None
     os.close(fd)
-    # mkstemp makes the file private (0600); outputs get the permissions of an ordinary new file
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
+    make_public(tmp)
     try:
         yield Path(tmp)
         os.replace(tmp, final)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+def make_public(path: str | os.PathLike) -> None:
+    """Give a mkstemp file (private, 0600) the permissions of an ordinary new file."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
 
 
 def write_json(path: str | os.PathLike, obj: Any) -> None:

@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 
 from gaitshift.errors import GaitshiftError
+from gaitshift.output.files import make_public
 from gaitshift.output.render import (
     OffscreenRenderer,
     check_fps,
@@ -63,9 +64,7 @@ def prepare_output(path: str | os.PathLike[str], suffixes: Sequence[str]) -> tup
             f"{path}: cannot write in {folder} ({exc.strerror}); choose a writable folder"
         ) from exc
     os.close(fd)
-    umask = os.umask(0)  # mkstemp makes the file private (0600); give it a new file's mode
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
+    make_public(tmp)
     return path, Path(tmp)
 
 
