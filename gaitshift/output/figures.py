@@ -178,9 +178,12 @@ def relative_phase_figure(path: str | os.PathLike, tables: dict[str, tuple[Seque
         for (name, (rows, prefix)), color in zip(tables.items(), ("tab:blue", "tab:orange")):
             for d in ("up", "down"):
                 rs = [r for r in rows if r["direction"] == d and r.get(f"{prefix}{leg}") not in (None, "", "nan")]
-                ax.scatter([float(r[param]) for r in rs], [float(r[f"{prefix}{leg}"]) for r in rs], s=12,
-                           marker=markers[d], color=color, label=f"{name} {d}")
-        ax.set_ylim(-0.05, 1.05); ax.set_xlabel(param); ax.set_title(f"{leg} vs {legs[0]} (cycles)", fontsize=9)
+                # wrapped to [-0.25, 0.75): in-phase legs sit at 0 rather than at both 0 and 1
+                ys = [(float(r[f"{prefix}{leg}"]) + 0.25) % 1.0 - 0.25 for r in rs]
+                ax.scatter([float(r[param]) for r in rs], ys, s=12, marker=markers[d], color=color,
+                           label=f"{name} {d}")
+        ax.set_ylim(-0.3, 0.8); ax.set_yticks([-0.25, 0, 0.25, 0.5, 0.75])
+        ax.set_xlabel(param); ax.set_title(f"{leg} vs {legs[0]} (cycles)", fontsize=9)
     axes[0][0].legend(fontsize=7)
     fig.suptitle(title)
     _save(fig, path)
