@@ -58,6 +58,26 @@ def _run_settings(args: argparse.Namespace):
     return RunSettings(t_transient=args.t_transient, t_measure=args.t_measure, dt=args.dt)
 
 
+def _add_grid_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--from", dest="start", type=_finite("--from"), required=True)
+    p.add_argument("--to", dest="stop", type=_finite("--to"), required=True)
+    p.add_argument("--step", type=_finite("--step"), required=True)
+    p.add_argument("--both-directions", action="store_true", help="also sweep back down from --to")
+
+
+def _add_sweep_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--executor", choices=("serial", "local", "dask"),
+                   help="where lanes run: this process (default for reduced models: one compiled batch), "
+                        "local worker processes (default for embodied models), or a Dask cluster")
+    p.add_argument("--workers", type=int, help="worker processes / Dask tasks (default: CPU count)")
+    p.add_argument("--scheduler", help="Dask scheduler address, with --executor dask")
+    p.add_argument("--duration", type=_finite("--duration"), default=20.0,
+                   help="embodied: simulated seconds per point (metrics from the second half)")
+    p.add_argument("--slow-duration", type=_finite("--slow-duration"), default=40.0,
+                   help="embodied: seconds per point below omega 0.9 (slow strides)")
+
+
 def _add_time_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--t-transient", type=_finite("--t-transient"), default=100.0, help="discarded time (model units)")
     p.add_argument("--t-measure", type=_finite("--t-measure"), default=100.0, help="measured time (model units)")
@@ -101,16 +121,16 @@ def cmd_reduced(args: argparse.Namespace) -> int:
 
 def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[float, ...],
                         second: tuple[str, tuple[float, ...]] | None) -> tuple[Any, dict[str, Any]]:
-    from .experiments.embodied_runner import SETTABLE, EmbodiedRunnerSpec
-    from .experiments.episode import EpisodeConfig
+    from .experiments.embodied_runner import EmbodiedRunnerSpec
+    from .experiments.episode import NUMERIC_FIELDS, make_config
     body = args.model.removeprefix("embodied-")
     overrides = _settings(args.set)
     for name in (param,) + ((second[0],) if second else ()):
-        if name not in SETTABLE:
-            raise GaitshiftError(f"unknown parameter {name!r} for {args.model}; valid: {', '.join(SETTABLE)}")
+        if name not in NUMERIC_FIELDS:
+            raise GaitshiftError(f"unknown parameter {name!r} for {args.model}; valid: {', '.join(NUMERIC_FIELDS)}")
     # validate the fixed settings and the grid's ends before any work
     for v in (values[0], values[-1]):
-        EpisodeConfig(model=body, **{**overrides, param: v})
+        make_config(model=body, **{**overrides, param: v})
     spec = EmbodiedRunnerSpec(body, segment_duration=args.duration, slow_duration=args.slow_duration,
                               overrides=overrides)
     identity = {"model": args.model, "param": param, "values": values, "second": second,
@@ -267,12 +287,12 @@ def _write_media(args: argparse.Namespace, config: dict[str, Any], traj: dict[st
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .experiments.episode import EpisodeConfig, run_episode, save
+    from .experiments.episode import make_config, run_episode, save
     from .experiments.media import check_outputs
     overrides = _settings(args.set)
-    cfg = EpisodeConfig(model=args.model, omega=args.omega, duration=args.duration, seed=args.seed,
-                        feedback=args.feedback, control_period=args.control_period,
-                        model_file=args.model_file, **overrides)
+    cfg = make_config(model=args.model, omega=args.omega, duration=args.duration, seed=args.seed,
+                      feedback=args.feedback, control_period=args.control_period,
+                      model_file=args.model_file, **overrides)
     if args.video or args.rrd:  # bad media options fail before the simulation
         check_outputs(dataclasses.asdict(cfg), args.video, args.rrd, _video_options(args))
     result = run_episode(cfg)
@@ -337,13 +357,12 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import CompareConfig, run_compare
-    from .reduced.simulate import RunSettings
     cfg = CompareConfig(body=args.body, param=args.param, start=args.start, stop=args.stop, step=args.step,
                         both_directions=args.both_directions, seed=args.seed, segment_duration=args.duration,
                         slow_duration=args.slow_duration, overrides=_settings(args.set),
-                        reduced_settings=RunSettings(t_transient=args.t_transient, t_measure=args.t_measure))
-    run_compare(args.out, cfg, executor=args.executor, workers=args.workers, scheduler=args.scheduler,
-                progress=not args.no_progress)
+                        reduced_settings=_run_settings(args))
+    run_compare(args.out, cfg, executor=args.executor or "local", workers=args.workers,
+                scheduler=args.scheduler, progress=not args.no_progress)
     return 0
 
 
@@ -365,10 +384,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("sweep", help="continuation sweep of one parameter (and optionally a 2-D map)")
     s.add_argument("model", help="reduced-quadruped, reduced-biped, reduced-kik, embodied-quadruped or embodied-biped")
     s.add_argument("--param", help="swept parameter (default: omega; k for KIK)")
-    s.add_argument("--from", dest="start", type=_finite("--from"), required=True)
-    s.add_argument("--to", dest="stop", type=_finite("--to"), required=True)
-    s.add_argument("--step", type=_finite("--step"), required=True)
-    s.add_argument("--both-directions", action="store_true", help="also sweep back down from --to")
+    _add_grid_options(s)
     s.add_argument("--map-param", help="second parameter: one pair of lanes per value (2-D gait map)")
     s.add_argument("--map-from", type=_finite("--map-from"))
     s.add_argument("--map-to", type=_finite("--map-to"))
@@ -378,16 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="std of the Gaussian kick added to each point's start state")
     s.add_argument("--out", required=True, help="output folder (sweep.csv, sweep.json)")
     s.add_argument("--plot", action="store_true", help="also write a figure")
-    s.add_argument("--no-progress", action="store_true")
-    s.add_argument("--executor", choices=("serial", "local", "dask"),
-                   help="where lanes run: this process (default for reduced models: one compiled batch), "
-                        "local worker processes (default for embodied models), or a Dask cluster")
-    s.add_argument("--workers", type=int, help="worker processes / Dask tasks (default: CPU count)")
-    s.add_argument("--scheduler", help="Dask scheduler address, with --executor dask")
-    s.add_argument("--duration", type=_finite("--duration"), default=20.0,
-                   help="embodied: simulated seconds per point (metrics from the second half)")
-    s.add_argument("--slow-duration", type=_finite("--slow-duration"), default=40.0,
-                   help="embodied: seconds per point below omega 0.9 (slow strides)")
+    _add_sweep_run_options(s)
     _add_time_options(s)
     s.set_defaults(func=cmd_sweep)
 
@@ -432,22 +439,11 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("compare", help="reduced and embodied sweeps on one grid, with a report")
     c.add_argument("body", help="quadruped or biped")
     c.add_argument("--param", default="omega")
-    c.add_argument("--from", dest="start", type=_finite("--from"), required=True)
-    c.add_argument("--to", dest="stop", type=_finite("--to"), required=True)
-    c.add_argument("--step", type=_finite("--step"), required=True)
-    c.add_argument("--both-directions", action="store_true")
+    _add_grid_options(c)
     c.add_argument("--out", required=True)
     c.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="body settings held fixed")
-    c.add_argument("--duration", type=_finite("--duration"), default=20.0, help="body seconds per point")
-    c.add_argument("--slow-duration", type=_finite("--slow-duration"), default=40.0,
-                   help="body seconds per point below omega 0.9")
-    c.add_argument("--t-transient", type=_finite("--t-transient"), default=100.0)
-    c.add_argument("--t-measure", type=_finite("--t-measure"), default=100.0)
-    c.add_argument("--seed", type=int, default=0)
-    c.add_argument("--executor", choices=("serial", "local", "dask"), default="local")
-    c.add_argument("--workers", type=int)
-    c.add_argument("--scheduler")
-    c.add_argument("--no-progress", action="store_true")
+    _add_sweep_run_options(c)
+    _add_time_options(c)
     c.set_defaults(func=cmd_compare)
     return p
 

@@ -36,10 +36,13 @@ def test_run_json_then_render_without_simulating(tmp_path):
     (["run", "quadruped", "--rrd", "x.txt"], "suffix"),
     (["render", "/nonexistent", "--video", "x.mp4"], "not a gaitshift run folder"),
     (["sweep", "embodied-quadruped", "--param", "gamma_x", "--from", "1", "--to", "2", "--step", "1"], "valid"),
+    (["run", "quadruped", "--set", "stiffness=3"], "unknown episode setting 'stiffness'"),
+    (["sweep", "embodied-biped", "--from", "1", "--to", "2", "--step", "1", "--set", "foo=1"], "unknown episode setting"),
+    (["compare", "quadruped", "--from", "1", "--to", "2", "--step", "1", "--set", "foo=1"], "unknown episode setting"),
 ])
 def test_bad_input_one_line_exit_2_no_output(args, needle, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    argv = args + (["--out", str(tmp_path / "out")] if args[0] in ("run", "sweep") else [])
+    argv = args + (["--out", str(tmp_path / "out")] if args[0] in ("run", "sweep", "compare") else [])
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert needle in err and err.count("\n") == 1 and "Traceback" not in err

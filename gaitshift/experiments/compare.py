@@ -65,6 +65,8 @@ class CompareConfig:
 def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "local", workers: int | None = None,
                 scheduler: str | None = None, progress: bool = True,
                 echo: Callable[[str], None] = print) -> dict[str, Any]:
+    from .episode import make_config
+    make_config(model=cfg.body, **cfg.overrides)  # bad body settings fail before any work
     out = ensure_dir(out)
     values = grid(cfg.start, cfg.stop, cfg.step)
     lanes = lanes_for(values, cfg.both_directions)
@@ -113,12 +115,12 @@ def _recordings(out: Path, cfg: CompareConfig, model: Any, body: list[dict[str, 
     their own seeded random phases, so what is compared is the settled pattern, not the phase.
     """
     from ..reduced.simulate import run_single
-    from .episode import EpisodeConfig, run_episode
+    from .episode import make_config, run_episode
     from .media import write_episode_recording
     paths = []
     for gait, omega in _chosen(body, cfg.recordings):
-        ecfg = EpisodeConfig(model=cfg.body, omega=omega, duration=cfg.recording_duration, seed=cfg.seed,
-                             **cfg.overrides)
+        ecfg = make_config(model=cfg.body, omega=omega, duration=cfg.recording_duration, seed=cfg.seed,
+                           **cfg.overrides)
         episode = run_episode(ecfg)
         params = model.make_params(omega=omega)
         t_span = cfg.recording_duration * sigma

@@ -17,12 +17,6 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..errors import GaitshiftError
-
-SETTABLE = ("omega", "sigma", "m", "gain_roll", "gain_pitch", "gain_twist", "hip_amplitude", "lift_height",
-            "fore_push", "amp_omega_ref")
-"""Episode parameters a sweep may vary or --set."""
-
 
 @dataclass(frozen=True)
 class Fresh:
@@ -75,7 +69,7 @@ class EmbodiedRunner:
         self._episode = episode
         self.spec = spec
         self.name = f"embodied-{spec.model}"
-        self.base = episode.EpisodeConfig(model=spec.model, record=False, **spec.overrides)
+        self.base = episode.make_config(model=spec.model, record=False, **spec.overrides)
         self.legs = ("LF", "RF", "LH", "RH") if spec.model == "quadruped" else ("L", "R")
 
     def initial_state(self, rng: np.random.Generator) -> Any:
@@ -88,12 +82,9 @@ class EmbodiedRunner:
         return dataclasses.replace(state, theta=theta)
 
     def config_for(self, values: dict[str, float], seed: int) -> Any:
-        unknown = [k for k in values if k not in SETTABLE]
-        if unknown:
-            raise GaitshiftError(f"unknown parameter {unknown[0]!r} for {self.name}; valid: {', '.join(SETTABLE)}")
         omega = float(values.get("omega", self.base.omega))
         duration = self.spec.slow_duration if omega < self.spec.slow_below else self.spec.segment_duration
-        return dataclasses.replace(self.base, **values, duration=duration, seed=seed)
+        return self._episode.make_config(self.base, **values, duration=duration, seed=seed)
 
     def run_points(self, states: Sequence[Any], values: Sequence[dict[str, float]]
                    ) -> list[tuple[Any, dict[str, Any]]]:

@@ -165,6 +165,21 @@ class EpisodeConfig:
                                 amp_omega_ref=float(r("amp_omega_ref")))
 
 
+NUMERIC_FIELDS = ("omega", "sigma", "m", "gain_roll", "gain_pitch", "gain_twist", "hip_amplitude",
+                  "lift_height", "fore_push", "amp_omega_ref")
+"""EpisodeConfig fields a sweep may vary (numbers that keep their meaning from point to point)."""
+
+
+def make_config(base: EpisodeConfig | None = None, **values: Any) -> EpisodeConfig:
+    """EpisodeConfig from defaults (or ``base``) with ``values`` set; unknown names are a
+    GaitshiftError listing the valid ones (what --set and sweeps pass through)."""
+    names = [f.name for f in dataclasses.fields(EpisodeConfig)]
+    unknown = [k for k in values if k not in names]
+    if unknown:
+        raise GaitshiftError(f"unknown episode setting {unknown[0]!r}; valid: {', '.join(names)}")
+    return dataclasses.replace(base, **values) if base is not None else EpisodeConfig(**values)
+
+
 @dataclass(frozen=True)
 class EpisodeState:
     """Everything a continuation needs: MuJoCo state plus the controller's phases and hip targets."""
