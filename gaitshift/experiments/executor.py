@@ -65,9 +65,8 @@ def run_sweep(job: SweepJob, lanes: Sequence[Lane], *, executor: str = "local", 
     store = PointStore(job.store_dir, job.identity)
     total = len(lanes) * (len(lanes[0].values) if lanes else 0)
     if executor == "serial":
-        continuation(job.spec.build(), job.param, lanes, seed=job.seed, perturbation=job.perturbation,
-                     progress=progress, store=store)
-        return store.rows()
+        return continuation(job.spec.build(), job.param, lanes, seed=job.seed, perturbation=job.perturbation,
+                            progress=progress, store=store)
     n = workers or os.cpu_count() or 1
     if n < 1:
         raise GaitshiftError(f"--workers must be at least 1, got {n}")

@@ -162,7 +162,8 @@ def reproduce(out: str | Path, cfg: ReproduceConfig = ReproduceConfig(), *, prog
     pronk_on = qs.first_reaching("up", "pronk")
     trot_rows = [r for r in up if r["gait"] == "trot"]
     peak = max(trot_rows, key=lambda r: r["v"]) if trot_rows else None
-    pre = [r for r in up if bound_on is not None and r["omega"] < bound_on]
+    # the jump from the last trot to the first bound (a transient 'other' point between is skipped)
+    pre = [r for r in trot_rows if bound_on is not None and r["omega"] < bound_on]
     jump = (next(r["v"] for r in up if r["omega"] == bound_on) - pre[-1]["v"]) if bound_on and pre else math.nan
     bound_rows = [r for r in up if r["gait"] == "bound"]
     bound_slope = (np.polyfit([r["omega"] for r in bound_rows], [r["v"] for r in bound_rows], 1)[0]

@@ -5,6 +5,7 @@ A crash or a Ctrl-C never leaves a half-written file under the final name.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import csv
 import json
@@ -85,8 +86,7 @@ def read_csv(path: str | os.PathLike) -> list[dict[str, str]]:
 def _jsonable(x: Any) -> Any:
     if hasattr(x, "tolist"):  # numpy scalars and arrays
         return x.tolist()
-    if hasattr(x, "__dataclass_fields__"):
-        import dataclasses
+    if dataclasses.is_dataclass(x):
         return dataclasses.asdict(x)
     return str(x)
 
