@@ -23,7 +23,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import gaitshift  # noqa: F401, I001  (first: sets MUJOCO_GL before mujoco is imported)
 import mujoco
 import numpy as np
 

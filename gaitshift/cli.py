@@ -18,9 +18,44 @@ from .errors import GaitshiftError
 EMBODIED_MODELS = ("embodied-quadruped", "embodied-biped")
 
 
+FEEDBACK_CHOICES = ("trunk", "tegotae")
+"""= controllers.cpg.FEEDBACK_MODES (spelled here so that --help needs no numba import; tested)."""
+RUN_MODELS = ("quadruped", "biped")
+REDUCED_MODELS = ("quadruped", "biped", "kik", "reduced-quadruped", "reduced-biped", "reduced-kik")
+SWEEP_MODELS = ("reduced-quadruped", "reduced-biped", "reduced-kik") + EMBODIED_MODELS
+MAX_SEED = 2**63 - 1
+FRAME_SUFFIXES = (".png",)
+MIN_SAMPLES = 20
+"""Samples of a reduced run's measured window below which no gait can be read (a stride needs several)."""
+
+
+class UsageError(GaitshiftError):
+    """A bad command line (argparse's own checks): printed with a pointer to --help."""
+
+    def __init__(self, prog: str, message: str) -> None:
+        super().__init__(message)
+        self.prog = prog
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's help ends with its default (unless it says it already, or there is none:
+    an off switch, an optional path); choices show as {a,b}."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        h = action.help or ""
+        d = action.default
+        if "default" in h or d is None or d is False or d == [] or d is argparse.SUPPRESS:
+            return h
+        return super()._get_help_string(action)
+
+
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too)
-        raise GaitshiftError(f"{self.prog}: {message}")
+    def __init__(self, *a: Any, **k: Any) -> None:
+        k.setdefault("formatter_class", _Formatter)
+        super().__init__(*a, **k)
+
+    def error(self, message: str) -> None:  # one line, exit 2 (argparse would print usage too)
+        raise UsageError(self.prog, message)
 
 
 def _value(text: str) -> Any:
@@ -37,67 +72,172 @@ def _settings(pairs: Sequence[str]) -> dict[str, Any]:
         if "=" not in pair:
             raise GaitshiftError(f"--set expects NAME=VALUE, got {pair!r}")
         k, v = pair.split("=", 1)
-        out[k.strip()] = _value(v.strip())
+        k = k.strip()
+        if not k:
+            raise GaitshiftError(f"--set expects NAME=VALUE, got {pair!r} (no name)")
+        val = _value(v.strip())
+        if isinstance(val, float) and not math.isfinite(val):
+            raise GaitshiftError(f"--set {k}: the value must be finite, got {v.strip()!r}")
+        out[k] = val
     return out
 
 
-def _finite(name: str):
-    def parse(text: str) -> float:
+def _refuse_set(values: dict[str, Any], names: dict[str, str]) -> None:
+    """--set names that another option decides (they would be ignored or collide)."""
+    for k, use in names.items():
+        if k in values:
+            raise GaitshiftError(f"--set {k}=... is decided by {use}; use that instead")
+
+
+def _number(name: str, *, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
+            integer: bool = False):
+    """An argparse type: a finite number (whole, with ``integer``) in [lo, hi] (lo excluded with
+    ``lo_open``); the message names the option and the allowed range."""
+    def fmt(x: float) -> str:
+        return str(int(x)) if integer else f"{x:g}"
+    if lo is not None and hi is not None and not lo_open:
+        rng = f"from {fmt(lo)} to {fmt(hi)}"
+    else:
+        rng = " and ".join(x for x in (
+            (f"> {fmt(lo)}" if lo_open else f">= {fmt(lo)}") if lo is not None else "",
+            f"<= {fmt(hi)}" if hi is not None else "") if x)
+    kind = "a whole number" if integer else "a finite number"
+    want = f"{kind} {rng}".strip()
+
+    def parse(text: str) -> float | int:
         try:
-            v = float(text)
+            v: float | int = int(text, 10) if integer else float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+            if integer:
+                try:
+                    f = float(text)
+                except ValueError:
+                    f = math.nan
+                if math.isfinite(f) and f.is_integer() and abs(f) < 2**63:
+                    v = int(f)
+                else:
+                    raise argparse.ArgumentTypeError(f"must be {want}, got {text!r}") from None
+            else:
+                raise argparse.ArgumentTypeError(f"must be {want}, got {text!r}") from None
+        if not math.isfinite(v) or (lo is not None and (v <= lo if lo_open else v < lo)) \
+                or (hi is not None and v > hi):
+            raise argparse.ArgumentTypeError(f"must be {want}, got {text!r}")
         return v
     return parse
 
 
+def _finite(name: str):
+    return _number(name)
+
+
+def _allow_large(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--allow-large", action="store_true",
+                   help="run work past the size limits (steps, points, frames, memory) that are otherwise refused")
+
+
+def _progress(args: argparse.Namespace) -> bool:
+    """Progress bars only for a person at a terminal (stderr a TTY), never in pipes or tests."""
+    if getattr(args, "no_progress", False):
+        return False
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
 def _run_settings(args: argparse.Namespace):
     from .reduced.simulate import RunSettings
-    return RunSettings(t_transient=args.t_transient, t_measure=args.t_measure, dt=args.dt)
+    s = RunSettings(t_transient=args.t_transient, t_measure=args.t_measure, dt=args.dt)
+    _, n_me, every = s.steps()  # whole numbers of steps, positive: checked before anything else
+    samples = -(-n_me // every)
+    if samples < MIN_SAMPLES:
+        raise GaitshiftError(f"--t-measure {args.t_measure:g} holds {samples} sample(s) (one per {s.sample_dt:g}); "
+                             f"gaits need at least {MIN_SAMPLES}: use --t-measure >= {MIN_SAMPLES * s.sample_dt:g}")
+    return s
+
+
+def _check_resolution(model: Any, params: Any, dt: float, what: str | None = "--dt") -> None:
+    from .experiments.executor import check_resolution
+    check_resolution(model, params, dt, what)
 
 
 def _add_grid_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--from", dest="start", type=_finite("--from"), required=True)
-    p.add_argument("--to", dest="stop", type=_finite("--to"), required=True)
-    p.add_argument("--step", type=_finite("--step"), required=True)
+    p.add_argument("--from", dest="start", type=_finite("--from"), required=True, help="first value of the swept parameter")
+    p.add_argument("--to", dest="stop", type=_finite("--to"), required=True, help="last value (inclusive)")
+    p.add_argument("--step", type=_finite("--step"), required=True, help="grid step (its sign must point from --from to --to)")
     p.add_argument("--both-directions", action="store_true", help="also sweep back down from --to")
 
 
 def _add_sweep_run_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--no-progress", action="store_true")
-    p.add_argument("--executor", choices=("serial", "local", "dask"),
-                   help="where lanes run: this process (default for reduced models: one compiled batch), "
-                        "local worker processes (default for embodied models), or a Dask cluster")
-    p.add_argument("--workers", type=int, help="worker processes / Dask tasks (default: CPU count)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (bars show only on a terminal)")
+    p.add_argument("--executor", choices=("serial", "local", "dask"), default=None,
+                   help="where lanes run: this process (reduced models' default: one compiled batch; bodies: one "
+                        "mujoco.batch on --workers threads; fit's default), local worker processes each stepping "
+                        "its lanes in one batch (bodies' default), or a Dask cluster")
+    p.add_argument("--workers", type=_number("--workers", lo=1, integer=True),
+                   help="worker processes / Dask tasks, or the batch's threads with the serial executor "
+                        "(default: CPU count)")
     p.add_argument("--scheduler", help="Dask scheduler address, with --executor dask")
-    p.add_argument("--duration", type=_finite("--duration"), default=20.0,
+    p.add_argument("--duration", type=_number("--duration", lo=0, lo_open=True), default=20.0,
                    help="embodied: simulated seconds per point (metrics from the second half)")
-    p.add_argument("--slow-duration", type=_finite("--slow-duration"), default=40.0,
+    p.add_argument("--slow-duration", type=_number("--slow-duration", lo=0, lo_open=True), default=40.0,
                    help="embodied: seconds per point below omega 0.9 (slow strides)")
+    _allow_large(p)
+
+
+def _add_seed(p: argparse.ArgumentParser, help: str) -> None:
+    p.add_argument("--seed", type=_number("--seed", lo=0, hi=MAX_SEED, integer=True), default=0, help=help)
 
 
 def _add_time_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--t-transient", type=_finite("--t-transient"), default=100.0, help="discarded time (model units)")
-    p.add_argument("--t-measure", type=_finite("--t-measure"), default=100.0, help="measured time (model units)")
-    p.add_argument("--dt", type=_finite("--dt"), default=0.01, help="RK4 step")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random initial phases and perturbations")
+    p.add_argument("--t-transient", type=_number("--t-transient", lo=0), default=100.0,
+                   help="discarded time (model units)")
+    p.add_argument("--t-measure", type=_number("--t-measure", lo=0, lo_open=True), default=100.0,
+                   help="measured time (model units)")
+    p.add_argument("--dt", type=_number("--dt", lo=0, lo_open=True), default=0.01, help="RK4 step")
+    _add_seed(p, "seed of the random initial phases and perturbations")
+
+
+def _check_workers(args: argparse.Namespace, executor: str) -> None:
+    import os
+    if args.scheduler and executor != "dask":
+        raise GaitshiftError("--scheduler is for --executor dask")
+    if executor == "dask" and not args.scheduler:
+        raise GaitshiftError("--executor dask needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
+    if executor == "local" and args.workers is not None:
+        cpus = os.cpu_count() or 1
+        if args.workers > cpus and not args.allow_large:
+            raise GaitshiftError(f"--workers {args.workers} is more than this machine's {cpus} CPUs (each worker "
+                                 f"holds a body, ~200 MB); use --workers {cpus}, or pass --allow-large")
+
+
+def _check_plot_path(path: str) -> None:
+    from .output.files import check_file_target
+    check_file_target(path, FRAME_SUFFIXES, "--plot")
 
 
 def cmd_reduced(args: argparse.Namespace) -> int:
-    from .output.files import versions
+    from .experiments.executor import check_reduced_cost
+    from .output.files import dumps, versions
     from .reduced.models import get_model
-    from .reduced.simulate import run_single
     model = get_model(args.model)
     args.reference = args.reference or model.leg_names[0]
-    values = _settings(args.set)
-    if args.omega is not None:
-        values["omega"] = args.omega
-    params = model.make_params(**values)
     if args.reference not in model.leg_names:
         raise GaitshiftError(f"unknown leg {args.reference!r} for {model.name}; valid: {', '.join(model.leg_names)}")
-    metrics, batch = run_single(model, params, seed=args.seed, settings=_run_settings(args),
+    values = _settings(args.set)
+    if args.omega is not None:
+        if model.is_kik:
+            raise GaitshiftError(f"{model.name} has no omega; set its parameters with --set (e.g. --set k=0.8)")
+        _refuse_set(values, {"omega": "--omega"})
+        values["omega"] = args.omega
+    params = model.make_params(**values)
+    settings = _run_settings(args)
+    _check_resolution(model, params, settings.dt)
+    check_reduced_cost(settings, 1, 1, len(model.state_names), args.allow_large, what="the run")
+    if args.plot:
+        _check_plot_path(args.plot)
+    from .reduced.simulate import run_single
+    metrics, batch = run_single(model, params, seed=args.seed, settings=settings,
                                 reference=model.leg_names.index(args.reference))
     if args.plot:
         from .analysis.gait import display_name
@@ -106,66 +246,119 @@ def cmd_reduced(args: argparse.Namespace) -> int:
         figures.phases_figure(args.plot, batch.t, leg_phases(model, params, batch.states[0]), model.leg_names,
                               f"{model.name}: {display_name(metrics['gait'])}")
     if args.json:
-        print(json.dumps({"model": model.name, "params": dataclasses.asdict(params), "seed": args.seed,
-                          **metrics, "versions": versions()}))
+        print(dumps({"model": model.name, "params": dataclasses.asdict(params), "seed": args.seed,
+                     **metrics, "versions": versions()}))
     else:
         print(f"{model.name}  {', '.join(f'{k}={v}' for k, v in dataclasses.asdict(params).items())}")
         print(f"gait: {metrics['gait']}   v = {metrics['v']:.4f}   stride frequency = {metrics['stride_frequency']:.4f}")
         if not metrics.get("diverged"):
-            print("relative phase: " + "  ".join(f"{n} {metrics[f'phase_{n}']:.3f}" for n in model.leg_names))
+            from .analysis.gait import format_phase
+            print("relative phase: " + "  ".join(f"{n} {format_phase(metrics[f'phase_{n}'], 3)}"
+                                                 for n in model.leg_names))
             print("duty factor:    " + "  ".join(f"{n} {metrics[f'duty_{n}']:.3f}" for n in model.leg_names))
         if "X_amp" in metrics:
             print(f"hip sway amplitude X_amp = {metrics['X_amp']:.4f}")
     return 0
 
 
+SWEEP_DECIDED = {"duration": "--duration / --slow-duration", "seed": "--seed", "record": "the sweep (never recorded)",
+                 "model": "the model argument"}
+
+
+def _config_file(path: str | None, body: str, drop: Sequence[str] = ()) -> dict[str, Any]:
+    """The EpisodeConfig fields of a config.json written by `run` or `fit` (its "config" object),
+    without ``drop``; {} without --config. A missing, unreadable or foreign file is one line."""
+    if path is None:
+        return {}
+    import json
+    from .experiments.episode import EpisodeConfig
+    try:
+        data = json.loads(Path(path).read_text())
+        fields = data["config"]
+        if not isinstance(fields, dict):
+            raise TypeError("'config' is not an object")
+    except FileNotFoundError:
+        raise GaitshiftError(f"--config {path!r} does not exist") from None
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
+        raise GaitshiftError(f"--config {path!r} is not a gaitshift config.json ({type(exc).__name__}: "
+                             f"{' '.join(str(exc).split())}); give the config.json of a run or a fit") from None
+    names = {f.name for f in dataclasses.fields(EpisodeConfig)}
+    unknown = sorted(set(fields) - names)
+    if unknown:
+        raise GaitshiftError(f"--config {path!r} has settings this version does not know: {', '.join(unknown)}")
+    if fields.get("model", body) != body:
+        raise GaitshiftError(f"--config {path!r} is a {fields['model']} config, not a {body} one")
+    return {k: v for k, v in fields.items() if k not in drop and k != "model"}
+
+
 def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[float, ...],
-                        second: tuple[str, tuple[float, ...]] | None) -> tuple[Any, dict[str, Any]]:
-    from .experiments.embodied_runner import EmbodiedRunnerSpec
+                        second: tuple[str, tuple[float, ...]] | None, executor: str) -> tuple[Any, dict[str, Any]]:
+    from .experiments.embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
     from .experiments.episode import NUMERIC_FIELDS, make_config
     body = args.model.removeprefix("embodied-")
     overrides = _settings(args.set)
+    drop = tuple(SWEEP_DECIDED) + (param,) + ((second[0],) if second else ())
+    overrides = {**_config_file(args.config, body, drop + tuple(overrides)), **overrides}
     for name in (param,) + ((second[0],) if second else ()):
         if name not in NUMERIC_FIELDS:
             raise GaitshiftError(f"unknown parameter {name!r} for {args.model}; valid: {', '.join(NUMERIC_FIELDS)}")
-    # validate the fixed settings and the grid's ends before any work
-    for v in (values[0], values[-1]):
-        make_config(model=body, **{**overrides, param: v})
+    if second and second[0] == param:
+        raise GaitshiftError(f"--map-param {param} is the swept --param; choose another")
+    _refuse_set(_settings(args.set), {**SWEEP_DECIDED, param: "the sweep (--from/--to/--step)",
+                            **({second[0]: "the map (--map-from/--map-to/--map-step)"} if second else {})})
+    make_config(model=body, **overrides)  # the fixed settings alone, then with the grid's ends below
     spec = EmbodiedRunnerSpec(body, segment_duration=args.duration, slow_duration=args.slow_duration,
-                              overrides=overrides)
+                              overrides=overrides, nthread=threads_for(executor, args.workers))
     identity = {"model": args.model, "param": param, "values": values, "second": second,
-                "both_directions": args.both_directions, "spec": dataclasses.asdict(spec),
+                "both_directions": args.both_directions, "spec": spec_identity(spec),
                 "seed": args.seed, "perturbation": args.perturbation}
     return spec, identity
 
 
+def _sweep_points(values: Sequence[float], both: bool, second: tuple[str, Sequence[float]] | None) -> int:
+    return len(values) * (2 if both else 1) * (len(second[1]) if second else 1)
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from .experiments.executor import SweepJob, run_sweep, store_path
+    import os
+    from .experiments.executor import (SweepJob, check_embodied_cost, check_memory, check_reduced_cost, check_size,
+                                       run_sweep, store_path)
     from .experiments.sweep import grid, lanes_for
-    from .output.files import ensure_dir, versions, write_csv, write_json
+    from .output.files import check_creatable, ensure_dir, versions, write_csv, write_json
+    if args.model not in SWEEP_MODELS:
+        raise GaitshiftError(f"unknown model {args.model!r}; valid: {', '.join(SWEEP_MODELS)}")
     values = grid(args.start, args.stop, args.step)
     second = None
-    if args.map_param:
-        if None in (args.map_from, args.map_to, args.map_step):
-            raise GaitshiftError("--map-param needs --map-from, --map-to and --map-step")
+    if args.map_param or any(v is not None for v in (args.map_from, args.map_to, args.map_step)):
+        if not args.map_param or None in (args.map_from, args.map_to, args.map_step):
+            raise GaitshiftError("a map needs all of --map-param, --map-from, --map-to and --map-step")
         second = (args.map_param, grid(args.map_from, args.map_to, args.map_step))
+    n_points = _sweep_points(values, args.both_directions, second)
+    check_size("the sweep: its points", n_points, "sweep_points", args.allow_large)
+    check_memory(f"the table of {n_points:,} points", n_points * 2000.0, args.allow_large)
+    embodied = args.model in EMBODIED_MODELS
+    # embodied: local worker processes, each stepping its lanes together in one batch (for the
+    # 2 lanes of an up/down sweep this beats one 2-thread batch: 6.3 s against 8.4 s, README)
+    executor = args.executor or ("local" if embodied else "serial")
+    _check_workers(args, executor)
+    check_creatable(args.out)
     lanes = lanes_for(values, args.both_directions, second)
-    if args.model in EMBODIED_MODELS:
+    if embodied:
         param = args.param or "omega"
-        for name, v in (("--duration", args.duration), ("--slow-duration", args.slow_duration)):
-            if not v > 0:
-                raise GaitshiftError(f"{name} must be positive, got {v}")
-        spec, identity = _embodied_sweep_job(args, param, values, second)
-        out = ensure_dir(args.out)
-        executor = args.executor or "local"
+        spec, identity = _embodied_sweep_job(args, param, values, second, executor)
+        workers = args.workers or os.cpu_count() or 1
+        check_embodied_cost(spec, lanes, param, workers, args.allow_large)
         is_kik = False
     else:
         spec, identity, param, is_kik = _reduced_sweep_job(args, values, second)
-        out = ensure_dir(args.out)
-        executor = args.executor or "serial"
+        from .reduced.models import get_model
+        n_state = len(get_model(args.model).state_names)
+        # lanes run together, one point at a time: steps for all, memory for one batch
+        check_reduced_cost(spec.settings, len(lanes), len(values), n_state, args.allow_large)
+    out = ensure_dir(args.out)
     job = SweepJob(spec, param, args.seed, args.perturbation, store_path(out), identity)
     rows = run_sweep(job, lanes, executor=executor, workers=args.workers, scheduler=args.scheduler,
-                     progress=not args.no_progress)
+                     progress=_progress(args))
     write_csv(out / "sweep.csv", rows)
     write_json(out / "sweep.json", {"config": identity, "executor": executor, "workers": args.workers,
                                     "versions": versions()})
@@ -192,14 +385,21 @@ def _reduced_sweep_job(args: argparse.Namespace, values: tuple[float, ...],
     for name in (param,) + ((second[0],) if second else ()):
         if name not in model.settable_names:
             raise GaitshiftError(f"unknown parameter {name!r} for {model.name}; valid: {', '.join(model.settable_names)}")
-    base = model.make_params(**_settings(args.set))
-    # check every grid value before any work
-    for v in (values[0], values[-1]):
-        model.make_params(base, **{param: v})
-    if second:
-        for v in (second[1][0], second[1][-1]):
-            model.make_params(base, **{second[0]: v})
+    if second and second[0] == param:
+        raise GaitshiftError(f"--map-param {param} is the swept --param; choose another")
+    overrides = _settings(args.set)
+    _refuse_set(overrides, {param: "the sweep (--from/--to/--step)",
+                            **({second[0]: "the map (--map-from/--map-to/--map-step)"} if second else {})})
+    if model.is_kik and "k" in (param,) + ((second[0],) if second else ()):
+        _refuse_set(overrides, {"k_x": "the swept k", "k_y": "the swept k"})
+    base = model.make_params(**overrides)
     settings = _run_settings(args)
+    # check every grid corner before any work: ranges, and that dt resolves the fastest one
+    corners = [{param: v} for v in (values[0], values[-1])]
+    if second:
+        corners = [{**c, second[0]: w} for c in corners for w in (second[1][0], second[1][-1])]
+    for c in corners:
+        _check_resolution(model, model.make_params(base, **c), settings.dt)
     # what decides the numbers (not how they are run): a rerun with the same identity resumes
     identity = {"model": model.name, "param": param, "values": values, "second": second,
                 "both_directions": args.both_directions, "params": dataclasses.asdict(base),
@@ -207,14 +407,20 @@ def _reduced_sweep_job(args: argparse.Namespace, values: tuple[float, ...],
     return ReducedRunnerSpec(model.name, base, settings), identity, param, model.is_kik
 
 
+STABILITY_DT = 0.01
+"""The rates the standstill analysis accepts are those the default RK4 step resolves."""
+
+
 def cmd_stability(args: argparse.Namespace) -> int:
     from .analysis import stability
+    from .output.files import dumps
     from .reduced.models import get_model
     model = get_model(args.model)
     if model.is_kik:
         raise GaitshiftError("stability is defined for the CPG models (biped, quadruped), not KIK")
     values = _settings(args.set)
     params = model.make_params(**values)
+    _check_resolution(model, params, STABILITY_DT, what=None)
     n0 = params.m / len(model.leg_names)
     # eigenvalues at the user's omega, else halfway to the resting load (where standstill exists)
     omega = params.omega if "omega" in values and params.omega <= n0 else 0.5 * n0
@@ -233,7 +439,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
     if lo is not None:
         out["simulation"] = [dataclasses.asdict(lo), dataclasses.asdict(hi)]
     if args.json:
-        print(json.dumps(out))
+        print(dumps(out))
         return 0
     print(f"{model.name} standstill at ω = {omega:g} (m = {params.m:g})")
     print("numerical eigenvalues: " + "  ".join(f"{z.real:+.5f}{z.imag:+.5f}i" for z in eig))
@@ -248,8 +454,10 @@ def cmd_stability(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .output.files import check_creatable
+    check_creatable(args.out)
     from .experiments.reproduce import ReproduceConfig, reproduce
-    rows = reproduce(args.out, ReproduceConfig(seed=args.seed, quick=args.quick), progress=not args.no_progress)
+    rows = reproduce(args.out, ReproduceConfig(seed=args.seed, quick=args.quick), progress=_progress(args))
     counts = {v: sum(r.verdict == v for r in rows) for v in ("reproduced", "not reproduced", "refuted")}
     print(f"report: {Path(args.out) / 'report.md'}   " + ", ".join(f"{n} {k}" for k, n in counts.items()))
     return 0
@@ -257,54 +465,125 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def _video_options(args: argparse.Namespace):
     from .experiments.media import VideoOptions
-    if not args.fps > 0:
-        raise GaitshiftError(f"--fps must be positive, got {args.fps:g}")
-    if args.width < 1 or args.height < 1:
-        raise GaitshiftError(f"--width and --height must be positive, got {args.width}x{args.height}")
     return VideoOptions(fps=args.fps, width=args.width, height=args.height, camera=args.camera,
                         overlay=not args.no_overlay, shadows=args.shadows)
 
 
 def _add_media_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--video", metavar="MP4|GIF", help="render the episode to a video")
+    p.add_argument("--video", metavar="MP4|GIF", help="render the episode to a video (.mp4 or .gif)")
     p.add_argument("--rrd", metavar="RRD", help="save a rerun recording (open it with `rerun FILE`)")
-    p.add_argument("--fps", type=_finite("--fps"), default=30.0)
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--fps", type=_number("--fps", lo=1, hi=1000), default=30.0, help="video frames per simulated second")
+    p.add_argument("--width", type=_number("--width", lo=1, hi=16384, integer=True), default=640,
+                   help="video width in pixels (even for MP4; at most the model's framebuffer)")
+    p.add_argument("--height", type=_number("--height", lo=1, hi=16384, integer=True), default=480,
+                   help="video height in pixels (even for MP4)")
     p.add_argument("--camera", help="a model camera (default: a free camera tracking the trunk)")
     p.add_argument("--no-overlay", action="store_true", help="no stance/swing boxes in the video")
     p.add_argument("--shadows", action="store_true", help="render shadows (about 5x slower on a CPU)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (bars show only on a terminal)")
+    _allow_large(p)
+
+
+def _check_frames(args: argparse.Namespace, span_s: float) -> None:
+    from .experiments.executor import check_memory, check_size
+    if not args.video:
+        return
+    frames = math.floor(span_s * args.fps + 1e-9) + 1
+    check_size(f"the video: {span_s:g} s at {args.fps:g} fps", frames, "video_frames", args.allow_large,
+               unit=" frames", eta_s=frames / 14.0)
+    if Path(args.video).suffix.lower() == ".gif":  # GIF frames are kept in memory until the end
+        check_memory(f"the GIF of {frames:,} frames", frames * args.width * args.height * 3.0, args.allow_large)
 
 
 def _write_media(args: argparse.Namespace, config: dict[str, Any], traj: dict[str, Any]) -> None:
     from .experiments import media
     if args.video:
-        n = media.write_episode_video(args.video, config, traj, _video_options(args))
+        from tqdm import tqdm
+        n_frames = media.video_frames(traj, args.fps)
+        with tqdm(total=n_frames, desc="rendering", unit="frame", disable=not _progress(args), leave=False) as bar:
+            n = media.write_episode_video(args.video, config, traj, _video_options(args),
+                                          on_frame=lambda t, f: bar.update(1))
         print(f"video: {args.video} ({n} frames)")
     if args.rrd:
         media.write_episode_recording(args.rrd, config, traj)
         print(f"recording: {args.rrd} (open with: rerun {args.rrd})")
 
 
+RUN_PARSER_DEFAULTS = {"omega": 1.5, "duration": 20.0, "seed": 0, "feedback": "trunk", "control_period": 0.01,
+                       "model_file": None}
+"""`run`'s option defaults (the parser's, in one place): an option left at its default does not
+override a --config file."""
+RUN_DECIDED = {"model": "the model argument", "omega": "--omega", "duration": "--duration", "seed": "--seed",
+               "feedback": "--feedback", "control_period": "--control-period", "model_file": "--model-file",
+               "record": "run (it always records)"}
+
+
+def _protect_run_folder(out: Path, config: dict[str, Any], force: bool) -> None:
+    """An existing run folder of another model or configuration is replaced only with --force."""
+    import json
+    from .output.files import json_safe
+    cfg_path = out / "config.json"
+    if force or not cfg_path.exists():
+        return
+    try:
+        old = json.loads(cfg_path.read_text())["config"]
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        raise GaitshiftError(f"{out} holds an unreadable config.json; use another --out, or --force to replace it") from None
+    new = json_safe(config)
+    if not isinstance(old, dict):
+        old = {}
+    diff = [k for k in new if old.get(k) != new[k]] + [k for k in old if k not in new]
+    if diff:
+        what = f"{old.get('model', '?')} omega {old.get('omega', '?')}"
+        raise GaitshiftError(f"{out} holds another run ({what}; differs in {', '.join(diff[:4])}); "
+                             f"use another --out, or --force to replace it")
+
+
+def _simulate_with_bar(args: argparse.Namespace, run_episode: Any, cfg: Any, n_steps: int) -> Any:
+    """The episode, with a progress bar on a terminal (``run_episode`` reports every few hundred
+    control updates)."""
+    if not _progress(args):
+        return run_episode(cfg)
+    from tqdm import tqdm
+    with tqdm(total=n_steps, desc="simulating", unit="step", leave=False) as bar:
+        return run_episode(cfg, on_progress=lambda done, total: bar.update(done - bar.n))
+
+
 def cmd_run(args: argparse.Namespace) -> int:
-    from .experiments.episode import make_config, run_episode, save
+    from .experiments.episode import make_config
+    from .experiments.executor import check_memory, check_size
     from .experiments.media import check_outputs
+    from .output.files import check_creatable, dumps
     overrides = _settings(args.set)
-    cfg = make_config(model=args.model, omega=args.omega, duration=args.duration, seed=args.seed,
-                      feedback=args.feedback, control_period=args.control_period,
-                      model_file=args.model_file, **overrides)
+    _refuse_set(overrides, RUN_DECIDED)
+    # a --config file is the base; options given on the command line and --set override it
+    flags = {"omega": args.omega, "duration": args.duration, "seed": args.seed, "feedback": args.feedback,
+             "control_period": args.control_period, "model_file": args.model_file}
+    base = _config_file(args.config, args.model)
+    given = {k: v for k, v in flags.items() if not base or v != RUN_PARSER_DEFAULTS[k]}
+    cfg = make_config(model=args.model, **{**flags, **base, **given, **overrides})
+    sizes = cfg.preflight()  # model file, control period: before any folder or simulation
+    check_size(f"the episode: {cfg.duration:g} s of body time at the {sizes['timestep']:g} s step",
+               sizes["physics_steps"], "episode_physics_steps", args.allow_large, unit=" physics steps",
+               eta_s=cfg.duration / 100.0)
+    check_memory(f"the trajectory of {cfg.duration:g} s", sizes["bytes"], args.allow_large)
+    out = check_creatable(args.out)
+    config = dataclasses.asdict(cfg)
+    _protect_run_folder(out, config, args.force)
     if args.video or args.rrd:  # bad media options fail before the simulation
-        check_outputs(dataclasses.asdict(cfg), args.video, args.rrd, _video_options(args))
-    result = run_episode(cfg)
+        check_outputs(config, args.video, args.rrd, _video_options(args))
+        _check_frames(args, sizes["control_steps"] * sizes["substeps"] * sizes["timestep"])
+    from .experiments.episode import run_episode, save
+    result = _simulate_with_bar(args, run_episode, cfg, sizes["control_steps"])
     out = save(result, args.out)
     if args.json:
-        print(json.dumps(result.metrics, default=float))
+        print(dumps(result.metrics))
     else:
         m = result.metrics
         print(f"{args.model} ω_m={cfg.omega:g} ({cfg.omega_rad_s:.2f} rad/s), {cfg.duration:g} s, seed {cfg.seed}: "
               f"gait {m.get('gait_cpg')} (phases) / {m.get('gait_contacts')} (contacts); "
               f"v = {m.get('forward_speed_m_s') or 0:.3f} m/s; fell: {m['fell']}; saved {out}")
-    _write_media(args, dataclasses.asdict(cfg), result.trajectory)
+    _write_media(args, config, result.trajectory)
     return 0
 
 
@@ -314,6 +593,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise GaitshiftError("render needs --video and/or --rrd")
     config, traj = load_run(args.run_dir)
     check_outputs(config, args.video, args.rrd, _video_options(args))
+    t = traj["time"]
+    _check_frames(args, float(t[-1] - t[0]))
     _write_media(args, config, traj)
     return 0
 
@@ -323,12 +604,13 @@ def cmd_modes(args: argparse.Namespace) -> int:
     from .experiments.episode import MODEL_DEFAULTS
     from .models.body import load_model, measure_modes
     from .models.names import SPECS, model_path
+    from .output.files import dumps
     from .reduced.biped import BipedParams
     from .reduced.quadruped import QuadrupedParams
     if args.model not in SPECS:
         raise GaitshiftError(f"unknown model {args.model!r}; valid: {', '.join(SPECS)}")
-    if args.method not in ("lift_step", "torque_impulse"):
-        raise GaitshiftError(f"unknown method {args.method!r}; valid: lift_step, torque_impulse")
+    if args.model_file is not None and not Path(args.model_file).is_file():
+        raise GaitshiftError(f"--model-file {args.model_file!r} does not exist")
     model = load_model(args.model_file or str(model_path(args.model)))
     sigma = float(MODEL_DEFAULTS[args.model]["sigma"])
     if args.model == "quadruped":
@@ -345,7 +627,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
                      "zeta": mode.zeta, "fit_residual": mode.rms_residual,
                      "spring_sqrt_k": _m.sqrt(k), "spring_zeta": g / (2 * _m.sqrt(k))})
     if args.json:
-        print(json.dumps({"model": args.model, "sigma": sigma, "method": args.method, "modes": rows}))
+        print(dumps({"model": args.model, "sigma": sigma, "method": args.method, "modes": rows}))
         return 0
     print(f"{args.model} trunk modes ({args.method}), mapped with sigma = {sigma:g} 1/s")
     print(f"{'mode':6} {'omega_n rad/s':>13} {'omega_n/sigma':>13} {'zeta':>6} {'spring sqrt(k)':>15} {'spring zeta':>12}")
@@ -357,107 +639,215 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import CompareConfig, run_compare
+    executor = args.executor or "local"
+    _check_workers(args, executor)
     cfg = CompareConfig(body=args.body, param=args.param, start=args.start, stop=args.stop, step=args.step,
                         both_directions=args.both_directions, seed=args.seed, segment_duration=args.duration,
-                        slow_duration=args.slow_duration, overrides=_settings(args.set),
+                        slow_duration=args.slow_duration,
+                        overrides={**_config_file(args.config, args.body, tuple(SWEEP_DECIDED) + ("omega",)),
+                                   **_settings(args.set)},
                         reduced_settings=_run_settings(args))
-    run_compare(args.out, cfg, executor=args.executor or "local", workers=args.workers,
-                scheduler=args.scheduler, progress=not args.no_progress)
+    run_compare(args.out, cfg, executor=executor, workers=args.workers,
+                scheduler=args.scheduler, progress=_progress(args), allow_large=args.allow_large)
+    return 0
+
+
+def cmd_fit(args: argparse.Namespace) -> int:
+    from .experiments.executor import EMBODIED_REALTIME, check_size
+    from .experiments.fit import FitConfig, check_body, replicate_lanes, run_fit
+    from .output.files import check_creatable
+    executor = args.executor or "serial"
+    _check_workers(args, executor)
+    cfg = FitConfig(body=args.body, model_file=args.model_file, trials=args.trials, start=args.start,
+                    stop=args.stop, step=args.step, segment_duration=args.duration,
+                    slow_duration=args.slow_duration, replicates=args.replicates, seed=args.seed,
+                    holdout_seed=args.holdout_seed, feedback=args.feedback)
+    lanes = replicate_lanes(cfg.grid, cfg.replicates)
+    per_trial = sum(cfg.slow_duration if w < 0.9 else cfg.segment_duration for l in lanes for w in l.values)
+    total = per_trial * (cfg.trials + 2)  # the trials, then the best and the packaged body held out
+    check_size(f"the fit: {cfg.trials} trials x {per_trial:,.0f} s of body time", total, "embodied_sim_s",
+               args.allow_large, unit=" s", eta_s=total / EMBODIED_REALTIME / max(1, args.workers or 1))
+    check_body(cfg)
+    check_creatable(args.out)
+    run_fit(args.out, cfg, executor=executor, workers=args.workers, scheduler=args.scheduler,
+            progress=_progress(args))
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="gaitshift", description="CPG gait transitions: reduced ODE models and MuJoCo bodies.")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
 
     r = sub.add_parser("reduced", help="one run of a reduced model: gait, v, frequency, phases")
-    r.add_argument("model", help="quadruped, biped or kik (or reduced-quadruped, ...)")
-    r.add_argument("--omega", type=_finite("--omega"), help="intrinsic joint speed ω")
+    r.add_argument("model", metavar="{" + ",".join(REDUCED_MODELS) + "}", help="reduced model")
+    r.add_argument("--omega", type=_number("--omega", lo=0), help="intrinsic joint speed ω (default: the model's, 1.5)")
     r.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter (repeatable)")
     r.add_argument("--json", action="store_true", help="print one JSON object")
     r.add_argument("--plot", metavar="PNG", help="write the Fig. 2 style figure (sin θ and footfalls)")
     r.add_argument("--reference", default=None, metavar="LEG",
-                   help="leg the relative phases are measured against (default LF; biped L)")
+                   help="leg the relative phases are measured against (default: LF; biped L)")
     _add_time_options(r)
+    _allow_large(r)
     r.set_defaults(func=cmd_reduced)
 
     s = sub.add_parser("sweep", help="continuation sweep of one parameter (and optionally a 2-D map)")
-    s.add_argument("model", help="reduced-quadruped, reduced-biped, reduced-kik, embodied-quadruped or embodied-biped")
+    s.add_argument("model", metavar="{" + ",".join(SWEEP_MODELS) + "}", help="model to sweep")
     s.add_argument("--param", help="swept parameter (default: omega; k for KIK)")
     _add_grid_options(s)
     s.add_argument("--map-param", help="second parameter: one pair of lanes per value (2-D gait map)")
-    s.add_argument("--map-from", type=_finite("--map-from"))
-    s.add_argument("--map-to", type=_finite("--map-to"))
-    s.add_argument("--map-step", type=_finite("--map-step"))
-    s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
-    s.add_argument("--perturbation", type=_finite("--perturbation"), default=1e-2,
+    s.add_argument("--map-from", type=_finite("--map-from"), help="first value of --map-param")
+    s.add_argument("--map-to", type=_finite("--map-to"), help="last value of --map-param")
+    s.add_argument("--map-step", type=_finite("--map-step"), help="step of --map-param")
+    s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a fixed parameter (repeatable)")
+    s.add_argument("--config", metavar="JSON", help="embodied: fixed settings from the config.json of a run or a fit "
+                   "(--set overrides it; the swept parameter, duration and seed come from the sweep)")
+    s.add_argument("--perturbation", type=_number("--perturbation", lo=0, hi=10), default=1e-2,
                    help="std of the Gaussian kick added to each point's start state")
-    s.add_argument("--out", required=True, help="output folder (sweep.csv, sweep.json)")
+    s.add_argument("--out", required=True, help="output folder (sweep.csv, sweep.json, store/)")
     s.add_argument("--plot", action="store_true", help="also write a figure")
     _add_sweep_run_options(s)
     _add_time_options(s)
     s.set_defaults(func=cmd_sweep)
 
     st = sub.add_parser("stability", help="standstill eigenvalues and threshold (numerical Jacobian)")
-    st.add_argument("model", help="biped or quadruped")
-    st.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
-    st.add_argument("--json", action="store_true")
+    st.add_argument("model", metavar="{biped,quadruped}", help="CPG model")
+    st.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter (repeatable)")
+    st.add_argument("--json", action="store_true", help="print one JSON object")
     st.set_defaults(func=cmd_stability)
 
     rp = sub.add_parser("reproduce", help="every row of the source's table, with a report")
-    rp.add_argument("--out", default="runs/reproduce", help="report folder (default runs/reproduce)")
-    rp.add_argument("--seed", type=int, default=0)
+    rp.add_argument("--out", default="runs/reproduce", help="report folder")
+    _add_seed(rp, "seed of every run")
     rp.add_argument("--quick", action="store_true", help="coarser grids (about a third of the time)")
-    rp.add_argument("--no-progress", action="store_true")
+    rp.add_argument("--no-progress", action="store_true", help="no progress bar (bars show only on a terminal)")
     rp.set_defaults(func=cmd_reproduce)
+
     e = sub.add_parser("run", help="one embodied episode: metrics, trajectory, optional video and recording")
-    e.add_argument("model", help="quadruped or biped")
-    e.add_argument("--omega", type=_finite("--omega"), default=1.5, help="reduced-unit ω_m (body: σ·ω_m rad/s)")
-    e.add_argument("--duration", type=_finite("--duration"), default=20.0, help="simulated seconds")
-    e.add_argument("--seed", type=int, default=0)
-    e.add_argument("--feedback", default="trunk", help="trunk (g_x, g_y, ψ from the trunk) or tegotae (foot loads)")
-    e.add_argument("--control-period", type=_finite("--control-period"), default=0.01, help="s; a multiple of the timestep")
+    e.add_argument("model", metavar="{" + ",".join(RUN_MODELS) + "}", help="body")
+    e.add_argument("--omega", type=_number("--omega", lo=0), default=RUN_PARSER_DEFAULTS["omega"],
+                   help="reduced-unit ω_m (body: σ·ω_m rad/s)")
+    e.add_argument("--duration", type=_number("--duration", lo=0, lo_open=True), default=RUN_PARSER_DEFAULTS["duration"],
+                   help="simulated seconds")
+    _add_seed(e, "seed of the random initial phases")
+    e.add_argument("--feedback", choices=FEEDBACK_CHOICES, default=RUN_PARSER_DEFAULTS["feedback"],
+                   help="N_i from the trunk's g_x, g_y, ψ (trunk) or from the foot loads (tegotae)")
+    e.add_argument("--control-period", type=_number("--control-period", lo=0, lo_open=True),
+                   default=RUN_PARSER_DEFAULTS["control_period"],
+                   help="s; a whole multiple of the model's timestep")
     e.add_argument("--model-file", help="an MJCF to use instead of the packaged body (same names)")
     e.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="episode settings (gains, σ, ...)")
+    e.add_argument("--config", metavar="JSON", help="start from the config.json of a run or a fit "
+                   "(options and --set given here override it)")
     e.add_argument("--out", default="runs/episode", help="folder for config.json, metrics.json, trajectory.npz")
+    e.add_argument("--force", action="store_true", help="replace a run folder that holds another model or configuration")
     e.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     _add_media_options(e)
     e.set_defaults(func=cmd_run)
 
     rd = sub.add_parser("render", help="video / recording of a saved run, without simulating again")
-    rd.add_argument("run_dir")
+    rd.add_argument("run_dir", help="the --out folder of a `gaitshift run`")
     _add_media_options(rd)
     rd.set_defaults(func=cmd_render)
 
     mo = sub.add_parser("modes", help="the body's trunk modes (impulse/step response fits) beside the reduced springs")
-    mo.add_argument("model", help="quadruped or biped")
-    mo.add_argument("--method", default="lift_step", help="lift_step (the CPG's forcing channel) or torque_impulse")
-    mo.add_argument("--model-file")
-    mo.add_argument("--json", action="store_true")
+    mo.add_argument("model", metavar="{" + ",".join(RUN_MODELS) + "}", help="body")
+    mo.add_argument("--method", choices=("lift_step", "torque_impulse"), default="lift_step",
+                    help="lift_step (the CPG's forcing channel) or torque_impulse")
+    mo.add_argument("--model-file", help="an MJCF to use instead of the packaged body")
+    mo.add_argument("--json", action="store_true", help="print one JSON object")
     mo.set_defaults(func=cmd_modes)
 
     c = sub.add_parser("compare", help="reduced and embodied sweeps on one grid, with a report")
-    c.add_argument("body", help="quadruped or biped")
-    c.add_argument("--param", default="omega")
+    c.add_argument("body", metavar="{" + ",".join(RUN_MODELS) + "}", help="body (and its reduced model)")
+    c.add_argument("--param", choices=("omega",), default="omega", help="swept parameter (the one both models share)")
     _add_grid_options(c)
-    c.add_argument("--out", required=True)
+    c.add_argument("--out", required=True, help="report folder")
     c.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="body settings held fixed")
+    c.add_argument("--config", metavar="JSON", help="body settings from the config.json of a run or a fit "
+                   "(--set overrides it)")
     _add_sweep_run_options(c)
     _add_time_options(c)
     c.set_defaults(func=cmd_compare)
+
+    f = sub.add_parser("fit", help="search body and controller parameters against the contact-judged measures")
+    f.add_argument("body", metavar="{" + ",".join(RUN_MODELS) + "}", help="body")
+    f.add_argument("--out", required=True, help="study folder (study.db, trials/, best/body.xml, best/config.json, "
+                   "report.md); rerun the same command to resume")
+    f.add_argument("--trials", type=_number("--trials", lo=1, integer=True), default=60, help="candidates in all")
+    f.add_argument("--model-file", help="your own MJCF body (the names of gaitshift/models/names.py)")
+    f.add_argument("--from", dest="start", type=_finite("--from"), default=0.2, help="first ω_m of each candidate's sweep")
+    f.add_argument("--to", dest="stop", type=_finite("--to"), default=5.0, help="last ω_m")
+    f.add_argument("--step", type=_finite("--step"), default=0.4, help="ω_m step (a coarse grid: every trial sweeps it up and down)")
+    f.add_argument("--replicates", type=_number("--replicates", lo=1, integer=True), default=3,
+                   help="independent up/down sweeps per candidate")
+    f.add_argument("--holdout-seed", type=_number("--holdout-seed", lo=0, hi=MAX_SEED, integer=True), default=1000,
+                   help="seed of the held-out replicates the best candidate is judged on")
+    f.add_argument("--feedback", choices=FEEDBACK_CHOICES, default="trunk", help="feedback of every candidate")
+    _add_seed(f, "seed of the sampler and the training replicates")
+    _add_sweep_run_options(f)
+    for action in f._actions:  # a fit's candidates are swept on shorter holds than a sweep's points
+        action.default = {"duration": 12.0, "slow_duration": 24.0}.get(action.dest, action.default)
+    f.set_defaults(func=cmd_fit)
     return p
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like a Ctrl-C so that workers are ended and temporaries removed."""
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    raise _Terminated()
+
+
+def _quiet_stdout() -> None:
+    """After a closed pipe (``gaitshift reproduce | head -1``): send what is left to /dev/null, so
+    the interpreter's final flush does not fail a second time."""
+    import os
     try:
-        args = build_parser().parse_args(argv)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+    except Exception:  # noqa: BLE001 - io.UnsupportedOperation of a replaced stdout
+        pass
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    import signal
+    import threading
+    prog = "gaitshift"
+    old_term = None
+    if threading.current_thread() is threading.main_thread():
+        old_term = signal.signal(signal.SIGTERM, _on_sigterm)
+    interrupted = None
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        prog = f"gaitshift {args.command}"
         return args.func(args)
-    except GaitshiftError as e:
-        print(f"gaitshift: error: {e}", file=sys.stderr)
+    except UsageError as e:
+        print(f"{e.prog}: error: {e}; see {e.prog} --help", file=sys.stderr)
         return 2
+    except GaitshiftError as e:
+        print(f"{prog}: error: {e}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        _quiet_stdout()
+        return 141
+    except _Terminated:
+        interrupted = ("terminated", 143)
     except KeyboardInterrupt:
-        print("gaitshift: interrupted", file=sys.stderr)
-        return 130
+        interrupted = ("interrupted", 130)
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
+    # Outside the except block, so the traceback (and the worker pool its frames hold) is gone:
+    # collecting it frees the pool's queues, whose semaphores multiprocessing's resource tracker
+    # would otherwise report as leaked at exit.
+    import gc
+    gc.collect()
+    print(f"{prog}: {interrupted[0]}", file=sys.stderr)
+    return interrupted[1]
 
 
 if __name__ == "__main__":

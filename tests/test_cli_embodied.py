@@ -66,3 +66,25 @@ def test_modes_reports_the_body_beside_the_springs(capsys):
     assert modes["roll"]["omega_n_model"] == pytest.approx(2.0, rel=0.1)
     assert modes["roll"]["zeta"] == pytest.approx(0.75, rel=0.1)
     assert modes["roll"]["fit_residual"] < 0.2
+
+
+def test_config_json_loads_back_bit_for_bit(tmp_path, capsys):
+    """`run --config runs/x/config.json` reproduces run x exactly (issue 8); options given beside it
+    override it; a config of another body is refused before anything is written."""
+    import numpy as np
+    first, again, other = tmp_path / "x", tmp_path / "y", tmp_path / "z"
+    assert main(["run", "quadruped", "--omega", "2", "--duration", "2", "--seed", "3", "--out", str(first),
+                 "--set", "sigma=11", "--set", "trunk_filter=false", "--no-progress"]) == 0
+    assert main(["run", "quadruped", "--config", str(first / "config.json"), "--out", str(again), "--no-progress"]) == 0
+    a, b = (json.loads((d / "metrics.json").read_text()) for d in (first, again))
+    assert a == b
+    ta, tb = np.load(first / "trajectory.npz"), np.load(again / "trajectory.npz")
+    assert all(np.array_equal(ta[k], tb[k]) for k in ta.files)
+    assert main(["run", "quadruped", "--config", str(first / "config.json"), "--omega", "1", "--out", str(other),
+                 "--no-progress"]) == 0
+    z = json.loads((other / "config.json").read_text())["config"]
+    assert z["omega"] == 1.0 and z["sigma"] == 11.0 and z["seed"] == 3
+    capsys.readouterr()
+    assert main(["run", "biped", "--config", str(first / "config.json"), "--out", str(tmp_path / "b")]) == 2
+    assert "is a quadruped config" in capsys.readouterr().err
+    assert not (tmp_path / "b").exists()

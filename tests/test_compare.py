@@ -29,12 +29,15 @@ def test_report_numbers_are_recomputed_from_the_tables(comparison):
     stored = json.loads((out / "summary.json").read_text())["summary"]
     recordings = stored.pop("recordings")  # files, not numbers
     assert recordings and all((out / name).stat().st_size > 10_000 for name in recordings)
+    diagrams = stored.pop("diagrams")
+    assert diagrams and all((out / name).stat().st_size > 5_000 for name in diagrams)
     from rerun.chunk import RrdReader
     entities = {str(c.entity_path) for c in RrdReader(out / recordings[0]).stream()}
     assert {"/series/theta", "/reduced/theta", "/reduced/g_x", "/footfall/LF"} <= entities  # side by side
     assert json.dumps(again, sort_keys=True, default=str) == json.dumps(stored, sort_keys=True, default=str)
     report = (out / "report.md").read_text()
-    assert f"**{stored['agreement']:.2f}**" in report
+    assert f"**{stored['agreement']:.2f}**" in report and f"**{stored['agreement_contacts']:.2f}**" in report
+    assert all(f"]({name})" in report for name in diagrams)
     for name in ("gaits.png", "speed.png", "phases.png", "cot.png"):
         assert (out / name).stat().st_size > 5000
 
@@ -60,3 +63,16 @@ def test_cot_minimum_inside_a_gait():
 def test_compare_rejects_other_parameters():
     with pytest.raises(GaitshiftError, match="omega"):
         CompareConfig(param="gamma_x")
+
+
+def test_agreement_judged_by_contacts():
+    """The body's contact gait, not its CPG gait, decides the contact agreement; falls stay falls."""
+    from gaitshift.analysis.compare import contacts_match_cpg
+    reduced = [{"direction": "up", "omega": w, "gait": g} for w, g in ((1.0, "walk"), (2.0, "trot"), (3.0, "bound"))]
+    body = [{"direction": "up", "omega": 1.0, "gait": "walk", "gait_cpg": "walk", "gait_contacts": "walk"},
+            {"direction": "up", "omega": 2.0, "gait": "trot", "gait_cpg": "trot", "gait_contacts": "other"},
+            {"direction": "up", "omega": 3.0, "gait": "fell", "gait_cpg": "bound", "gait_contacts": "bound"}]
+    s = summarize(reduced, body)
+    assert s["agreement"] == pytest.approx(2 / 3)
+    assert s["agreement_contacts"] == pytest.approx(1 / 3)
+    assert contacts_match_cpg(body) == {"cells": 2, "same": 1, "fraction": 0.5}

@@ -63,12 +63,110 @@ def test_touchdowns_are_rising_edges():
     np.testing.assert_array_equal(gait.touchdowns(t, c), [1.0, 5.0, 7.0])
 
 
+def _jittered(offsets, jitter, rng, strides=30, period=1.0):
+    """Onset times (k + offset + N(0, jitter)) * period: each footfall off its template by jitter."""
+    k = np.arange(strides)[:, None]
+    return [np.sort((k[:, 0] + o + jitter * rng.normal(size=strides)) * period) for o in offsets]
+
+
+def _first_onset_phases(onsets, reference=0):
+    """The estimator used before: the first onset of leg j in each reference stride (kept here only
+    to show what it got wrong)."""
+    ref = np.asarray(onsets[reference])
+    out = []
+    for ev in onsets:
+        k = np.searchsorted(ev, ref[:-1])
+        ok = k < ev.size
+        inside = ev[k[ok]] < ref[1:][ok]
+        frac = (ev[k[ok]][inside] - ref[:-1][ok][inside]) / np.diff(ref)[ok][inside]
+        out.append(np.abs(np.exp(2j * np.pi * frac).sum()) / (ref.size - 1))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("legs,name", [("quadruped", "trot"), ("quadruped", "bound"), ("quadruped", "pronk"),
+                                       ("biped", "hop"), ("quadruped", "pace"), ("biped", "walk")])
+def test_jittered_gaits_are_recognised(legs, name):
+    """0.03-cycle jitter on every footfall (sd; 3 sigma = 0.09 < the 0.1 tolerance): the continuous-
+    phase estimator names >= 95 % of 200 trials. Where a leg lands in phase with the reference (trot's
+    RH, bound's RF, pronk, hop) the first-onset estimator miscounts strides: its locking falls below
+    0.9 in most trials, so those gaits read 'other'."""
+    rng = np.random.default_rng(1)
+    offsets = gait.TEMPLATES[legs][name]
+    hits, old_locked = 0, 0
+    for _ in range(200):
+        ons = _jittered(offsets, 0.03, rng)
+        hits += gait.classify(ons, legs).gait == name
+        old_locked += bool(np.all(_first_onset_phases(ons) >= gait.LOCKING_MIN))
+    assert hits >= 190
+    if any(o == 0.0 for o in offsets[1:]):
+        assert old_locked < 20
+
+
+def test_continuous_phase_counts_every_onset_once():
+    # leg 1 lands exactly at the reference's onsets' midpoints; leg 2 twice per reference stride
+    ref = np.arange(0.0, 20.0, 2.0)
+    mid = ref[:-1] + 1.0
+    double = np.arange(0.0, 20.0, 1.0) + 0.25
+    phase, lock = gait.relative_phases([ref, mid, double])
+    assert phase[1] == pytest.approx(0.5) and lock[1] == pytest.approx(1.0)
+    # onsets at 0.25 and 0.75 of each stride cancel: no single phase, locking 0
+    assert lock[2] == pytest.approx(0.0, abs=1e-12)
+    assert gait.classify([ref, mid, double, mid]).gait == "other"  # 2:1 stepping is not locked
+
+
+def test_phase_convention():
+    assert gait.wrap_phase(-1e-17) == 0.0
+    assert gait.wrap_phase(0.9999, 2) == 0.0
+    assert gait.wrap_phase(1.25) == pytest.approx(0.25)
+    assert gait.format_phase(0.998) == "0.00" and gait.format_phase(-0.5) == "0.50"
+    assert gait.format_phase(float("nan")) == "nan"
+
+
+def test_window_mean_of_a_periodic_signal_does_not_depend_on_the_start():
+    """A periodic signal's mean over whole strides is its true mean wherever the record starts;
+    over the fixed window it depends on the start (that jitter made the KIK v(k) curve zig-zag)."""
+    period, true_mean = 1.7, 1.0
+    means, fixed = [], []
+    for start in np.linspace(0.0, period, 9):
+        t = np.linspace(start, start + 10.0, 2001)  # 5.9 strides: a fraction is left over
+        theta = 2 * np.pi * t / period
+        y = true_mean + np.sin(theta) + 0.5 * np.cos(2 * theta) ** 2 - 0.25
+        window = metrics.stride_window(gait.stance_onsets(t, theta), t[0], t[-1])
+        means.append(float(metrics.window_mean(t, y, window)))
+        fixed.append(float(np.mean(y)))
+    # trapezoid error on 200 samples per stride: ~1e-4
+    np.testing.assert_allclose(means, true_mean, atol=2e-4)
+    assert np.ptp(fixed) > 0.01
+
+
 def test_metrics():
     t = np.linspace(0, 10, 10001)
     theta = np.stack([2 * np.pi * 0.5 * t, 2 * np.pi * 0.5 * t + 1.0], axis=1)
-    assert metrics.stride_frequency(t, theta) == pytest.approx(0.5)
-    np.testing.assert_allclose(metrics.duty_factor(metrics.in_stance(theta)), 0.5, atol=2e-3)
+    window = metrics.stride_window(gait.stance_onsets(t, theta[:, 0]), t[0], t[-1])
+    assert window == pytest.approx((1.0, 9.0))  # onsets at 1, 3, 5, 7, 9
+    assert metrics.stride_frequency(t, theta, window) == pytest.approx(0.5)
+    np.testing.assert_allclose(metrics.duty_factor(t, metrics.in_stance(theta), window), 0.5, atol=1e-3)
+    # two legs in phase, each in stance half the time: airborne the other half
+    both = np.stack([theta[:, 0], theta[:, 0]], axis=1)
+    assert metrics.flight_fraction(t, metrics.in_stance(both), window) == pytest.approx(0.5, abs=1e-3)
+    assert metrics.flight_fraction(t, metrics.in_stance(theta), window) < 0.5
     assert metrics.stride_frequency_from_onsets([np.array([1.0, 3.0, 5.0]), np.array([])]) == pytest.approx(0.25)
+    # a standing body: no stride, the whole window, frequency 0
+    still = np.zeros((t.size, 2))
+    w0 = metrics.stride_window(gait.stance_onsets(t, still[:, 0]), t[0], t[-1])
+    assert w0 == (0.0, 10.0) and metrics.stride_frequency(t, still, w0) == 0.0
+
+
+def test_debounce_merges_bounces_but_keeps_a_hops_flight():
+    dt, period = 0.01, 1.0
+    c = np.ones((300, 1), bool)
+    c[50:53] = False     # 30 ms bounce (< 0.1 stride): merged
+    c[100:115] = False   # 150 ms flight (0.15 stride): kept
+    c[150:250] = False   # swing
+    c[200:210] = True    # 100 ms scuff in swing (< 0.2 stride): dropped
+    out = gait.footfall_contacts(c, dt, period)
+    t = np.arange(300) * dt
+    np.testing.assert_allclose(gait.touchdowns(t, out[:, 0]), [1.15, 2.5])
 
 
 def test_transitions_hysteresis_and_agreement():

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import gaitshift  # noqa: F401, I001  (first: sets MUJOCO_GL before mujoco is imported)
 import mujoco
 import numpy as np
 import pytest

@@ -24,6 +24,8 @@ def _reference(model, params, x0, t_eval):
     ("quadruped", {"omega": 0.6}), ("quadruped", {"omega": 1.5}), ("quadruped", {"omega": 3.0}),
     ("biped", {"omega": 1.5}), ("biped", {"omega": 3.0}),
     ("kik", {}), ("kik", {"k": 0.7, "phase_source": "leg"}),
+    ("kik", {"k": 0.9, "phase_offset": np.radians(165.0)}), ("kik", {"k": 1.5, "phase_source": "leg",
+                                                              "phase_offset": np.radians(240.0)}),
 ])
 def test_kernel_matches_solve_ivp_over_100_time_units(name, values):
     model = get_model(name)
@@ -77,3 +79,31 @@ def test_fourth_order_convergence():
         b = simulate(model, [params], x0[None], RunSettings(0.0, 20.0, dt=dt, sample_dt=dt))
         errs.append(np.max(np.abs(b.end_state[0] - ref)))
     assert 10.0 < errs[0] / errs[1] < 24.0
+
+
+def test_accumulator_samples_are_running_sums():
+    """acc_samples[j] is the accumulator before measured step j * every: its last increment plus the
+    remaining steps' sum is the final accumulator: KIK's running sum of Y' times dt is Y's growth
+    (to the left-Riemann error of the sum, ~dt/T = 1e-3 relative)."""
+    model = get_model("kik")
+    params = model.make_params()
+    x0 = model.initial_state(np.random.default_rng(0))
+    b = simulate(model, [params], x0[None], RunSettings(t_transient=50.0, t_measure=20.0, dt=0.01, sample_dt=0.05))
+    assert b.acc_samples[0, 0, 0] == 0.0
+    dY = (b.states[0, -1, 6] - b.states[0, 0, 6])
+    assert b.acc_samples[0, -1, 0] * b.dt == pytest.approx(dY, rel=1e-3)
+    # the window's own steps after the last sample complete the final sum
+    assert b.acc[0, 0] * b.dt == pytest.approx(b.end_state[0, 6] - b.states[0, 0, 6], rel=1e-3)
+
+
+def test_kik_speed_is_smooth_in_k_with_one_interior_maximum():
+    """Whole-stride means (README, "Definitions"): v(k) for KIK on a 0.05 grid changes direction once.
+    With fixed-window means it changed direction 17 times over these 35 points (a jitter of +-0.004)."""
+    from gaitshift.experiments.sweep import continuation, grid, lanes_for
+    from gaitshift.reduced.simulate import ReducedRunner
+    runner = ReducedRunner(get_model("kik"))
+    rows = continuation(runner, "k", lanes_for(grid(0.3, 2.0, 0.05), False, None), seed=0, progress=False)
+    v = np.array([r["v"] for r in rows])
+    turns = np.flatnonzero(np.diff(np.sign(np.diff(v))) != 0)
+    assert turns.size == 1
+    assert 0 < int(np.argmax(v)) < v.size - 1

@@ -8,7 +8,6 @@ import subprocess
 import sys
 import textwrap
 
-import gaitshift  # noqa: F401, I001  (first: sets MUJOCO_GL before mujoco is imported)
 import mujoco
 import numpy as np
 import pytest
@@ -19,29 +18,9 @@ from gaitshift.output.render import OffscreenRenderer, render_frames, sample_ind
 
 W, H = 96, 64
 
-BOX_XML = """
-<mujoco>
-  <visual><global offwidth="320" offheight="240"/><headlight ambient=".4 .4 .4"/></visual>
-  <worldbody>
-    <light pos="0 0 3" dir="0 0 -1"/>
-    <camera name="fixed" pos="0.2 -1.2 0.4" xyaxes="1 0 0 0 0.3 1"/>
-    <geom name="floor" type="plane" size="3 3 .1" rgba=".2 .3 .4 1"/>
-    <body name="box" pos="0 0 .2">
-      <freejoint/>
-      <geom name="box" type="box" size=".1 .1 .1" rgba="1 .2 .1 1"/>
-      <body name="arm" pos=".1 0 0">
-        <joint name="hinge" type="hinge" axis="0 1 0"/>
-        <geom name="arm" type="capsule" fromto="0 0 0 .3 0 0" size=".03" rgba=".1 .8 .2 1"/>
-      </body>
-    </body>
-  </worldbody>
-</mujoco>
-"""
-
-
 @pytest.fixture(scope="module")
-def model() -> mujoco.MjModel:
-    return mujoco.MjModel.from_xml_string(BOX_XML)
+def model(box_xml: str) -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_string(box_xml)
 
 
 def _red(frame: np.ndarray) -> np.ndarray:
@@ -146,8 +125,10 @@ def test_sample_indices_rejects_bad_fps(fps):
         sample_indices(np.linspace(0, 1, 11), fps)
 
 
-def _run(code: str, env_gl: str, *args: str) -> subprocess.CompletedProcess[str]:
+def _run(code: str, env_gl: str | None, *args: str) -> subprocess.CompletedProcess[str]:
     env = dict(os.environ, MUJOCO_GL=env_gl)
+    if env_gl is None:
+        del env["MUJOCO_GL"]
     return subprocess.run([sys.executable, "-c", textwrap.dedent(code), *args], env=env,
                           capture_output=True, text=True, timeout=60)
 
@@ -173,7 +154,29 @@ def test_user_set_mujoco_gl_is_respected():
     assert lines[1].startswith("ERR MUJOCO_GL='osmesa'") or lines[1] == "mujoco.osmesa"
 
 
-def test_disabled_backend_gives_one_line_install_hint():
+def test_import_changes_nothing_and_egl_is_chosen_when_a_renderer_is_made(box_xml):
+    """`import gaitshift` (and its figures) sets no variable, loads no GL and picks no matplotlib
+    backend; with MUJOCO_GL unset, the first renderer uses EGL (this machine has libEGL)."""
+    out = _run("""
+        import os, sys
+        before = dict(os.environ)
+        import gaitshift, gaitshift.output.figures, gaitshift.experiments.episode
+        print(dict(os.environ) == before, "matplotlib.pyplot" in sys.modules, "OpenGL" in sys.modules)
+        import mujoco
+        from gaitshift.output.render import OffscreenRenderer
+        m = mujoco.MjModel.from_xml_string(sys.argv[1])
+        with OffscreenRenderer(m, width=32, height=32, camera="fixed") as r:
+            frame = r.render_qpos(m.qpos0)
+        from mujoco.rendering.classic import gl_context
+        print(gl_context.GLContext.__module__, frame.shape, int(frame.max()) > 0)
+    """, None, box_xml)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0] == "True False False"
+    assert lines[1] == "mujoco.egl (32, 32, 3) True"
+
+
+def test_disabled_backend_gives_one_line_install_hint(box_xml):
     out = _run("""
         import sys, gaitshift, mujoco
         from gaitshift.errors import GaitshiftError
@@ -183,7 +186,7 @@ def test_disabled_backend_gives_one_line_install_hint():
             OffscreenRenderer(m, width=32, height=32)
         except GaitshiftError as e:
             print(e)
-    """, "disable", BOX_XML)
+    """, "disable", box_xml)
     assert out.returncode == 0, out.stderr
     msg = out.stdout.strip()
     assert "\n" not in msg
@@ -228,12 +231,10 @@ def test_second_attempt_after_a_context_failure_is_refused(monkeypatch):
 
 @pytest.mark.parametrize("name", ["quadruped", "biped"])
 def test_packaged_models_allow_1280x720_and_have_a_tracking_camera(name):
-    from pathlib import Path
-
-    path = Path(gaitshift.__file__).parent / "models" / f"{name}.xml"
-    if not path.exists():
-        pytest.skip(f"{path.name} not written yet")
+    from gaitshift.models.names import model_path
     from gaitshift.output.render import check_frame_size
+
+    path = model_path(name)
 
     model = mujoco.MjModel.from_xml_path(str(path))
     check_frame_size(model, 1280, 720)  # raises if the framebuffer is smaller

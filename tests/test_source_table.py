@@ -83,3 +83,27 @@ def test_kik_gait_is_sustained_antiphase_K1():
     X = batch.states[0, :, 0]
     h = X.size // 2
     assert np.ptp(X[h:]) == pytest.approx(np.ptp(X[:h]), rel=0.02)
+
+
+def test_k2_peak_moves_with_the_phase_offset():
+    """K2 over the phase definitions (README, "K2"): at the default delta = -3 pi/4 v(k) peaks at
+    k = 0.7; at delta = 165 deg (the edge of the sustained family, 160 deg diverges) it peaks within
+    the source's tolerance of k = 1 (0.8-1.2); each leg's own phase sustains no gait at delta = 165 deg."""
+    from gaitshift.experiments.sweep import continuation, grid, lanes_for
+    from gaitshift.reduced.simulate import ReducedRunner
+    model = get_model("kik")
+    offsets = [np.radians(165.0), -0.75 * np.pi]
+    rows = continuation(ReducedRunner(model), "k", lanes_for(grid(0.3, 2.0, 0.05), False, ("phase_offset", offsets)),
+                        seed=0, progress=False)
+    peaks = {}
+    for off in offsets:
+        rs = sorted((r for r in rows if r["phase_offset"] == off), key=lambda r: r["k"])
+        assert all(r["gait"] == "walk" for r in rs)
+        best = max(rs, key=lambda r: r["v"])
+        assert rs[0]["k"] < best["k"] < rs[-1]["k"]
+        peaks[off] = best["k"]
+    assert peaks[-0.75 * np.pi] == pytest.approx(0.7, abs=0.051)
+    assert 0.8 <= peaks[offsets[0]] <= 1.2
+    leg = model.make_params(k=1.0, phase_source="leg", phase_offset=offsets[0])
+    metrics, _ = run_single(model, leg, seed=0)
+    assert metrics["gait"] != "walk" or metrics["X_amp"] < 0.05

@@ -5,7 +5,6 @@ import os
 import tempfile
 from pathlib import Path
 
-import gaitshift  # noqa: F401, I001  (first: sets MUJOCO_GL before mujoco is imported)
 import imageio.v2 as iio2
 import imageio.v3 as iio
 import mujoco
@@ -16,26 +15,12 @@ from gaitshift.errors import GaitshiftError
 from gaitshift.output.render import sample_indices
 from gaitshift.output.video import FrameClock, VideoWriter, draw_stance_overlay, write_video
 
-XML = """
-<mujoco>
-  <visual><global offwidth="320" offheight="240"/></visual>
-  <worldbody>
-    <light pos="0 0 3" dir="0 0 -1"/>
-    <camera name="fixed" pos="0.2 -1.2 0.4" xyaxes="1 0 0 0 0.3 1"/>
-    <geom name="floor" type="plane" size="3 3 .1" rgba=".2 .3 .4 1"/>
-    <body name="box" pos="0 0 .2">
-      <freejoint/>
-      <geom name="box" type="box" size=".1 .1 .1" rgba="1 .2 .1 1"/>
-    </body>
-  </worldbody>
-</mujoco>
-"""
 W, H = 64, 48
 
 
 @pytest.fixture(scope="module")
-def model() -> mujoco.MjModel:
-    return mujoco.MjModel.from_xml_string(XML)
+def model(box_xml: str) -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_string(box_xml)
 
 
 def _trajectory(model: mujoco.MjModel, duration: float = 1.0, dt: float = 0.01):

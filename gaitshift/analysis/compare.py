@@ -57,17 +57,40 @@ def cot_minima(rows: Sequence[Row], speed_key: str = "forward_speed_m_s",
     return out
 
 
+def by_contacts(body: Sequence[Row]) -> list[Row]:
+    """The body's rows with ``gait`` read from the real foot contacts instead of the CPG phases (a
+    fall or divergence stays what it is)."""
+    return [dict(r, gait=r["gait"] if r["gait"] in ("fell", "diverged") else (r.get("gait_contacts") or "other"))
+            for r in body]
+
+
+def contacts_match_cpg(body: Sequence[Row]) -> dict[str, Any]:
+    """In how many stepping cells (CPG gait neither stand nor a fall) the gait from the contacts is the
+    gait from the CPG phases."""
+    stepping = [r for r in body if r.get("gait_cpg") not in (None, "", "stand") and r["gait"] not in ("fell", "diverged")]
+    same = sum(1 for r in stepping if r.get("gait_contacts") == r.get("gait_cpg"))
+    return {"cells": len(stepping), "same": same, "fraction": same / len(stepping) if stepping else math.nan}
+
+
 def summarize(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> dict[str, Any]:
-    """Everything the comparison report states, from the two tables."""
+    """Everything the comparison report states, from the two tables. Agreement is given twice: with
+    the body's gait from its CPG phases (the controller's intent) and from its foot contacts (what a
+    video or a gait diagram shows)."""
     gaits_by = lambda rows, d: [(_f(r[param]), r["gait"]) for r in in_sweep_order(rows, param, d)]  # noqa: E731
+    up = lambda rows: [r for r in rows if r["direction"] == "up"]  # noqa: E731
+    contacts = by_contacts(body)
     return {
         "agreement": agreement(reduced, body, param, param),
-        "agreement_up": agreement([r for r in reduced if r["direction"] == "up"],
-                                  [r for r in body if r["direction"] == "up"], param, param),
-        "transitions": {"reduced": transition_table(reduced, param), "embodied": transition_table(body, param)},
+        "agreement_up": agreement(up(reduced), up(body), param, param),
+        "agreement_contacts": agreement(reduced, contacts, param, param),
+        "agreement_contacts_up": agreement(up(reduced), up(contacts), param, param),
+        "contacts_match_cpg": contacts_match_cpg(body),
+        "transitions": {"reduced": transition_table(reduced, param), "embodied": transition_table(body, param),
+                        "embodied_contacts": transition_table(contacts, param)},
         "hysteresis_points": {"reduced": differing(reduced, param), "embodied": differing(body, param)},
         "gaits": {"reduced": {d: gaits_by(reduced, d) for d in ("up", "down")},
-                  "embodied": {d: gaits_by(body, d) for d in ("up", "down")}},
+                  "embodied": {d: gaits_by(body, d) for d in ("up", "down")},
+                  "embodied_contacts": {d: gaits_by(contacts, d) for d in ("up", "down")}},
         "peak_v": {"reduced": _peak(reduced, param, "v"),
                    "embodied": _peak(body, param, "forward_speed_body_lengths_s")},
         "cot_minima": cot_minima(body),

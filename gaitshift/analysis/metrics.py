@@ -1,5 +1,15 @@
-"""Step metrics shared by the reduced and the embodied models."""
+"""Step metrics shared by the reduced and the embodied models.
+
+Every mean is taken over a *whole number of strides* of the reference leg (``stride_window``): from
+its first to its last stance onset inside the measured window. A fixed window holds a fraction of a
+stride that depends on where it starts, and a periodic gait's mean then jitters from point to point
+of a sweep (the KIK model's v(k) changed direction 17 times over 28 points that way). Means of
+sampled signals integrate the trapezoid between samples and interpolate at the window's ends, so
+they do not depend on how the window falls on the sample grid either.
+"""
 from __future__ import annotations
+
+from typing import Sequence
 
 import numpy as np
 
@@ -9,27 +19,77 @@ def in_stance(theta: np.ndarray) -> np.ndarray:
     return np.sin(theta) < 0.0
 
 
-def duty_factor(stance: np.ndarray) -> np.ndarray:
-    """Fraction of samples in stance, per leg; ``stance`` is (time, legs) boolean."""
-    return np.asarray(stance, dtype=float).mean(axis=0)
+def stride_window(reference_onsets: np.ndarray, t0: float, t1: float) -> tuple[float, float]:
+    """(first, last) stance onset of the reference leg: a whole number of its strides.
+
+    The whole window (t0, t1) where the reference leg completes no stride (a standing body, or a
+    reference leg that does not step), so standstill means stay means over the window.
+    """
+    ons = np.asarray(reference_onsets, dtype=float)
+    ons = ons[(ons >= t0) & (ons <= t1)]
+    if ons.size < 2:
+        return float(t0), float(t1)
+    return float(ons[0]), float(ons[-1])
 
 
-def stride_frequency(t: np.ndarray, theta: np.ndarray) -> float:
+def at(t: np.ndarray, y: np.ndarray, x: float) -> np.ndarray:
+    """y (time, ...) linearly interpolated at time x."""
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    k = int(np.clip(np.searchsorted(t, x, side="right") - 1, 0, t.size - 2))
+    w = (x - t[k]) / (t[k + 1] - t[k])
+    return (1.0 - w) * y[k] + w * y[k + 1]
+
+
+def cumulative(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Cumulative trapezoid integral of y (time, ...) along time, 0 at t[0]."""
+    y = np.asarray(y, dtype=float)
+    dt = np.diff(np.asarray(t, dtype=float)).reshape((-1,) + (1,) * (y.ndim - 1))
+    return np.concatenate([np.zeros((1,) + y.shape[1:]), np.cumsum(0.5 * dt * (y[1:] + y[:-1]), axis=0)])
+
+
+def increment_mean(t: np.ndarray, c: np.ndarray, window: tuple[float, float]) -> np.ndarray:
+    """(c(b) - c(a)) / (b - a) for a sampled running integral c: the mean of its integrand over [a, b]."""
+    a, b = window
+    if b <= a:
+        return np.asarray(at(t, c, a)) * 0.0
+    return (at(t, c, b) - at(t, c, a)) / (b - a)
+
+
+def window_mean(t: np.ndarray, y: np.ndarray, window: tuple[float, float]) -> np.ndarray:
+    """Time mean of a sampled signal y (time, ...) over window = (a, b)."""
+    return increment_mean(t, cumulative(t, y), window)
+
+
+def duty_factor(t: np.ndarray, stance: np.ndarray, window: tuple[float, float]) -> np.ndarray:
+    """Fraction of the window in stance, per leg; ``stance`` is (time, legs) boolean."""
+    return window_mean(t, np.asarray(stance, dtype=float), window)
+
+
+def flight_fraction(t: np.ndarray, stance: np.ndarray, window: tuple[float, float]) -> float:
+    """Fraction of the window with no leg in stance (an aerial phase), one definition for the CPG
+    phases (stance = sin theta < 0) and for a body's foot contacts."""
+    airborne = ~np.any(np.asarray(stance, dtype=bool), axis=1)
+    return float(window_mean(t, airborne.astype(float), window))
+
+
+def stride_frequency(t: np.ndarray, theta: np.ndarray, window: tuple[float, float]) -> float:
     """Strides per unit time, mean over legs, from the phase advance over the window.
 
     ``theta`` is (time, legs) and unwrapped. Zero at standstill.
     """
-    theta = np.asarray(theta, dtype=float)
-    span = float(t[-1] - t[0])
-    if span <= 0:
+    a, b = window
+    if b <= a:
         return 0.0
-    return float(np.mean(theta[-1] - theta[0]) / (2.0 * np.pi * span))
+    advance = at(t, theta, b) - at(t, theta, a)
+    return float(np.mean(advance) / (2.0 * np.pi * (b - a)))
 
 
-def stride_frequency_from_onsets(onsets: list[np.ndarray]) -> float:
+def stride_frequency_from_onsets(onsets: Sequence[np.ndarray]) -> float:
     """Strides per unit time from event times: mean over legs of (n - 1) / (last - first).
 
-    A leg with fewer than two events contributes 0, so a standing body has frequency 0.
+    A leg with fewer than two events contributes 0, so a standing body has frequency 0. (Event
+    times bound whole strides by construction.)
     """
     rates = [(len(o) - 1) / (o[-1] - o[0]) if len(o) >= 2 and o[-1] > o[0] else 0.0 for o in onsets]
     return float(np.mean(rates)) if rates else 0.0

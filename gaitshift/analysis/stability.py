@@ -47,9 +47,12 @@ def standstill_state(model: ReducedModel, params: Any) -> np.ndarray:
 def standstill_eigenvalues(model: ReducedModel, params: Any) -> np.ndarray:
     """Eigenvalues of the Jacobian at the standstill, sorted by decreasing real part."""
     x = standstill_state(model, params)
-    residual = np.max(np.abs(model.rhs(x, params)))
-    if residual > 1e-12:
-        raise AssertionError(f"standstill is not a fixed point (|f| = {residual:g})")
+    residual = float(np.max(np.abs(model.rhs(x, params))))
+    # relative to the terms that cancel there (omega and N0 cos theta*): exact up to rounding
+    scale = max(1.0, abs(float(params.omega)), float(params.m) / len(model.leg_names))
+    if not residual <= 1e-12 * scale:
+        raise GaitshiftError(f"the standstill is not a fixed point to rounding for these parameters "
+                             f"(|f| = {residual:g} at scale {scale:g}); use parameters of order 1")
     eig = np.linalg.eigvals(numerical_jacobian(lambda s: model.rhs(s, params), x))
     return eig[np.argsort(-eig.real, kind="stable")]
 

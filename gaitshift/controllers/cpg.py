@@ -17,7 +17,7 @@ Joint targets (embodied-notes sections 3-4):
   during the stance half (sin theta < 0) the hip target moves backward at r (down to -back_limit A);
   in contact during the lift half it holds; in the air it swings forward at swing_rate r (up to
   +fwd_limit A). Fore legs in contact get an extra backward offset fore_push. A is hip_amplitude
-  scaled by min(1, amp_omega_ref / omega) so fast gaits do not buck.
+  scaled by min(1, amp_omega_ref / omega) so fast gaits do not buck. Other hip modes: HIP_MODES.
 """
 from __future__ import annotations
 
@@ -31,10 +31,16 @@ from gaitshift.errors import GaitshiftError
 from gaitshift.models.names import BodySpec
 
 FEEDBACK_MODES = ("trunk", "tegotae")
-HIP_MODES = ("gated", "phase")
+HIP_MODES = ("gated", "phase", "hop_gated")
 """'gated': the contact-gated hip above; 'phase': hip target -A cos(theta) (foot forward at the end
 of swing, backward at the end of stance), used where the gated hip's drift to -back_limit A would
-tip a two-legged body over (it cannot lean on a second pair of legs)."""
+tip a two-legged body over (it cannot lean on a second pair of legs); 'hop_gated' (the biped,
+embodied-notes section 7): the hip target moves backward at r while its foot is loaded (down to
+-hop_back_limit A), forward at hop_swing_rate r while its foot is unloaded and another foot is loaded
+(up to +hop_fwd_limit A), and holds while no foot is loaded. A phase sweep or the quadruped's gated
+hip moves the feet forward while they are loaded in a hop and back in flight, and a fore-aft foot
+reset in flight pitches a body without a hip-pitch joint (docs/embodied.md, biped section)."""
+_HIP_CODE = {"phase": _k.HIP_PHASE, "gated": _k.HIP_GATED, "hop_gated": _k.HIP_HOP_GATED}
 
 
 @dataclass(frozen=True)
@@ -62,6 +68,13 @@ class ControllerParams:
     hip_mode: str = "gated"
     contact_min: float = 0.5
     contact_mean: float = 0.9
+    hop_back_limit: float = 1.0
+    """'hop_gated' only: the hip target's backward limit, in units of A."""
+    hop_fwd_limit: float = 1.0
+    """'hop_gated' only: the hip target's forward limit, in units of A."""
+    hop_swing_rate: float = 2.0
+    """'hop_gated' only: the forward rate of an unloaded foot's hip target, in units of r (used
+    instead of swing_rate; 3 let 5 of 180 fresh biped starts fall at H 5 cm, docs/embodied.md)."""
 
     @property
     def omega(self) -> float:
@@ -104,9 +117,14 @@ class CPGController:
         self._base = params.m / n
         self._thresh_min = params.contact_min * self._stand_load
         self._contact_mean = params.contact_mean
-        self._lo, self._hi = -params.back_limit * self._amp, params.fwd_limit * self._amp
-        self._swing_rate = params.swing_rate
+        self._hop = params.hip_mode == "hop_gated"
+        if self._hop:
+            self._lo, self._hi = -params.hop_back_limit * self._amp, params.hop_fwd_limit * self._amp
+        else:
+            self._lo, self._hi = -params.back_limit * self._amp, params.fwd_limit * self._amp
+        self._swing_rate = params.hop_swing_rate if self._hop else params.swing_rate
         self._gated = params.hip_mode == "gated"
+        self._mode_code = _HIP_CODE[params.hip_mode]
         self._push = params.fore_push
         self._lift = params.lift_height
 
@@ -151,7 +169,7 @@ class CPGController:
         p[_k.P_THRESH_MIN], p[_k.P_CONTACT_MEAN] = self._thresh_min, self._contact_mean
         p[_k.P_RATE], p[_k.P_SWING_RATE] = self._rate, self._swing_rate
         p[_k.P_LO], p[_k.P_HI], p[_k.P_AMP] = self._lo, self._hi, self._amp
-        p[_k.P_GATED], p[_k.P_PUSH], p[_k.P_LIFT] = float(self._gated), self._push, self._lift
+        p[_k.P_GATED], p[_k.P_PUSH], p[_k.P_LIFT] = self._mode_code, self._push, self._lift
         self._k_p = p
         self._k_arrays = (np.asarray(self._ax, float), np.asarray(self._ay, float),
                           np.asarray(self._apsi, float), np.asarray(self._fore, dtype=np.bool_))
@@ -186,15 +204,26 @@ class CPGController:
         thresh = max(self._thresh_min, self._contact_mean * sum(foot_loads) / self.n)
         back, fwd = self._rate * dt, self._swing_rate * self._rate * dt
         lo, hi, amp = self._lo, self._hi, self._amp
-        gated, push, fore = self._gated, self._push, self._fore
+        gated, hop, push, fore = self._gated, self._hop, self._push, self._fore
         lift = self.lift_scale * self._lift
         sin, cos = math.sin, math.cos
         hip, contact = self.hip, self.contact
+        n_loaded = sum(1 for f in foot_loads if f > thresh)
         for i, th in enumerate(self.theta):
             s = sin(th)
             c = foot_loads[i] > thresh
             contact[i] = c
-            if not gated:
+            if hop:
+                h = hip[i]
+                if c:
+                    h = h - back
+                    if h < lo:
+                        h = lo
+                elif n_loaded > 0:
+                    h = h + fwd
+                    if h > hi:
+                        h = hi
+            elif not gated:
                 h = -amp * cos(th)
             elif c:
                 h = hip[i]

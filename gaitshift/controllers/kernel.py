@@ -15,6 +15,8 @@ from numba import njit
 P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, P_RATE, \
     P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT = range(15)
 N_PARAMS = 15
+# P_GATED holds the hip mode's code: HIP_PHASE, HIP_GATED or HIP_HOP_GATED (cpg.HIP_MODES)
+HIP_PHASE, HIP_GATED, HIP_HOP_GATED = 0.0, 1.0, 2.0
 
 
 @njit(cache=True, nogil=True)
@@ -50,13 +52,29 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
     back = p[P_RATE] * dt
     fwd = p[P_SWING_RATE] * p[P_RATE] * dt
     lift = lift_scale * p[P_LIFT]
+    mode = p[P_GATED]
+    n_loaded = 0
+    for i in range(n):
+        if feet[i] > thresh:
+            n_loaded += 1
     for i in range(n):
         th = theta[i]
         s = math.sin(th)
         c = feet[i] > thresh
         contact[i] = c
-        if p[P_GATED] < 0.5:
+        if mode < 0.5:
             hh = -p[P_AMP] * math.cos(th)
+        elif mode > 1.5:
+            # hop_gated: back while loaded, forward while only this foot is unloaded, hold in flight
+            hh = hip[i]
+            if c:
+                hh = hh - back
+                if hh < p[P_LO]:
+                    hh = p[P_LO]
+            elif n_loaded > 0:
+                hh = hh + fwd
+                if hh > p[P_HI]:
+                    hh = p[P_HI]
         elif c:
             hh = hip[i]
             if s < 0.0:

@@ -17,7 +17,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..analysis.compare import summarize
+from ..analysis.compare import by_contacts, summarize
 from ..analysis.transitions import in_sweep_order
 from ..analysis.gait import display_name
 from ..errors import GaitshiftError
@@ -25,7 +25,7 @@ from ..output import figures
 from ..output.files import ensure_dir, versions, write_csv, write_json, write_text
 from ..reduced.models import get_model
 from ..reduced.simulate import ReducedRunnerSpec, RunSettings
-from .embodied_runner import EmbodiedRunnerSpec
+from .embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
 from .executor import SweepJob, run_sweep, store_path
 from .sweep import grid, lanes_for
 
@@ -62,18 +62,43 @@ class CompareConfig:
                 raise GaitshiftError(f"{name} must be positive, got {v}")
 
 
-def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "local", workers: int | None = None,
+COMPARE_DECIDED = {"omega": "the sweep (--from/--to/--step)", "duration": "--duration / --slow-duration",
+                   "seed": "--seed", "record": "compare", "model": "the body argument"}
+
+
+def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial", workers: int | None = None,
                 scheduler: str | None = None, progress: bool = True,
-                echo: Callable[[str], None] = print) -> dict[str, Any]:
+                echo: Callable[[str], None] = print, allow_large: bool = False) -> dict[str, Any]:
+    """Both sweeps, the summary, figures and report. Every setting, both sweeps' sizes and the
+    output folder are checked before anything is created or run."""
+    import os
+    from ..output.files import check_creatable
     from .episode import make_config
+    from .executor import EXECUTORS, check_embodied_cost, check_reduced_cost, check_resolution
+    for k, use in COMPARE_DECIDED.items():
+        if k in cfg.overrides:
+            raise GaitshiftError(f"--set {k}=... is decided by {use}; use that instead")
+    if executor not in EXECUTORS:
+        raise GaitshiftError(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
+    if executor == "dask" and not scheduler:
+        raise GaitshiftError("--executor dask needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
     make_config(model=cfg.body, **cfg.overrides)  # bad body settings fail before any work
-    out = ensure_dir(out)
+    if not (math.isfinite(cfg.perturbation) and cfg.perturbation >= 0):
+        raise GaitshiftError(f"perturbation must be a finite number >= 0, got {cfg.perturbation}")
     values = grid(cfg.start, cfg.stop, cfg.step)
     lanes = lanes_for(values, cfg.both_directions)
     model = get_model(cfg.body)
     base = model.make_params()
     for v in (values[0], values[-1]):
-        model.make_params(base, omega=v)
+        check_resolution(model, model.make_params(base, omega=v), cfg.reduced_settings.dt)
+    check_reduced_cost(cfg.reduced_settings, len(lanes), len(values), len(model.state_names), allow_large,
+                       what="the reduced sweep")
+    bspec = EmbodiedRunnerSpec(cfg.body, cfg.segment_duration, cfg.slow_duration, overrides=dict(cfg.overrides),
+                               nthread=threads_for(executor, workers))
+    check_embodied_cost(bspec, lanes, "omega", workers or os.cpu_count() or 1, allow_large,
+                        what="the embodied sweep")
+    check_creatable(out)
+    out = ensure_dir(out)
     common = {"values": values, "both_directions": cfg.both_directions, "seed": cfg.seed,
               "perturbation": cfg.perturbation}
     rspec = ReducedRunnerSpec(model.name, base, cfg.reduced_settings)
@@ -82,15 +107,15 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "local",
     reduced = run_sweep(rjob, lanes, executor="serial", progress=progress)
     write_csv(out / "reduced" / "sweep.csv", reduced)
 
-    bspec = EmbodiedRunnerSpec(cfg.body, cfg.segment_duration, cfg.slow_duration, overrides=dict(cfg.overrides))
     bjob = SweepJob(bspec, "omega", cfg.seed, cfg.perturbation, store_path(out / "embodied"),
-                    {**common, "spec": dataclasses.asdict(bspec)})
+                    {**common, "spec": spec_identity(bspec)})
     body = run_sweep(bjob, lanes, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
     write_csv(out / "embodied" / "sweep.csv", body)
 
     summary = summarize(reduced, body)
     sigma = float(body[0]["sigma"]) if body else math.nan
     summary["recordings"] = _recordings(out, cfg, model, body, sigma) if cfg.recordings else []
+    summary["diagrams"] = _diagrams(out, cfg, reduced) if cfg.recordings else []
     write_json(out / "summary.json", {"config": dataclasses.asdict(cfg), "sigma": sigma, "summary": summary,
                                       "versions": versions()})
     _figures(out, cfg, model.leg_names, reduced, body)
@@ -139,8 +164,19 @@ def _recordings(out: Path, cfg: CompareConfig, model: Any, body: list[dict[str, 
     return paths
 
 
+def _diagrams(out: Path, cfg: CompareConfig, reduced: list[dict[str, Any]]) -> list[str]:
+    """Hildebrand gait diagrams, body (contacts) beside reduced (phases), at the middle of each of
+    the reduced model's gait bands going up (one per gait, walk ... pronk)."""
+    from .diagrams import gait_diagrams
+    omegas = [w for _, w in _chosen(reduced, 5)]
+    files = gait_diagrams(out, cfg.body, omegas, seed=cfg.seed, duration=cfg.recording_duration,
+                          overrides=cfg.overrides)
+    return [f.name for f in files]
+
+
 def _figures(out: Path, cfg: CompareConfig, legs: tuple[str, ...], reduced: list[dict], body: list[dict]) -> None:
-    figures.gait_bands_figure(out / "gaits.png", {"reduced": reduced, "embodied": body}, "omega",
+    figures.gait_bands_figure(out / "gaits.png", {"reduced": reduced, "embodied (CPG phases)": body,
+                                                  "embodied (foot contacts)": by_contacts(body)}, "omega",
                               f"{cfg.body}: gaits, reduced vs embodied")
     figures.compare_speed_figure(out / "speed.png", reduced, body, "omega", "forward_speed_body_lengths_s",
                                  f"{cfg.body}: speed (reduced v; body in body lengths / s)")
@@ -157,13 +193,17 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any]) -> N
              f"Grid: ω_m = {cfg.start:g} … {cfg.stop:g} by {cfg.step:g}, up and down; body at ω = σ·ω_m rad/s "
              f"with σ = {sigma:g} 1/s (one reduced time unit = {1 / sigma:.3f} s of body time). Body points: "
              f"{cfg.segment_duration:g} s ({cfg.slow_duration:g} s below ω_m 0.9), metrics from the second half.", "",
-             f"**Agreement** (fraction of grid points, both directions, where both models give the same gait): "
-             f"**{s['agreement']:.2f}** (up only: {s['agreement_up']:.2f}). Body falls: {s['falls']}.", "",
+             f"**Agreement** (fraction of grid points, both directions, where both models give the same gait), "
+             f"the body judged by its foot contacts: **{s['agreement_contacts']:.2f}** (up only: "
+             f"{s['agreement_contacts_up']:.2f}); by its CPG phases: **{s['agreement']:.2f}** (up only: "
+             f"{s['agreement_up']:.2f}). Contact gait = CPG gait in {s['contacts_match_cpg']['same']} of "
+             f"{s['contacts_match_cpg']['cells']} stepping cells. Body falls: {s['falls']}.", "",
              "![gaits](gaits.png)", "", "## Transitions (first ω_m of the new gait; 'other' stepped over)", "",
              "| model | lower | upper | ω up | ω down | hysteresis width |", "|---|---|---|---|---|---|"]
-    for name in ("reduced", "embodied"):
+    labels = {"reduced": "reduced", "embodied": "body (CPG phases)", "embodied_contacts": "body (foot contacts)"}
+    for name in ("reduced", "embodied", "embodied_contacts"):
         for t in s["transitions"][name]:
-            lines.append(f"| {name} | {display_name(t['lower'])} | {display_name(t['upper'])} | {fmt(t['up'])} | "
+            lines.append(f"| {labels[name]} | {display_name(t['lower'])} | {display_name(t['upper'])} | {fmt(t['up'])} | "
                          f"{fmt(t['down'])} | {fmt(t['width'])} |")
     pv = s["peak_v"]
     lines += ["", "## Speed", "",
@@ -175,6 +215,10 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any]) -> N
     for c in s["cot_minima"]:
         inside = {True: "yes", False: "no (at an end)", None: "too few points"}[c["interior"]]
         lines.append(f"| {display_name(c['gait'])} | {c['points']} | {fmt(c['min_speed'])} | {fmt(c['min_cot'])} | {inside} |")
+    if s.get("diagrams"):
+        lines += ["", "## Gait diagrams (stance bars over two strides: reduced from its phases, body from its "
+                  "foot contacts)", ""]
+        lines += [f"![{p}]({p})" for p in s["diagrams"]]
     if s.get("recordings"):
         lines += ["", "## Recordings (body and reduced model on one timeline; open with `rerun FILE`)", ""]
         lines += [f"- `{p}`" for p in s["recordings"]]

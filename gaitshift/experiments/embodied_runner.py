@@ -37,15 +37,33 @@ class EmbodiedRunnerSpec:
     slow_below: float = 0.9
     overrides: dict[str, Any] = field(default_factory=dict)
     """EpisodeConfig fields held fixed (feedback, gains, model_file, ...)."""
+    nthread: int = 1
+    """Threads of the batch that steps this runner's lanes together (0: every CPU). A local
+    worker process runs one thread; a single process running every lane uses every core."""
 
     def build(self) -> "EmbodiedRunner":
         return EmbodiedRunner(self)
 
 
+def threads_for(executor: str, workers: int | None) -> int:
+    """Batch threads per process: every lane in this process on ``workers`` (default every CPU)
+    threads for the serial executor; one thread per worker process otherwise."""
+    import os
+    return (workers or os.cpu_count() or 1) if executor == "serial" else 1
+
+
+def spec_identity(spec: "EmbodiedRunnerSpec") -> dict[str, Any]:
+    """What decides a sweep's numbers (the thread count does not: a batch of n gives each lane
+    the numbers it gives alone), for a point store's identity."""
+    d = dataclasses.asdict(spec)
+    d.pop("nthread")
+    return d
+
+
 def _flatten(metrics: dict[str, Any], legs: Sequence[str]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for k, v in metrics.items():
-        if k in ("model", "window_s", "mujoco_warnings"):
+        if k in ("model", "window_s", "window_strides_s", "mujoco_warnings"):
             continue
         if isinstance(v, dict):
             if k.endswith("_detail"):
@@ -88,11 +106,17 @@ class EmbodiedRunner:
 
     def run_points(self, states: Sequence[Any], values: Sequence[dict[str, float]]
                    ) -> list[tuple[Any, dict[str, Any]]]:
+        """Every point (one per lane of this group) in one batch: the lanes step together in C on
+        ``nthread`` threads, each with its own numbers (engine.run_batch)."""
+        from .engine import run_batch
+        configs = [self.config_for(v, s.seed if isinstance(s, Fresh) else self.base.seed)
+                   for s, v in zip(states, values)]
+        results = run_batch(configs, [None if isinstance(s, Fresh) else s for s in states],
+                            nthread=self.spec.nthread)
         out = []
-        for state, v in zip(states, values):
+        for state, cfg, res in zip(states, configs, results):
             fresh = isinstance(state, Fresh)
-            cfg = self.config_for(v, state.seed if fresh else self.base.seed)
-            end, metrics = self._episode.run_segment(None if fresh else state, cfg)
+            end, metrics = res.end_state, res.metrics
             row = _flatten(metrics, self.legs)
             row.update(gait=metrics.get("gait_cpg") or "other", v=metrics.get("forward_speed_m_s"),
                        stride_frequency=metrics.get("stride_frequency_hz"), restarted=fresh)

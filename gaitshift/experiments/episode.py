@@ -18,7 +18,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import mujoco
 import numpy as np
@@ -42,12 +42,6 @@ CONTACT_FRACTION = 0.05
 """A foot touches the ground (for gait-from-contacts and duty factors) when its load exceeds this
 fraction of its standing share M g / n: a small threshold that ignores numerical chatter."""
 
-CONTACT_MIN_RUN_S = 0.03
-CONTACT_MIN_RUN_STRIDE = 0.2
-"""Contact debouncing for gait-from-contacts: air gaps and contact blips shorter than
-max(CONTACT_MIN_RUN_S, CONTACT_MIN_RUN_STRIDE x the CPG stride period) are merged into their
-surroundings. Feet bounce on touchdown: without it a stride gave up to ~5 touchdowns, with a fixed
-30 ms the fore feet still touched down twice per trot stride."""
 
 MODEL_DEFAULTS: dict[str, dict[str, Any]] = {
     # The notes' matched body: sigma 10.5 puts the trunk modes near the reduced springs in mapped
@@ -58,7 +52,7 @@ MODEL_DEFAULTS: dict[str, dict[str, Any]] = {
     # and sweep; faster, higher or wider stepping tipped it over sideways (docs/embodied.md).
     # Phase-driven hip: the gated hip drifts to -1.5 A while standing, which tips a biped forward.
     "biped": {"sigma": 4.0, "hip_amplitude": 0.1, "lift_height": 0.04, "fore_push": 0.0,
-              "hip_mode": "phase", "amp_omega_ref": 20.0, "trunk_filter": False},
+              "hip_mode": "hop_gated", "amp_omega_ref": 20.0, "trunk_filter": False},
 }
 
 
@@ -116,6 +110,14 @@ class EpisodeConfig:
     def __post_init__(self) -> None:
         if self.model not in SPECS:
             raise GaitshiftError(f"unknown model {self.model!r}; valid: {', '.join(SPECS)}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed <= MAX_SEED:
+            raise GaitshiftError(f"seed must be a whole number from 0 to {MAX_SEED}, got {self.seed!r}")
+        if self.model_file is not None and not isinstance(self.model_file, str):
+            raise GaitshiftError(f"model_file must be a path, got {self.model_file!r}")
+        if not isinstance(self.record, bool):
+            raise GaitshiftError(f"record must be true or false, got {self.record!r}")
+        if self.trunk_filter is not None and not isinstance(self.trunk_filter, bool):
+            raise GaitshiftError(f"trunk_filter must be true or false, got {self.trunk_filter!r}")
         if self.feedback not in FEEDBACK_MODES:
             raise GaitshiftError(f"unknown feedback {self.feedback!r}; valid: {', '.join(FEEDBACK_MODES)}")
         for name in ("omega", "duration", "control_period", "sigma", "m", "hip_amplitude",
@@ -137,8 +139,40 @@ class EpisodeConfig:
                 raise GaitshiftError(f"{name} must be a finite number or None, got {v!r}")
         if not (math.isfinite(self.start_ramp) and self.start_ramp >= 0):
             raise GaitshiftError(f"start_ramp must be a finite number >= 0, got {self.start_ramp!r}")
-        if not 0.0 <= self.transient < 1.0:
+        if not (isinstance(self.transient, (int, float)) and 0.0 <= self.transient < 1.0):
             raise GaitshiftError(f"transient must be in [0, 1), got {self.transient!r}")
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name != "duration" and isinstance(v, (int, float)) and not isinstance(v, bool) \
+                    and f.name != "seed" and abs(v) > MAX_SETTING:
+                raise GaitshiftError(f"{f.name} = {v:g} is out of range (|{f.name}| <= {MAX_SETTING:g})")
+        updates = self.duration / self.control_period
+        if updates < MIN_CONTROL_UPDATES * (1 - 1e-9):
+            raise GaitshiftError(
+                f"duration {self.duration:g} s holds {updates:.3g} control periods of {self.control_period:g} s; "
+                f"an episode needs at least {MIN_CONTROL_UPDATES}: use --control-period <= "
+                f"{self.duration / MIN_CONTROL_UPDATES:g} or a longer --duration")
+        # phase advance of the fastest oscillator per control update: sigma (omega + m) period
+        rate = float(self.resolved("sigma")) * (float(self.omega) + float(self.m))
+        if rate * self.control_period > MAX_PHASE_PER_UPDATE:
+            raise GaitshiftError(
+                f"omega {self.omega:g} and m {self.m:g} at sigma {float(self.resolved('sigma')):g} 1/s move the "
+                f"CPG phase up to {rate * self.control_period:.3g} rad per control update of {self.control_period:g} s "
+                f"(at most {MAX_PHASE_PER_UPDATE:.2f}); lower --omega (or m) or --control-period")
+
+    def preflight(self) -> dict[str, Any]:
+        """Everything checkable without simulating: the model file loads and its names fit, the
+        control period is a whole number of physics steps; returns the episode's sizes
+        (physics and control steps, estimated trajectory bytes) for size limits."""
+        model = _load(self)
+        dt_phys = float(model.opt.timestep)
+        nsub = control_substeps(self.control_period, dt_phys)
+        n_ctrl = int(round(self.duration / (nsub * dt_phys)))
+        n = SPECS[self.model].n_legs
+        # per recorded control update: the float arrays of the loop (and their trajectory copies)
+        row = 8 * (5 * n + 3 * model.nu + (model.nq + model.nv if self.record else 0) + 8) * 2 + 160
+        return {"timestep": dt_phys, "substeps": nsub, "control_steps": n_ctrl,
+                "physics_steps": n_ctrl * nsub, "bytes": (n_ctrl + 1) * row}
 
     def gains(self) -> TrunkGains:
         d = DEFAULT_GAINS[self.model]
@@ -165,6 +199,15 @@ class EpisodeConfig:
                                 amp_omega_ref=float(r("amp_omega_ref")))
 
 
+MAX_SEED = 2**63 - 1
+MAX_SETTING = 1e6
+"""Numeric settings beyond this magnitude are refused (no body or controller is meaningful there)."""
+MIN_CONTROL_UPDATES = 10
+MAX_PHASE_PER_UPDATE = 1.5
+"""rad: the CPG update (one explicit step per control period) must resolve each stride."""
+_BOOL_FIELDS = ("record", "trunk_filter")
+
+
 NUMERIC_FIELDS = ("omega", "sigma", "m", "gain_roll", "gain_pitch", "gain_twist", "hip_amplitude",
                   "lift_height", "fore_push", "amp_omega_ref")
 """EpisodeConfig fields a sweep may vary (numbers that keep their meaning from point to point)."""
@@ -177,6 +220,15 @@ def make_config(base: EpisodeConfig | None = None, **values: Any) -> EpisodeConf
     unknown = [k for k in values if k not in names]
     if unknown:
         raise GaitshiftError(f"unknown episode setting {unknown[0]!r}; valid: {', '.join(names)}")
+    values = dict(values)
+    for k in _BOOL_FIELDS:  # --set gives numbers or text
+        v = values.get(k)
+        if isinstance(v, str) and v.lower() in ("true", "false", "yes", "no", "on", "off"):
+            values[k] = v.lower() in ("true", "yes", "on")
+        elif isinstance(v, float) and v in (0.0, 1.0):
+            values[k] = bool(v)
+    if isinstance(values.get("seed"), float) and values["seed"].is_integer():
+        values["seed"] = int(values["seed"])
     return dataclasses.replace(base, **values) if base is not None else EpisodeConfig(**values)
 
 
@@ -240,16 +292,40 @@ def _warning_counts(data: mujoco.MjData) -> dict[str, int]:
 
 def run_segment(state: EpisodeState | None, config: EpisodeConfig) -> tuple[EpisodeState, dict[str, Any]]:
     """One sweep point: simulate ``config`` from ``state`` (None = fresh start); (end state, metrics)."""
-    res = _simulate(config, state)
+    res = run_episode(config, state)
     return res.end_state, res.metrics
 
 
-def run_episode(config: EpisodeConfig, state: EpisodeState | None = None) -> EpisodeResult:
-    """Simulate one episode from a fresh start (or ``state``) and compute its metrics."""
-    return _simulate(config, state)
+def run_episode(config: EpisodeConfig, state: EpisodeState | None = None, *,
+                on_progress: Callable[[int, int], None] | None = None) -> EpisodeResult:
+    """Simulate one episode from a fresh start (or ``state``) and compute its metrics: a batch of
+    one in the batched engine (``engine.run_batch``; bit-identical to ``simulate_reference``).
+    ``on_progress(done, total)`` is called every ``PROGRESS_EVERY`` control updates."""
+    from .engine import run_batch
+    return run_batch([config], [state], nthread=1, on_progress=on_progress)[0]
 
 
-def _simulate(config: EpisodeConfig, state: EpisodeState | None) -> EpisodeResult:
+def filter_coefficients(config: EpisodeConfig) -> tuple[list[float], list[float]]:
+    """The trunk filter's (rad/s)^2 stiffnesses and 1/s dampings in physical time: the reduced
+    springs' k and gamma mapped by sigma (Eq. (2) / (5); the biped's y and psi are unused)."""
+    sg = float(config.resolved("sigma"))
+    if config.model == "quadruped":
+        qp = QuadrupedParams()
+        kk, gg = (qp.k_x, qp.k_y, qp.k_psi), (qp.gamma_x, qp.gamma_y, qp.gamma_psi)
+    else:
+        bp = BipedParams()
+        kk, gg = (bp.k_x, 1.0, 1.0), (bp.gamma_x, 1.0, 1.0)
+    return [k_ * sg * sg for k_ in kk], [g_ * sg for g_ in gg]
+
+
+PROGRESS_EVERY = 200
+"""Control updates between progress reports (2 s of body time at 10 ms)."""
+
+
+def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
+                       on_progress: Callable[[int, int], None] | None = None) -> EpisodeResult:
+    """The plain closed loop on one MjData (mj_step1 / mj_step2): the reference the batched
+    engine is tested against, bit for bit."""
     spec = SPECS[config.model]
     model = _load(config)
     data = mujoco.MjData(model)
@@ -322,15 +398,7 @@ def _simulate(config: EpisodeConfig, state: EpisodeState | None) -> EpisodeResul
     snapshot, heading, step = body.snapshot, body.heading, cpg.step_bound
     isfinite = math.isfinite
     filt = bool(config.resolved("trunk_filter"))
-    sg = float(config.resolved("sigma"))
-    if spec.kind == "quadruped":
-        qp = QuadrupedParams()
-        kk, gg = (qp.k_x, qp.k_y, qp.k_psi), (qp.gamma_x, qp.gamma_y, qp.gamma_psi)
-    else:
-        bp = BipedParams()
-        kk, gg = (bp.k_x, 1.0, 1.0), (bp.gamma_x, 1.0, 1.0)
-    fw = [k_ * sg * sg for k_ in kk]        # (rad/s)^2 in physical time
-    fc = [g_ * sg for g_ in gg]             # 1/s
+    fw, fc = filter_coefficients(config)
     g0 = body.trunk_state() if state is None else state.trunk_filter
     fg, fv = list(g0[:3]), (list(g0[3:]) if len(g0) > 3 else [0.0, 0.0, 0.0])
     k_done = 0
@@ -355,6 +423,8 @@ def _simulate(config: EpisodeConfig, state: EpisodeState | None) -> EpisodeResul
             qpos_rec[k] = data.qpos
             qvel_rec[k] = data.qvel
         k_done = k + 1
+        if on_progress is not None and k % PROGRESS_EVERY == 0:
+            on_progress(k, n_ctrl)
         stop = False
         if k > 0:
             if not isfinite(z) or (k % 10 == 0 and warn_badqacc.number):
@@ -380,13 +450,27 @@ def _simulate(config: EpisodeConfig, state: EpisodeState | None) -> EpisodeResul
     if not filt:
         # keep the filter state meaningful should a later segment switch the filter on
         fg, fv = [g_x, g_y, psi], [0.0, 0.0, 0.0]
-    if warn_badqacc.number:
-        diverged = True
+    scal = np.asarray(scal_l, dtype=float).reshape(-1, 4)
+    return _result(config, spec, body.weight, dt, data, cpg, tuple(fg) + tuple(fv),
+                   t_rec=t_rec, theta_rec=theta_rec, load_rec=load_rec, foot_rec=foot_rec, cont_rec=cont_rec,
+                   af_rec=af_rec, av_rec=av_rec, ctrl_rec=ctrl_rec, scal=scal, qpos_rec=qpos_rec,
+                   qvel_rec=qvel_rec, k_done=k_done, fell=fell, fall_time=fall_time,
+                   diverged=diverged or bool(warn_badqacc.number))
+
+
+def _result(config: EpisodeConfig, spec: Any, weight: float, dt: float, data: mujoco.MjData, cpg: CPGController,
+            filter_state: tuple[float, ...], *, t_rec: np.ndarray, theta_rec: np.ndarray, load_rec: np.ndarray,
+            foot_rec: np.ndarray, cont_rec: np.ndarray, af_rec: np.ndarray, av_rec: np.ndarray,
+            ctrl_rec: np.ndarray, scal: np.ndarray, qpos_rec: np.ndarray | None, qvel_rec: np.ndarray | None,
+            k_done: int, fell: bool, fall_time: float | None, diverged: bool) -> EpisodeResult:
+    """The records of one finished episode -> its trajectory, end state and metrics (shared by the
+    reference loop and the batched engine)."""
+    n = spec.n_legs
+    rec = config.record
     # Positive actuator work: power sampled once per control period (a documented estimate:
     # the samples are the actuator forces and velocities at the control instants).
     pw = af_rec[:k_done] * av_rec[:k_done]
     work = float(np.sum(pw[pw > 0.0])) * dt
-    scal = np.asarray(scal_l, dtype=float).reshape(-1, 4)
     g_rec = scal[:, :3]
     x_rec = scal[:, 3]
     sl = slice(0, k_done)
@@ -394,7 +478,7 @@ def _simulate(config: EpisodeConfig, state: EpisodeState | None) -> EpisodeResul
         "time": t_rec[sl], "theta": theta_rec[sl], "sin_theta": np.sin(theta_rec[sl]),
         "model_loads": load_rec[sl], "foot_loads": foot_rec[sl],
         "g_x": g_rec[sl, 0], "g_y": g_rec[sl, 1], "psi": g_rec[sl, 2],
-        "contact": foot_rec[sl] > CONTACT_FRACTION * body.weight / n,
+        "contact": foot_rec[sl] > CONTACT_FRACTION * weight / n,
         "gated_contact": cont_rec[sl], "forward_distance": x_rec[sl],
     }
     traj["forward_speed"] = np.gradient(x_rec[sl], t_rec[sl]) if k_done > 1 else np.zeros(k_done)
@@ -405,31 +489,12 @@ def _simulate(config: EpisodeConfig, state: EpisodeState | None) -> EpisodeResul
     end = EpisodeState(config.model, float(data.time), data.qpos.copy(), data.qvel.copy(),
                        data.act.copy(), data.ctrl.copy(), data.qacc_warmstart.copy(),
                        data.sensordata.copy(),
-                       tuple(cpg.theta), tuple(cpg.hip), tuple(fg) + tuple(fv))
-    metrics = _metrics(config, spec, body.weight, traj, work, fell, fall_time, diverged,
+                       tuple(cpg.theta), tuple(cpg.hip), tuple(float(v) for v in filter_state))
+    metrics = _metrics(config, spec, weight, traj, work, fell, fall_time, diverged,
                        _warning_counts(data), dt)
     if not rec:
         traj = {}
     return EpisodeResult(config, metrics, traj, end, versions())
-
-
-def debounce(flags: np.ndarray, min_run: int) -> np.ndarray:
-    """Remove runs (of either value) shorter than ``min_run`` samples in each column of a boolean
-    (time, legs) array: first fill short air gaps, then drop short contact blips."""
-    out = np.array(flags, dtype=bool, copy=True)
-    if min_run <= 1:
-        return out
-    for value in (False, True):
-        for j in range(out.shape[1]):
-            col = out[:, j]
-            edges = np.flatnonzero(np.diff(col.astype(np.int8))) + 1
-            starts = np.concatenate([[0], edges])
-            ends = np.concatenate([edges, [col.size]])
-            for a, b in zip(starts, ends):
-                # interior runs only: the window's ends are not known to be short
-                if col[a] == value and b - a < min_run and a > 0 and b < col.size:
-                    col[a:b] = not value
-    return out
 
 
 def _f(x: float) -> float | None:
@@ -440,7 +505,7 @@ def _f(x: float) -> float | None:
 
 def _gait_summary(cls: gait_mod.GaitClass) -> dict[str, Any]:
     return {"gait": cls.gait,
-            "relative_phase": [_f(v) for v in cls.relative_phase],
+            "relative_phase": [_f(gait_mod.wrap_phase(v, gait_mod.STORED_DIGITS)) for v in cls.relative_phase],
             "locking": [_f(v) for v in cls.locking],
             "onset_counts": [int(v) for v in cls.onset_counts]}
 
@@ -448,6 +513,8 @@ def _gait_summary(cls: gait_mod.GaitClass) -> dict[str, Any]:
 def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndarray], work: float,
              fell: bool, fall_time: float | None, diverged: bool, warnings: dict[str, int],
              dt: float) -> dict[str, Any]:
+    """Metrics of the measured window; every mean is over a whole number of the reference leg's
+    (leg 0's) CPG strides (``metrics.stride_window``), as in the reduced models."""
     t = traj["time"]
     n_samples = t.size
     start = int(round(config.transient * n_samples))
@@ -466,29 +533,34 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
         out.update({"gait_cpg": None, "gait_contacts": None})
         return out
     cpg_onsets = [gait_mod.stance_onsets(tw, th[:, i]) for i in range(spec.n_legs)]
-    f_cpg = float(metrics_mod.stride_frequency(tw, th))
-    min_run_s = max(CONTACT_MIN_RUN_S, CONTACT_MIN_RUN_STRIDE / f_cpg if f_cpg > 0 else 0.0)
-    con = debounce(traj["contact"][w], int(round(min_run_s / dt)))
+    window = metrics_mod.stride_window(cpg_onsets[0], tw[0], tw[-1])
+    f_cpg = float(metrics_mod.stride_frequency(tw, th, window))
+    period = 1.0 / f_cpg if f_cpg > 0 else 0.0
+    con = gait_mod.footfall_contacts(traj["contact"][w], dt, period)
     td = [gait_mod.touchdowns(tw, con[:, i]) for i in range(spec.n_legs)]
     g_cpg = gait_mod.classify(cpg_onsets, legs)
     g_con = gait_mod.classify(td, legs)
-    span = float(tw[-1] - tw[0])
-    dist = float(traj["forward_distance"][w][-1] - traj["forward_distance"][w][0])
+    span = window[1] - window[0]
+    dist = float(metrics_mod.at(tw, traj["forward_distance"][w], window[1])
+                 - metrics_mod.at(tw, traj["forward_distance"][w], window[0]))
     v = dist / span if span > 0 else 0.0
     work_w = work * (span / max(float(t[-1] - t[0]), dt))  # whole-episode work scaled to the window
     out.update({
+        "window_strides_s": [_f(window[0]), _f(window[1])],
         "gait_cpg": g_cpg.gait, "gait_contacts": g_con.gait,
         "gait_cpg_detail": _gait_summary(g_cpg), "gait_contacts_detail": _gait_summary(g_con),
-        "duty_factor_cpg": [_f(v_) for v_ in metrics_mod.duty_factor(metrics_mod.in_stance(th))],
-        "duty_factor_contacts": [_f(v_) for v_ in metrics_mod.duty_factor(con)],
-        "stride_frequency_hz": _f(metrics_mod.stride_frequency(tw, th)),
+        "duty_factor_cpg": [_f(v_) for v_ in metrics_mod.duty_factor(tw, metrics_mod.in_stance(th), window)],
+        "duty_factor_contacts": [_f(v_) for v_ in metrics_mod.duty_factor(tw, con, window)],
+        "flight_fraction_cpg": _f(metrics_mod.flight_fraction(tw, metrics_mod.in_stance(th), window)),
+        "flight_fraction_contacts": _f(metrics_mod.flight_fraction(tw, con, window)),
+        "stride_frequency_hz": _f(f_cpg),
         "stride_frequency_contacts_hz": _f(metrics_mod.stride_frequency_from_onsets(td)),
         "forward_speed_m_s": _f(v),
         "forward_speed_body_lengths_s": _f(v / spec.body_length),
         "froude": _f(v * v / (9.81 * spec.leg_length)),
         "positive_work_j": _f(work),
         "cost_of_transport": _f(work_w / (weight * abs(dist))) if abs(dist) > 1e-3 else None,
-        "mean_abs_g": {k: _f(np.mean(np.abs(traj[k][w]))) for k in ("g_x", "g_y", "psi")},
+        "mean_abs_g": {k: _f(metrics_mod.window_mean(tw, np.abs(traj[k][w]), window)) for k in ("g_x", "g_y", "psi")},
     })
     return out
 

@@ -5,11 +5,12 @@ output room (render, video, recording); simulation never imports this.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -33,17 +34,44 @@ class VideoOptions:
 
 
 def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """The saved config and trajectory of ``gaitshift run --out DIR``."""
+    """The saved config and trajectory of ``gaitshift run --out DIR``; a missing, broken or
+    mismatched file is one GaitshiftError naming it."""
+    import zipfile
     d = Path(run_dir)
     cfg_path, traj_path = d / "config.json", d / "trajectory.npz"
+    if not d.is_dir():
+        raise GaitshiftError(f"{d} is not a gaitshift run folder (no such folder); give the --out of a `gaitshift run`")
     for p in (cfg_path, traj_path):
         if not p.is_file():
             raise GaitshiftError(f"{d} is not a gaitshift run folder: {p.name} is missing")
-    config = json.loads(cfg_path.read_text())["config"]
-    with np.load(traj_path) as z:
-        traj = {k: z[k] for k in z.files}
-    if "qpos" not in traj:
-        raise GaitshiftError(f"{traj_path} holds no qpos (the run was saved without its trajectory)")
+    try:
+        config = json.loads(cfg_path.read_text())["config"]
+        if not isinstance(config, dict):
+            raise TypeError("config is not an object")
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as e:
+        raise GaitshiftError(f"{cfg_path} is broken ({type(e).__name__}); rerun `gaitshift run` to rewrite it") from None
+    try:
+        from .episode import EpisodeConfig, make_config
+        names = {f.name for f in dataclasses.fields(EpisodeConfig)}
+        make_config(**{k: v for k, v in config.items() if k in names})
+    except GaitshiftError as e:
+        raise GaitshiftError(f"{cfg_path} holds a config gaitshift cannot use: {e}") from None
+    except TypeError as e:
+        raise GaitshiftError(f"{cfg_path} is broken ({e})") from None
+    try:
+        with np.load(traj_path, allow_pickle=False) as z:
+            traj = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as e:
+        raise GaitshiftError(f"{traj_path} is broken ({type(e).__name__}); rerun `gaitshift run` to rewrite it") from None
+    if "qpos" not in traj or "time" not in traj:
+        raise GaitshiftError(f"{traj_path} holds no qpos/time (the run was saved without its trajectory)")
+    t, q = np.asarray(traj["time"]), np.asarray(traj["qpos"])
+    if t.ndim != 1 or t.size == 0 or q.ndim != 2 or q.shape[0] != t.size \
+            or not np.issubdtype(t.dtype, np.number) or not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
+        raise GaitshiftError(f"{traj_path} is broken (time {t.shape}, qpos {q.shape}); rerun `gaitshift run`")
+    for k in SERIES + ("contact",):
+        if k in traj and np.shape(traj[k])[:1] != (t.size,):
+            raise GaitshiftError(f"{traj_path} is broken ({k} has shape {np.shape(traj[k])}, time {t.shape})")
     return config, traj
 
 
@@ -62,30 +90,51 @@ def _footfall(traj: Mapping[str, np.ndarray]) -> np.ndarray | None:
 def check_outputs(config: Mapping[str, Any], video: str | None, rrd: str | None,
                   opts: VideoOptions = VideoOptions()) -> None:
     """Fail before any simulation if a video or recording could not be written: suffix, folder
-    (created like --out), permissions, and a frame size the model's framebuffer cannot hold."""
-    from ..output.files import ensure_dir
-    from ..output.render import check_frame_size
-    from ..output.video import SUFFIXES, prepare_output
-    for path, suffixes in ((video, SUFFIXES), (rrd, (".rrd",))):
-        if path:
-            ensure_dir(Path(path).parent if str(Path(path).parent) else ".")
-            _, probe = prepare_output(path, suffixes)
-            probe.unlink()
+    (it must exist or be creatable; nothing is created here), a frame size the model's
+    framebuffer cannot hold, an odd MP4 size, an unknown camera."""
+    from ..output.files import check_file_target
+    from ..output.render import check_frame_size, make_camera
+    from ..output.video import SUFFIXES, check_video_size
+    if video:
+        check_file_target(video, SUFFIXES, "video")
+    if rrd:
+        check_file_target(rrd, (".rrd",), "recording")
+    if video and rrd and Path(video).absolute() == Path(rrd).absolute():
+        raise GaitshiftError("--video and --rrd name the same file")
     if video:
         model, _ = _model_and_legs(config)
         check_frame_size(model, opts.width, opts.height)
+        check_video_size(video, opts.width, opts.height)
+        if opts.camera is not None:
+            make_camera(model, opts.camera)
+
+
+def _folder_of(path: str | os.PathLike) -> None:
+    from ..output.files import ensure_dir
+    parent = Path(path).parent
+    ensure_dir(parent if str(parent) else ".")
+
+
+def video_frames(traj: Mapping[str, np.ndarray], fps: float) -> int:
+    """How many frames ``write_episode_video`` renders (computed without allocating them)."""
+    t = np.asarray(traj["time"], dtype=float)
+    span = float(t[-1] - t[0]) if t.size else 0.0
+    return int(np.floor(span * float(fps) + 1e-9)) + 1
 
 
 def write_episode_video(path: str | os.PathLike, config: Mapping[str, Any], traj: Mapping[str, np.ndarray],
-                        opts: VideoOptions = VideoOptions()) -> int:
-    """Render the saved trajectory to ``path`` (.mp4 or .gif); returns the number of frames."""
+                        opts: VideoOptions = VideoOptions(), *,
+                        on_frame: Callable[[float, np.ndarray], None] | None = None) -> int:
+    """Render the saved trajectory to ``path`` (.mp4 or .gif); returns the number of frames.
+    ``on_frame(t, frame)`` is called after each frame (a progress bar)."""
     from ..output.video import write_video
     model, spec = _model_and_legs(config)
+    _folder_of(path)
     return write_video(path, model, traj["time"], traj["qpos"], fps=opts.fps, width=opts.width,
                        height=opts.height, camera=opts.camera,
                        track_body=None if opts.camera else spec.root_body,
                        footfall=_footfall(traj) if opts.overlay else None, leg_names=spec.leg_names,
-                       shadows=opts.shadows)
+                       shadows=opts.shadows, on_frame=on_frame)
 
 
 def write_episode_recording(path: str | os.PathLike, config: Mapping[str, Any], traj: Mapping[str, np.ndarray],
@@ -94,6 +143,7 @@ def write_episode_recording(path: str | os.PathLike, config: Mapping[str, Any], 
     """Save the episode (scene, series, footfall; optionally a reduced run beside it) as an .rrd."""
     from ..output.recording import write_recording
     model, spec = _model_and_legs(config)
+    _folder_of(path)
     series = {k: np.asarray(traj[k]) for k in SERIES if k in traj}
     write_recording(path, model, traj["time"], traj["qpos"], series, _footfall(traj), spec.leg_names,
                     reduced=reduced, reduced_times=reduced_times,

@@ -21,9 +21,10 @@ import numpy as np
 
 from ..analysis import stability
 from ..analysis.transitions import differing, in_sweep_order, transitions
-from ..analysis.gait import display_name
+from ..analysis.gait import display_name, format_phase
 from ..output import figures
 from ..output.files import ensure_dir, versions, write_csv, write_json, write_text
+from ..reduced import kik as kik_mod
 from ..reduced.models import get_model
 from ..reduced.simulate import ReducedRunner, RunSettings, leg_phases, run_single
 from .sweep import continuation, grid, lanes_for
@@ -122,7 +123,7 @@ def reproduce(out: str | Path, cfg: ReproduceConfig = ReproduceConfig(), *, prog
         results = [run_single(quad, quad.make_params(omega=omega), seed=s, settings=cfg.settings) for s in seeds]
         gaits = [m["gait"] for m, _ in results]
         m0, b0 = results[0]
-        phases = " ".join(f"{n} {m0[f'phase_{n}']:.2f}" for n in quad.leg_names)
+        phases = " ".join(f"{n} {format_phase(m0[f'phase_{n}'])}" for n in quad.leg_names)
         figures.phases_figure(out / f"fig2_{rid}_omega{omega:g}.png", b0.t, b0.states[0, :, :4], quad.leg_names,
                               f"quadruped ω = {omega:g}: {display_name(m0['gait'])}")
         ok = sum(g == claim for g in gaits) >= 2
@@ -226,19 +227,17 @@ def reproduce(out: str | Path, cfg: ReproduceConfig = ReproduceConfig(), *, prog
                           kik.leg_names, f"KIK (hip-sway phase): {m_k['gait']}")
     sustained = m_k["gait"] == "walk" and m_k["X_amp"] > 0.05
     add(Row("K1", "KIK", "a biped gait emerges with the defaults",
-            f"hip-sway phase: {m_k['gait']}, relative phase R {m_k['phase_R']:.2f}, X_amp {m_k['X_amp']:.3f}, "
+            f"hip-sway phase: {m_k['gait']}, relative phase R {format_phase(m_k['phase_R'])}, X_amp {m_k['X_amp']:.3f}, "
             f"v {m_k['v']:.4f}, f {m_k['stride_frequency']:.3f}; alternative leg-own phase: {m_leg['gait']}, "
             f"X_amp {m_leg['X_amp']:.3g}, v {m_leg['v']:.3g}", "reproduced" if sustained else "not reproduced"))
     ks = _sweep("kik", "k", 0.1, 3.0, step, cfg, progress)
     write_csv(out / "sweep_kik.csv", ks.rows)
     figures.kik_figure(out / "fig6_kik.png", ks.rows)
     kup = [r for r in ks.direction("up") if r["gait"] == "walk"]
-    kpeak = max(kup, key=lambda r: r["v"]) if kup else None
-    interior = kpeak is not None and kup[0]["k"] < kpeak["k"] < kup[-1]["k"]
-    add(Row("K2", "KIK", "v(k) rises, peaks near k ≈ 1.0, then falls",
-            f"v peaks {kpeak['v']:.4f} at k = {kpeak['k']:g} (walking k ∈ {kup[0]['k']:g}–{kup[-1]['k']:g}; "
-            f"v {kup[0]['v']:.4f} at the low end, {kup[-1]['v']:.4f} at the high end)" if kpeak else "no walking",
-            "reproduced" if interior and near(kpeak["k"], 1.0) else "not reproduced"))
+    peaks, k2_rows = _k2_map(cfg, progress)
+    write_csv(out / "k2_phase_definitions.csv", k2_rows)
+    figures.k2_map_figure(out / "fig_k2_phase_definitions.png", peaks, k2_rows, K2_CLAIM, max(0.15, 0.2 * K2_CLAIM))
+    add(_k2_row(peaks, cfg))
     amps = np.array([r["X_amp"] for r in kup])
     kk = np.array([r["k"] for r in kup])
     dec = float(np.mean(np.diff(amps) < 0)) if len(amps) > 1 else math.nan
@@ -262,6 +261,86 @@ def reproduce(out: str | Path, cfg: ReproduceConfig = ReproduceConfig(), *, prog
 
     _report(out, rows, cfg)
     return rows
+
+
+K2_CLAIM = 1.0
+"""The source's k at which v(k) peaks (K2)."""
+
+
+def _k2_step_deg(cfg: ReproduceConfig) -> int:
+    return 45 if cfg.quick else 15  # both include the default offset, 225 deg
+
+
+def _k2_map(cfg: ReproduceConfig, progress: bool) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """v(k) for every KIK phase definition: both phase sources, offsets delta over a full turn.
+
+    Returns one summary per definition (sustained walking range, the peak of v(k), whether it is
+    interior) and the sweep rows behind it. Sweeps go up only (K4: no hysteresis in k).
+    """
+    kik = get_model("kik")
+    degs = list(range(0, 360, _k2_step_deg(cfg)))
+    offsets = [math.radians(d) for d in degs]
+    peaks: list[dict[str, Any]] = []
+    table: list[dict[str, Any]] = []
+    for source in kik_mod.PHASE_SOURCES:
+        runner = ReducedRunner(kik, kik.make_params(phase_source=source), cfg.settings)
+        rows = continuation(runner, "k", lanes_for(grid(0.1, 3.0, cfg.step), False, ("phase_offset", offsets)),
+                            seed=cfg.seed, progress=progress)
+        for deg, off in zip(degs, offsets):
+            rs = sorted((r for r in rows if r["phase_offset"] == off), key=lambda r: r["k"])
+            for r in rs:
+                # a sustained gait: antiphase walk with a sway well above the perturbation noise
+                table.append({"phase_source": source, "offset_deg": deg, "k": r["k"], "gait": r["gait"],
+                              "v": r["v"], "X_amp": r.get("X_amp"),
+                              "sustained": r["gait"] == "walk" and r.get("X_amp", 0.0) > 0.05})
+            walk = [t for t in table[-len(rs):] if t["sustained"]]
+            best = max(walk, key=lambda t: t["v"]) if walk else None
+            peaks.append({"phase_source": source, "offset_deg": deg,
+                          "k_from": walk[0]["k"] if walk else None, "k_to": walk[-1]["k"] if walk else None,
+                          "peak_k": best["k"] if best else None, "peak_v": best["v"] if best else None,
+                          "interior": bool(best and walk[0]["k"] < best["k"] < walk[-1]["k"]),
+                          "diverged": any(r["gait"] == "diverged" for r in rs),
+                          "x_amp_falls": bool(walk) and all(b["X_amp"] < a["X_amp"] for a, b in zip(walk, walk[1:]))})
+    return peaks, table
+
+
+def _k2_row(peaks: Sequence[dict[str, Any]], cfg: ReproduceConfig) -> Row:
+    """K2 decided over the family of phase definitions (README, "K2")."""
+    step = _k2_step_deg(cfg)
+    default_deg = round(math.degrees(kik_mod.KIKParams().phase_offset)) % 360
+    default = next(q for q in peaks if q["phase_source"] == "hip" and q["offset_deg"] == default_deg)
+    hip = [q for q in peaks if q["phase_source"] == "hip" and q["peak_k"] is not None]
+    legs = [q for q in peaks if q["phase_source"] == "leg" and q["peak_k"] is not None]
+    hits = [q for q in hip + legs if q["interior"] and near(q["peak_k"], K2_CLAIM)]
+    default_hit = default["interior"] and near(default["peak_k"], K2_CLAIM)
+    parts = []
+    if default["peak_k"] is not None:
+        parts.append(f"default hip-sway phase (δ = {default_deg}° = −3π/4): v peaks {default['peak_v']:.4f} at k = "
+                     f"{default['peak_k']:g}, one interior maximum (walking k ∈ {default['k_from']:g}–{default['k_to']:g})")
+    inner = [q["peak_k"] for q in hip if q["interior"]]
+    edge = [q["offset_deg"] for q in hip if not q["interior"]]
+    parts.append(f"over θ₁ = φ + δ, δ every {step}°: the hip-sway phase sustains a gait for δ ∈ "
+                 f"{_ranges(sorted(q['offset_deg'] for q in hip), step)}°"
+                 + (f", interior peak at k = {min(inner):g}–{max(inner):g}" if inner else "")
+                 + (f" (v only rises at δ = {', '.join(f'{d}°' for d in edge)})" if edge else "")
+                 if hip else "no hip-sway offset sustains a gait")
+    diverged = sorted(q["offset_deg"] for q in peaks if q["phase_source"] == "hip" and q["diverged"])
+    if diverged:
+        parts.append(f"δ ∈ {_ranges(diverged, step)}° diverge")
+    if hits:
+        hit_text = ", ".join(f"δ = {q['offset_deg']}° ({q['phase_source']}): k = {q['peak_k']:g}"
+                             + (", X_amp falling at every step (K3)" if q["x_amp_falls"] else "") for q in hits)
+        parts.append(f"peak near k ≈ 1 for {hit_text}")
+    else:
+        parts.append("no definition peaks near k ≈ 1")
+    leg_ks = sorted({q["peak_k"] for q in legs})
+    parts.append(f"each leg's own phase sustains a gait at {len(legs)} of "
+                 f"{sum(q['phase_source'] == 'leg' for q in peaks)} offsets"
+                 + (f", v rising to the end of its range (peak k = {', '.join(f'{k:g}' for k in leg_ks)})" if legs else ""))
+    if hits and not default_hit:
+        parts.append("K2 holds only under " + ", ".join(f"δ = {q['offset_deg']}°" for q in hits))
+    return Row("K2", "KIK", "v(k) rises, peaks near k ≈ 1.0, then falls", "; ".join(parts),
+               "reproduced" if default_hit or hits else "refuted")
 
 
 def _report(out: Path, rows: Sequence[Row], cfg: ReproduceConfig) -> None:

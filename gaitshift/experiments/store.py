@@ -3,7 +3,9 @@
 ``DIR/points/L0003-P00012.pkl`` holds lane 3's point 12: its table row and its end state (the next
 point's start). A sweep killed at any moment (Ctrl-C, kill -9) leaves only whole files, so rerunning
 the same command picks up each lane after its last finished point. The folder also keeps the sweep's
-identity (``identity.json``): resuming a different sweep into it is an error, not a silent mix.
+identity (``identity.json``): resuming a different sweep into it is an error, not a silent mix (so
+every check of a sweep's input runs before its store is opened). Temporaries left by a killed
+writer are removed when a store is opened.
 Point files are pickles: the store is gaitshift's own scratch space, not an exchange format (the
 table is ``sweep.csv``).
 """
@@ -17,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import GaitshiftError
-from ..output.files import atomic_path, ensure_dir
+from ..output.files import atomic_path, clean_stale, ensure_dir
 
 _NAME = re.compile(r"L(\d{4})-P(\d{5})\.pkl$")
 
@@ -28,8 +30,14 @@ class PointStore:
         self.points = ensure_dir(self.root / "points")
         ident = self.root / "identity.json"
         text = json.dumps(identity, sort_keys=True, default=str)
+        clean_stale(self.root)
+        clean_stale(self.points)
         if ident.exists():
-            if ident.read_text() != text:
+            try:
+                old = ident.read_text()
+            except (OSError, UnicodeDecodeError):
+                old = None
+            if old != text:
                 raise GaitshiftError(f"{self.root} holds points of a different sweep; use another --out "
                                      f"or delete {self.root} to start over")
         else:

@@ -41,10 +41,11 @@ class TrunkGains:
 # quadruped, 4 cm biped; see experiments/episode.py MODEL_DEFAULTS), lift 0.2 H. The gains scale
 # as 1/H: sin(theta) = 1 means a lift of H. Re-run after changing a body or H.
 # Measured static angles: quadruped roll -0.02569 rad (left legs up 1 cm), pitch +0.01304 (fore
-# legs), twist +0.05807 (LF + RH); biped roll -0.01793 (left leg up 0.8 cm). The biped has no g_y
-# or psi in Eq. (3)-(4), so its pitch and twist gains are 0.
+# legs), twist +0.05807 (LF + RH); biped roll -0.01127 (left leg up 0.8 cm: the hip bar tilts and
+# the pelvis on its soft roll spring follows it statically; the issue-11 body, docs/embodied.md).
+# The biped has no g_y or psi in Eq. (3)-(4), so its pitch and twist gains are 0.
 QUADRUPED_GAINS = TrunkGains(k_roll=-3.89, k_pitch=-1.92, k_twist=-1.72)
-BIPED_GAINS = TrunkGains(k_roll=-2.79, k_pitch=0.0, k_twist=0.0)
+BIPED_GAINS = TrunkGains(k_roll=-4.43, k_pitch=0.0, k_twist=0.0)
 DEFAULT_GAINS = {"quadruped": QUADRUPED_GAINS, "biped": BIPED_GAINS}
 
 
@@ -151,7 +152,7 @@ class Body:
         """Unit vector (world x, y) of the root body's forward axis projected on the floor."""
         x = self._root_xmat
         hx, hy = float(x[0]), float(x[3])
-        n = math.hypot(hx, hy)
+        n = math.sqrt(hx * hx + hy * hy)  # not hypot: the compiled engine computes it the same way
         return (hx / n, hy / n) if n > 1e-9 else (1.0, 0.0)
 
     def height(self) -> float:

@@ -79,7 +79,7 @@ BIPED = BodySpec(
     fore_legs=(False, False),
     leg_length=0.45,
     body_length=0.45,
-    standing_height=0.4468,
+    standing_height=0.4464,
     xml="biped.xml",
 )
 

@@ -1,18 +1,20 @@
-"""Which OpenGL backend MuJoCo renders with, and one-line errors when none works.
+"""Which OpenGL backend MuJoCo renders with, chosen when a renderer is created, and one-line errors
+when none works.
 
-MuJoCo reads ``MUJOCO_GL`` once, when ``mujoco`` is first imported. Two facts shape this module:
+MuJoCo picks its GL context class once, when ``mujoco`` is first imported, from ``MUJOCO_GL``; with
+it unset it picks GLFW, which needs a display. gaitshift changes nothing at import: it decides in
+:func:`check_backend`, called just before a renderer's context is made:
 
-* With ``MUJOCO_GL=egl`` on a machine without libEGL, ``import mujoco`` itself fails (PyOpenGL raises
-  ``AttributeError: 'NoneType' object has no attribute 'eglQueryString'``), so physics breaks too,
-  not only rendering. :func:`default_gl_backend` therefore picks ``egl`` only where libEGL loads, and
-  ``disable`` otherwise (physics works, rendering raises :class:`GaitshiftError` naming the fix).
+* ``MUJOCO_GL`` set by the user before mujoco was imported (egl, osmesa, glfw): respected.
+* unset: EGL where libEGL loads. MuJoCo's renderer takes its context class from
+  ``mujoco.rendering.classic.gl_context.GLContext`` when it is created, so that attribute is pointed
+  at ``mujoco.egl.GLContext`` (which sets ``PYOPENGL_PLATFORM=egl`` itself); physics never needed a
+  backend. Without libEGL the error names the packages to install, or ``MUJOCO_GL=osmesa``.
 * A second failed attempt to create a GL context can abort the whole process, so after one failure
   :func:`note_context_failure` makes every later :func:`check_backend` raise at once.
 
 Forking a process after an EGL context exists hangs the child: start render workers with the
 ``spawn`` or ``forkserver`` multiprocessing start method.
-
-This module imports neither mujoco nor OpenGL, so ``gaitshift/__init__.py`` may call it.
 """
 from __future__ import annotations
 
@@ -69,8 +71,15 @@ def backend_available(backend: str) -> bool:
 
 
 def default_gl_backend() -> str:
-    """``"egl"`` where libEGL loads, else ``"disable"`` (so ``import mujoco`` still works)."""
+    """The backend used when the user sets none: ``"egl"`` where libEGL loads, else ``"disable"``."""
     return "egl" if backend_available("egl") else "disable"
+
+
+def _use_egl_context() -> None:
+    """Point MuJoCo's renderer at the EGL context class (mujoco was imported without MUJOCO_GL)."""
+    from mujoco.rendering.classic import gl_context
+    from mujoco.egl import GLContext
+    gl_context.GLContext = GLContext
 
 
 def gl_backend() -> str:
@@ -91,16 +100,24 @@ def check_backend() -> str:
     backend = gl_backend()
     gl_module = sys.modules.get("mujoco.rendering.classic.gl_context")
     read = getattr(gl_module, "_MUJOCO_GL", None)
-    if read is not None and read != backend:
+    if not backend and not read:  # nobody chose: EGL, decided now
+        backend = default_gl_backend()
+        if backend == "egl":
+            try:
+                _use_egl_context()
+            except (ImportError, OSError, AttributeError) as exc:
+                raise note_context_failure(exc) from exc
+            return backend
+    if read is not None and read != gl_backend():
         raise GaitshiftError(
-            f"mujoco was imported before MUJOCO_GL was set to {backend!r} (it read "
+            f"mujoco was imported before MUJOCO_GL was set to {gl_backend()!r} (it read "
             f"MUJOCO_GL={read!r}{', i.e. GLFW, which needs a display' if not read else ''}): "
-            "import gaitshift before mujoco, or export MUJOCO_GL=egl before starting Python"
+            "export MUJOCO_GL before starting Python, or leave it unset (gaitshift then uses EGL)"
         )
     if backend in _DISABLED:
         raise GaitshiftError(
-            f"rendering is disabled (MUJOCO_GL={backend!r}, chosen because libEGL was not found "
-            "or set by the user): " + install_hint() + ", then run again"
+            f"rendering is disabled (MUJOCO_GL={backend!r}, set by the user, or unset on a machine "
+            "where libEGL does not load): " + install_hint() + ", then run again"
         )
     if backend in _BACKEND_LIBS and not backend_available(backend):
         raise GaitshiftError(

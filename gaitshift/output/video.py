@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import os
 import queue
-import tempfile
 import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -30,7 +29,7 @@ import mujoco
 import numpy as np
 
 from gaitshift.errors import GaitshiftError
-from gaitshift.output.files import make_public
+from gaitshift.output.files import temporary_sibling
 from gaitshift.output.render import (
     OffscreenRenderer,
     check_fps,
@@ -40,6 +39,8 @@ from gaitshift.output.render import (
 )
 
 SUFFIXES = (".mp4", ".gif")
+MIN_FPS = 1.0
+"""Below one frame per second ffmpeg writes an MP4 that players cannot open (a 261-byte file)."""
 _STOP = object()
 
 
@@ -58,14 +59,20 @@ def prepare_output(path: str | os.PathLike[str], suffixes: Sequence[str]) -> tup
     if path.is_dir():
         raise GaitshiftError(f"{path} is a folder; give a file name ending in {suffix}")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".partial{suffix}", dir=folder)
-    except OSError as exc:
+        tmp = temporary_sibling(path)  # also removes temporaries a killed run left here
+    except GaitshiftError:
+        reason = "not writable" if not os.access(folder, os.W_OK) else "cannot create a file"
+        raise GaitshiftError(f"{path}: cannot write in {folder} ({reason}); choose a writable folder") from None
+    return path, tmp
+
+
+def check_video_size(path: str | os.PathLike[str], width: int, height: int) -> None:
+    """MP4 (H.264, yuv420p) needs an even width and height: checked before any work."""
+    if Path(path).suffix.lower() == ".mp4" and (int(width) % 2 or int(height) % 2):
         raise GaitshiftError(
-            f"{path}: cannot write in {folder} ({exc.strerror}); choose a writable folder"
-        ) from exc
-    os.close(fd)
-    make_public(tmp)
-    return path, Path(tmp)
+            f"MP4 (H.264, yuv420p) needs an even width and height, got {width}x{height}; "
+            f"use --width {int(width) + int(width) % 2} --height {int(height) + int(height) % 2}"
+        )
 
 
 def finish_output(tmp: Path, path: Path) -> None:
@@ -104,10 +111,9 @@ class VideoWriter:
             raise GaitshiftError(f"video size must be positive integers, got {width}x{height}")
         self.width, self.height = int(width), int(height)
         suffix = Path(path).suffix.lower()
-        if suffix == ".mp4" and (self.width % 2 or self.height % 2):
-            raise GaitshiftError(
-                f"MP4 (H.264, yuv420p) needs an even width and height, got {width}x{height}"
-            )
+        check_video_size(path, self.width, self.height)
+        if self.fps < MIN_FPS:
+            raise GaitshiftError(f"fps {fps:g} is below {MIN_FPS:g}: players cannot show such a video; use fps >= {MIN_FPS:g}")
         self.path, self._tmp = prepare_output(path, SUFFIXES)
         self._suffix = suffix
         self._quality = float(quality)

@@ -23,12 +23,14 @@ from .kernels import observe, project, rhs
 
 @nb.njit(cache=True)
 def integrate_lanes(model, y, params, dt, n_transient, n_measure, sample_every,
-                    samples, acc, work):
+                    samples, acc, acc_samples, work):
     """Advance every lane of ``y`` (lanes, dim) in place by n_transient + n_measure RK4 steps.
 
     ``work`` is a (5, dim) scratch array for the stages. During the measured steps,
-    ``samples[lane, j]`` receives the state at the start of measured step ``j * sample_every`` and
-    ``observe`` accumulates into ``acc[lane]``.
+    ``samples[lane, j]`` receives the state at the start of measured step ``j * sample_every``,
+    ``acc_samples[lane, j]`` the accumulators at that instant (the running sums over the steps
+    before it, from which a mean over any whole number of strides is taken), and ``observe``
+    accumulates into ``acc[lane]``.
     """
     n_lanes, dim = y.shape
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
@@ -42,9 +44,10 @@ def integrate_lanes(model, y, params, dt, n_transient, n_measure, sample_every,
             rhs(model, yl, p, k1)
             if step >= n_transient:
                 m = step - n_transient
-                observe(model, yl, k1, p, a)
                 if m % sample_every == 0:
                     samples[lane, m // sample_every, :] = yl
+                    acc_samples[lane, m // sample_every, :] = a
+                observe(model, yl, k1, p, a)
             for i in range(dim):
                 tmp[i] = yl[i] + half * k1[i]
             rhs(model, tmp, p, k2)

@@ -15,7 +15,7 @@ Kernel layouts (the numpy models in quadruped.py / biped.py / kik.py are the ref
 quadruped y = [theta(4), cos(4), sin(4), g_x, g_x', g_y, g_y', psi, psi'],
           p = [omega, m, gamma_x, gamma_y, gamma_psi, k_x, k_y, k_psi]
 biped     y = [theta(2), cos(2), sin(2), g_x, g_x'],           p = [omega, m, gamma_x, k_x]
-kik       y = [X, X', Y1, Y1', Y2, Y2', Y],                    p = [m, a, b, k_x, k_y, phase]
+kik       y = [X, X', Y1, Y1', Y2, Y2', Y],                    p = [m, a, b, k_x, k_y, phase, cos delta, sin delta]
 """
 from __future__ import annotations
 
@@ -132,20 +132,27 @@ def _phase_plane(x, v, omega):
 
 
 @nb.njit(cache=True)
+def _window_push(u, w, cd, sd, b):
+    """(g(theta), g(theta + pi)) for theta = phi + delta, (u, w) = (cos, sin) phi, (cd, sd) = (cos, sin) delta."""
+    c = u * cd - w * sd
+    s = u * sd + w * cd
+    g = -2.0 * b * s * c
+    return (g if (c < 0.0 and s > 0.0) else 0.0), (g if (s < 0.0 and c > 0.0) else 0.0)
+
+
+@nb.njit(cache=True)
 def _kik_pushes(y, p):
     """g(theta_1), g(theta_2); theta from the sway (p[5] == 0) or each leg's own phase plane."""
-    b = p[2]
-    if p[5] == 0.0:  # hip-sway phase: theta_1 = phi - 3 pi/4, theta_2 = theta_1 + pi
+    b, cd, sd = p[2], p[6], p[7]
+    if p[5] == 0.0:  # hip-sway phase: theta_1 = phi + delta, theta_2 = theta_1 + pi
         u, w = _phase_plane(y[0], y[1], math.sqrt(p[3]))
-        g = b * (w * w - u * u)
-        g1 = g if w < -abs(u) else 0.0
-        g2 = g if w > abs(u) else 0.0
+        g1, g2 = _window_push(u, w, cd, sd, b)
     else:  # each leg's own phase, same offset
         omega_y = math.sqrt(p[4])
         u1, w1 = _phase_plane(y[2], y[3], omega_y)
         u2, w2 = _phase_plane(y[4], y[5], omega_y)
-        g1 = b * (w1 * w1 - u1 * u1) if w1 < -abs(u1) else 0.0
-        g2 = b * (w2 * w2 - u2 * u2) if w2 < -abs(u2) else 0.0
+        g1 = _window_push(u1, w1, cd, sd, b)[0]
+        g2 = _window_push(u2, w2, cd, sd, b)[0]
     return g1, g2
 
 

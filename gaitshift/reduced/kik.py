@@ -8,21 +8,23 @@ The source gives theta_i no equation. gaitshift reads it from the body's own sta
 
 - ``"hip"`` (default): the hip-sway phase. phi = atan2(-X' / Omega, X) with Omega = sqrt(k_x) is the
   angle of the sway in its phase plane (X = r cos phi, X' = -Omega r sin phi, phi grows with time);
-  theta_1 = phi - 3 pi/4 and theta_2 = theta_1 + pi. The offset centres each leg's push window
-  (theta in (pi/2, pi), peak push at 3 pi/4) on the instant the hip crosses the midline at its peak
-  speed towards the other side (phi = 3 pi/2 for leg 1, X' > 0): every push is in phase with the
-  sway velocity, so the sway is self-excited and sustained, and leg 2 mirrors leg 1 half a cycle later.
+  theta_1 = phi + delta and theta_2 = theta_1 + pi, with the offset delta = ``phase_offset``. The
+  default delta = -3 pi/4 centres each leg's push window (theta in (pi/2, pi), peak push at 3 pi/4)
+  on the instant the hip crosses the midline at its peak speed towards the other side (phi = 3 pi/2
+  for leg 1, X' > 0): every push is in phase with the sway velocity, so the sway is self-excited and
+  sustained, and leg 2 mirrors leg 1 half a cycle later.
 - ``"leg"``: each leg's own oscillation, phi_i = atan2(-Y_i' / Omega_y, Y_i), Omega_y = sqrt(k_y), with
   the same offset. Kept as the alternative the spec asks to try (see reproduce's K1 row).
 
-Alternatives tried (``gaitshift reproduce`` reports the second): offset -pi/2 (push window from the
-sway's extreme to the midline) sustains a gait whose v only rises with k; offsets -pi/4 and 0 push
-against the sway velocity and decay to rest.
+``gaitshift reproduce`` maps K2 (where v(k) peaks) over the whole family: both sources, offsets
+over a full turn (``reproduce.K2_OFFSETS``). Offsets whose pushes work against the sway velocity
+decay to rest.
 
-In both, g is evaluated without trigonometry: with (u, w) = (cos phi, sin phi),
-g(theta_1) = -b sin(2 phi - 3 pi/2) = b (w^2 - u^2) while phi is in (5 pi/4, 7 pi/4), i.e. w < -|u|,
-and g(theta_2) = b (w^2 - u^2) while w > |u|. At the origin of the phase plane (no sway) the phase is
-undefined and g = 0.
+g is evaluated without trigonometry: with (u, w) = (cos phi, sin phi) and (cos delta, sin delta)
+fixed per run, cos theta_1 = u cos delta - w sin delta and sin theta_1 = u sin delta + w cos delta;
+g(theta_1) = -2 b sin theta_1 cos theta_1 while cos theta_1 < 0 < sin theta_1 (theta_1 in
+(pi/2, pi)), and g(theta_2) is the same product while sin theta_1 < 0 < cos theta_1. At the origin
+of the phase plane (no sway) the phase is undefined and g = 0.
 """
 from __future__ import annotations
 
@@ -51,16 +53,16 @@ class KIKParams:
     """Stiffness of each leg's fore-aft spring."""
     phase_source: str = "hip"
     """Where theta_i is read from: 'hip' (sway phase plane) or 'leg' (each leg's own)."""
+    phase_offset: float = -0.75 * np.pi
+    """delta (rad): theta_1 = phi + delta (see the module docstring)."""
 
 
-PHASE_OFFSET = -0.75 * np.pi
-"""theta_1 = phi + PHASE_OFFSET (see the module docstring)."""
-
-
-def _push(u: float, w: float, b: float) -> tuple[float, float]:
-    """g(theta_1), g(theta_2) for theta_1 = phi - 3 pi/4, theta_2 = theta_1 + pi, (u, w) = (cos, sin) phi."""
-    g = b * (w * w - u * u)
-    return (g if w < -abs(u) else 0.0), (g if w > abs(u) else 0.0)
+def _push(u: float, w: float, p: KIKParams) -> tuple[float, float]:
+    """g(theta_1), g(theta_2) for theta_1 = phi + delta, theta_2 = theta_1 + pi, (u, w) = (cos, sin) phi."""
+    c = u * np.cos(p.phase_offset) - w * np.sin(p.phase_offset)
+    s = u * np.sin(p.phase_offset) + w * np.cos(p.phase_offset)
+    g = -2.0 * p.b * s * c
+    return (g if c < 0.0 < s else 0.0), (g if s < 0.0 < c else 0.0)
 
 
 def _unit(x: float, v: float, omega: float) -> tuple[float, float]:
@@ -74,24 +76,24 @@ def pushes(state: np.ndarray, p: KIKParams) -> tuple[float, float]:
     """g(theta_1), g(theta_2) at a state, with theta_i from ``p.phase_source``."""
     if p.phase_source == "hip":
         u, w = _unit(state[0], state[1], np.sqrt(p.k_x))
-        return _push(u, w, p.b)
+        return _push(u, w, p)
     u1, w1 = _unit(state[2], state[3], np.sqrt(p.k_y))
     u2, w2 = _unit(state[4], state[5], np.sqrt(p.k_y))
     # each leg's own phase: leg i pushes in its own window (w_i < -|u_i|)
-    return _push(u1, w1, p.b)[0], _push(u2, w2, p.b)[0]
+    return _push(u1, w1, p)[0], _push(u2, w2, p)[0]
 
 
 def phases(X: np.ndarray, X_dot: np.ndarray, p: KIKParams) -> np.ndarray:
     """Unwrapped hip-sway phases theta_1, theta_2 (time, 2) from sampled X, X'."""
     phi = np.unwrap(np.arctan2(-np.asarray(X_dot) / np.sqrt(p.k_x), np.asarray(X)))
-    theta_1 = phi + PHASE_OFFSET
+    theta_1 = phi + p.phase_offset
     return np.stack([theta_1, theta_1 + np.pi], axis=-1)
 
 
 def leg_phases(Y: np.ndarray, Y_dot: np.ndarray, p: KIKParams) -> np.ndarray:
-    """Unwrapped leg-own phases theta_i = atan2(-Y_i'/Omega_y, Y_i) - 3 pi/4; Y, Y_dot are (time, 2)."""
+    """Unwrapped leg-own phases theta_i = atan2(-Y_i'/Omega_y, Y_i) + delta; Y, Y_dot are (time, 2)."""
     phi = np.unwrap(np.arctan2(-np.asarray(Y_dot) / np.sqrt(p.k_y), np.asarray(Y)), axis=0)
-    return phi + PHASE_OFFSET
+    return phi + p.phase_offset
 
 
 def rhs(state: np.ndarray, p: KIKParams) -> np.ndarray:

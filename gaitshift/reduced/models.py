@@ -84,11 +84,17 @@ class ReducedModel:
         return module.loads(state, params)
 
     def param_vector(self, params: Any) -> np.ndarray:
-        """Kernel parameter vector: numeric fields in order (KIK's phase source as 0 hip / 1 leg)."""
-        out = []
+        """Kernel parameter vector: numeric fields in order (KIK's phase source as 0 hip / 1 leg, its
+        phase offset as its cosine and sine, so the kernel needs no trigonometry)."""
+        out: list[float] = []
         for f in dataclasses.fields(params):
             v = getattr(params, f.name)
-            out.append(float(kik.PHASE_SOURCES.index(v)) if f.name == "phase_source" else float(v))
+            if f.name == "phase_source":
+                out.append(float(kik.PHASE_SOURCES.index(v)))
+            elif f.name == "phase_offset":
+                out += [math.cos(v), math.sin(v)]
+            else:
+                out.append(float(v))
         return np.array(out)
 
     def initial_state(self, rng: np.random.Generator) -> np.ndarray:

@@ -55,7 +55,10 @@ class Batch:
     """(lanes, n_state) state at the end of the run."""
     acc: np.ndarray
     """(lanes, n_acc) the kernel's accumulators."""
+    acc_samples: np.ndarray
+    """(lanes, samples, n_acc) the accumulators at each sample (running sums since the window began)."""
     n_measure: int
+    dt: float
 
 
 def simulate(model: ReducedModel, params: Sequence[Any], state0: np.ndarray,
@@ -70,9 +73,11 @@ def simulate(model: ReducedModel, params: Sequence[Any], state0: np.ndarray,
     n_samples = -(-n_me // every)
     samples = np.zeros((len(params), n_samples, y.shape[1]))
     acc = np.tile(np.array(model.acc_init, dtype=float), (len(params), 1))
-    integrate_lanes(model.kernel_id, y, pvec, settings.dt, n_tr, n_me, every, samples, acc, np.empty((5, y.shape[1])))
+    acc_samples = np.zeros((len(params), n_samples, acc.shape[1]))
+    integrate_lanes(model.kernel_id, y, pvec, settings.dt, n_tr, n_me, every, samples, acc, acc_samples,
+                    np.empty((5, y.shape[1])))
     t = t0 + (n_tr + np.arange(n_samples) * every) * settings.dt
-    return Batch(t, model.from_kernel(samples), model.from_kernel(y), acc, n_me)
+    return Batch(t, model.from_kernel(samples), model.from_kernel(y), acc, acc_samples, n_me, settings.dt)
 
 
 def leg_phases(model: ReducedModel, params: Any, states: np.ndarray) -> np.ndarray:
@@ -85,19 +90,23 @@ def leg_phases(model: ReducedModel, params: Any, states: np.ndarray) -> np.ndarr
 
 
 def measure(model: ReducedModel, params: Any, batch: Batch, lane: int, reference: int = 0) -> dict[str, Any]:
-    """Metrics of one lane: gait, relative phases, speed v, stride frequency, duty factors.
+    """Metrics of one lane: gait, relative phases, speed v, stride frequency, duty factors, flight.
 
     Relative phases are reported against leg ``reference`` (0 = LF / L); the gait templates are
-    defined against leg 0, so the classification itself does not depend on it.
+    defined against leg 0, so the classification itself does not depend on it. Means (v, stride
+    frequency, duty factors, flight) are over a whole number of leg 0's strides
+    (``metrics.stride_window``).
     """
     states = batch.states[lane]
     out: dict[str, Any] = {}
     if not np.all(np.isfinite(states)):
         out.update(gait="diverged", v=math.nan, stride_frequency=math.nan, diverged=True)
         return out
+    t = batch.t
     theta = leg_phases(model, params, states)
-    onsets = [gait_analysis.stance_onsets(batch.t, theta[:, j]) for j in range(theta.shape[1])]
+    onsets = [gait_analysis.stance_onsets(t, theta[:, j]) for j in range(theta.shape[1])]
     cls = gait_analysis.classify(onsets, model.legs)
+    window = metrics.stride_window(onsets[0], t[0], t[-1])
     if isinstance(params, kik.KIKParams):
         # a KIK leg is in contact while g(theta) > 0: theta in (pi/2, pi) mod 2 pi
         wrapped = np.mod(theta, 2.0 * np.pi)
@@ -107,11 +116,15 @@ def measure(model: ReducedModel, params: Any, batch: Batch, lane: int, reference
     else:
         stance = metrics.in_stance(theta)
     out["gait"] = cls.gait
-    out["v"] = float(batch.acc[lane, 0] / batch.n_measure)
-    out["stride_frequency"] = metrics.stride_frequency(batch.t, theta)
+    # acc_samples[:, 0] is the running sum of the per-step speed: its increment over the window
+    # divided by the window's steps is the mean over whole strides
+    out["v"] = float(metrics.increment_mean(t, batch.acc_samples[lane, :, 0] * batch.dt, window))
+    out["stride_frequency"] = metrics.stride_frequency(t, theta, window)
+    out["flight"] = metrics.flight_fraction(t, stance, window)
     out["diverged"] = False
-    rel = (cls.relative_phase - cls.relative_phase[reference]) % 1.0
-    for name, ph, lock, duty in zip(model.leg_names, rel, cls.locking, metrics.duty_factor(stance)):
+    rel = gait_analysis.wrap_phase(cls.relative_phase - cls.relative_phase[reference],
+                                      gait_analysis.STORED_DIGITS)
+    for name, ph, lock, duty in zip(model.leg_names, rel, cls.locking, metrics.duty_factor(t, stance, window)):
         out[f"phase_{name}"] = float(ph)
         out[f"locking_{name}"] = float(lock)
         out[f"duty_{name}"] = float(duty)

@@ -1,0 +1,469 @@
+"""``gaitshift fit``: search body and controller parameters against the contact-judged measures.
+
+A candidate is a set of *knobs*: EpisodeConfig fields (sigma, lift height, hip amplitude, ...) and
+MJCF quantities (a tendon's or a joint's stiffness and damping, the kp of a group of position
+actuators). For each candidate the MJCF is rewritten with MuJoCo's ``MjSpec`` into the trial's
+folder, the trunk read-out gains are **recalibrated** on it by the package's own static method (the
+gains are never fitted), and the body is swept up and down over a coarse omega_m grid with
+continuation, through the sweep executors (serial, local workers, Dask), ``replicates`` independent
+up/down pairs at once. The score is what the embodied issues judge a body by:
+
+    score = mean over replicates of the agreement with the reduced model judged from the foot
+            contacts + 0.25 x (fraction of stepping cells whose contact gait is the CPG gait)
+            - (fraction of points that fell or diverged)
+
+Optuna's TPE sampler proposes candidates (seeded); its study lives in ``OUT/study.db`` (SQLite), and
+every trial's points in ``OUT/trials/NNNN/store``, so rerunning the same command after an
+interruption resumes: finished trials are kept, a half-run trial picks up its saved points. At the
+end the best candidate is evaluated again on held-out replicates (another seed) beside the packaged
+body, and written as ``OUT/best/body.xml`` plus ``OUT/best/config.json`` (the EpisodeConfig, in the
+same form as a run's config.json) for ``run --model-file``/``--config``, ``sweep`` and ``compare``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import fnmatch
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import mujoco
+import numpy as np
+
+from ..analysis.compare import by_contacts, contacts_match_cpg
+from ..analysis.transitions import agreement
+from ..errors import GaitshiftError
+from ..models.body import calibrate_gains, load_model
+from ..models.names import SPECS, model_path
+from ..output.files import ensure_dir, versions, write_csv, write_json, write_text
+from .embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
+from .executor import SweepJob, run_sweep
+from .sweep import Lane, continuation, grid
+
+KINDS = ("config", "tendon", "joint", "actuators")
+ATTRS = {"tendon": ("stiffness", "damping"), "joint": ("stiffness", "damping"), "actuators": ("kp", "kv")}
+
+
+@dataclass(frozen=True)
+class Knob:
+    """One searched quantity: ``config:FIELD``, ``tendon:NAME:stiffness|damping``,
+    ``joint:NAME:stiffness|damping`` or ``actuators:PATTERN:kp|kv`` (every position actuator whose
+    name matches the glob PATTERN, e.g. ``*_lift``)."""
+
+    path: str
+    low: float
+    high: float
+    log: bool = False
+
+    @property
+    def parts(self) -> list[str]:
+        return self.path.split(":")
+
+    def validate(self) -> None:
+        parts = self.parts
+        if parts[0] not in KINDS or len(parts) != (2 if parts[0] == "config" else 3):
+            raise GaitshiftError(f"knob {self.path!r}: write config:FIELD, tendon:NAME:stiffness|damping, "
+                                 "joint:NAME:stiffness|damping or actuators:PATTERN:kp|kv")
+        if parts[0] != "config" and parts[2] not in ATTRS[parts[0]]:
+            raise GaitshiftError(f"knob {self.path!r}: {parts[0]} attribute must be one of "
+                                 f"{', '.join(ATTRS[parts[0]])}")
+        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high) \
+                or (self.log and self.low <= 0):
+            raise GaitshiftError(f"knob {self.path!r}: needs finite low < high (and low > 0 on a log scale)")
+
+
+# Ranges around the packaged bodies' values (docs/embodied.md gives each value's reason); wide
+# enough to reach what embodied-notes sections 2-4 and 7 tried (stiffer and softer suspensions,
+# larger lifts, sigma up to 2x).
+SPACES: dict[str, tuple[Knob, ...]] = {
+    "quadruped": (
+        Knob("config:sigma", 8.0, 21.0),
+        Knob("config:lift_height", 0.04, 0.10),
+        Knob("config:hip_amplitude", 0.10, 0.35),
+        Knob("config:fore_push", 0.0, 0.3),
+        Knob("tendon:susp_roll:stiffness", 60.0, 600.0, log=True),
+        Knob("tendon:susp_roll:damping", 10.0, 150.0, log=True),
+        Knob("tendon:susp_pitch:stiffness", 60.0, 800.0, log=True),
+        Knob("tendon:susp_pitch:damping", 2.0, 60.0, log=True),
+        Knob("tendon:susp_twist:damping", 2.0, 40.0, log=True),
+        Knob("tendon:susp_heave:damping", 5.0, 80.0, log=True),
+        Knob("joint:twist:stiffness", 4.0, 40.0, log=True),
+        Knob("actuators:*_lift:kp", 1500.0, 10000.0, log=True),
+    ),
+    "biped": (
+        Knob("config:sigma", 3.0, 6.0),
+        Knob("config:lift_height", 0.02, 0.07),
+        Knob("config:hip_amplitude", 0.0, 0.2),
+        Knob("actuators:*_lift:kp", 1000.0, 8000.0, log=True),
+    ),
+}
+
+
+@dataclass(frozen=True)
+class FitConfig:
+    """What ``fit`` searches and how each candidate is judged (one complete config per fit)."""
+
+    body: str = "quadruped"
+    model_file: str | None = None
+    """A user's own MJCF body (the names of gaitshift/models/names.py); None = the packaged one."""
+    knobs: tuple[Knob, ...] | None = None
+    """None = ``SPACES[body]``."""
+    trials: int = 60
+    start: float = 0.2
+    stop: float = 5.0
+    step: float = 0.4
+    """The coarse omega_m grid each candidate is swept over, up and down."""
+    segment_duration: float = 12.0
+    slow_duration: float = 24.0
+    """Seconds per point (below omega_m 0.9: ``slow_duration``); metrics from the second half."""
+    replicates: int = 3
+    """Independent up/down lane pairs per candidate (their own seeded starts and kicks)."""
+    seed: int = 0
+    """Seeds the sampler and the training replicates."""
+    holdout_seed: int = 1000
+    """Seeds the held-out replicates the best candidate is judged on at the end."""
+    feedback: str = "trunk"
+
+    def __post_init__(self) -> None:
+        if self.body not in SPACES:
+            raise GaitshiftError(f"unknown body {self.body!r}; valid: {', '.join(SPACES)}")
+        for name in ("trials", "replicates"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise GaitshiftError(f"--{name} must be a whole number >= 1, got {v!r}")
+        for name in ("seed", "holdout_seed"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise GaitshiftError(f"--{name.replace('_', '-')} must be a whole number >= 0, got {v!r}")
+        if self.seed == self.holdout_seed:
+            raise GaitshiftError("--holdout-seed must differ from --seed (held-out replicates are new starts)")
+        for name in ("segment_duration", "slow_duration"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise GaitshiftError(f"--{name.replace('_', '-')} must be a positive number of seconds, got {v}")
+        grid(self.start, self.stop, self.step)
+        for k in self.space:
+            k.validate()
+
+    @property
+    def space(self) -> tuple[Knob, ...]:
+        return self.knobs if self.knobs is not None else SPACES[self.body]
+
+    @property
+    def grid(self) -> tuple[float, ...]:
+        return grid(self.start, self.stop, self.step)
+
+
+# ---------------------------------------------------------------------------------------------
+# Candidates: an MJCF and an episode config
+
+
+def body_xml(cfg: FitConfig, values: dict[str, float]) -> str:
+    """The body's MJCF with the knobs' MJCF values applied; a name the model lacks is an error
+    naming it (what a user's own MJCF must have to be fitted with these knobs)."""
+    path = cfg.model_file or str(model_path(cfg.body))
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except (ValueError, OSError) as exc:
+        raise GaitshiftError(f"cannot load MJCF model {path!r}: {' '.join(str(exc).split())}") from None
+    # the rewritten file lives in another folder: keep the model's assets where they are
+    base = Path(path).resolve().parent
+    for attr in ("meshdir", "texturedir"):
+        d = getattr(spec, attr)
+        setattr(spec, attr, str(base / d) if d and not os.path.isabs(d) else (d or str(base)))
+    for knob in cfg.space:
+        kind, *rest = knob.parts
+        if kind == "config":
+            continue
+        name, attr = rest
+        value = float(values[knob.path])
+        if kind in ("tendon", "joint"):
+            elems = {e.name: e for e in (spec.tendons if kind == "tendon" else spec.joints)}
+            if name not in elems:
+                raise GaitshiftError(f"knob {knob.path!r}: the model {path!r} has no {kind} named {name!r}; "
+                                     f"it has {', '.join(sorted(n for n in elems if n)) or 'none'}")
+            arr = getattr(elems[name], attr)
+            arr[0] = value
+            setattr(elems[name], attr, arr)
+        else:
+            acts = [a for a in spec.actuators if fnmatch.fnmatch(a.name, name)]
+            if not acts:
+                raise GaitshiftError(f"knob {knob.path!r}: no actuator of {path!r} matches {name!r}")
+            for a in acts:
+                gain, bias = a.gainprm, a.biasprm
+                if attr == "kp":
+                    gain[0], bias[1] = value, -value
+                else:
+                    bias[2] = -value
+                a.gainprm, a.biasprm = gain, bias
+    return spec.to_xml()
+
+
+def check_body(cfg: FitConfig) -> None:
+    """A user's MJCF must have what the controller and the read-out need (names.py), and must
+    compile with the knobs applied: each missing piece is named."""
+    spec = SPECS[cfg.body]
+    path = cfg.model_file or str(model_path(cfg.body))
+    model = load_model(path)
+    need = [("body", b, mujoco.mjtObj.mjOBJ_BODY) for b in spec.trunk_bodies]
+    for leg in spec.leg_names:
+        need += [("joint", spec.hip_joint(leg), mujoco.mjtObj.mjOBJ_JOINT),
+                 ("joint", spec.lift_joint(leg), mujoco.mjtObj.mjOBJ_JOINT),
+                 ("actuator", spec.hip_joint(leg), mujoco.mjtObj.mjOBJ_ACTUATOR),
+                 ("actuator", spec.lift_joint(leg), mujoco.mjtObj.mjOBJ_ACTUATOR),
+                 ("sensor", spec.touch_sensor(leg), mujoco.mjtObj.mjOBJ_SENSOR)]
+    if spec.twist_joint:
+        need.append(("joint", spec.twist_joint, mujoco.mjtObj.mjOBJ_JOINT))
+    need.append(("keyframe", "home", mujoco.mjtObj.mjOBJ_KEY))
+    missing = [f"{what} {name!r}" for what, name, obj in need if mujoco.mj_name2id(model, obj, name) < 0]
+    if missing:
+        raise GaitshiftError(f"{path} cannot be fitted as a {cfg.body}: it lacks {', '.join(missing)} "
+                             "(see gaitshift/models/names.py for the names a body needs)")
+    mid = {k.path: (k.low * k.high) ** 0.5 if k.log else 0.5 * (k.low + k.high) for k in cfg.space}
+    body_xml(cfg, mid)
+
+
+def sample(trial: Any, knob: Knob) -> float:
+    return float(trial.suggest_float(knob.path, knob.low, knob.high, log=knob.log))
+
+
+@dataclass(frozen=True)
+class Candidate:
+    values: dict[str, float]
+    xml_path: str
+    overrides: dict[str, Any]
+    """EpisodeConfig fields of the candidate: its knobs, its MJCF, its calibrated gains."""
+
+
+def make_candidate(cfg: FitConfig, values: dict[str, float], folder: Path) -> Candidate:
+    """Write the candidate's MJCF into ``folder`` and calibrate its read-out gains on it."""
+    from . import episode
+    folder = ensure_dir(folder)
+    xml_path = folder / "body.xml"
+    write_text(xml_path, body_xml(cfg, values))
+    config_fields = {k.parts[1]: float(values[k.path]) for k in cfg.space if k.parts[0] == "config"}
+    base = episode.make_config(model=cfg.body, feedback=cfg.feedback, **config_fields)
+    gains = calibrate_gains(load_model(str(xml_path)), SPECS[cfg.body], float(base.resolved("lift_height")))
+    overrides = dict(config_fields, model_file=str(xml_path), feedback=cfg.feedback,
+                     gain_roll=gains.k_roll, gain_pitch=gains.k_pitch, gain_twist=gains.k_twist)
+    episode.make_config(**overrides, model=cfg.body)  # every value valid before any simulation
+    return Candidate(dict(values), str(xml_path), overrides)
+
+
+# ---------------------------------------------------------------------------------------------
+# Judging a candidate
+
+
+def replicate_lanes(values: Sequence[float], replicates: int) -> list[Lane]:
+    """Up and down lanes for each replicate: lane ids 2r (up) and 2r + 1 (down) name each one's own
+    random stream (fresh start phases, continuation kicks)."""
+    lanes = []
+    for r in range(replicates):
+        lanes.append(Lane(2 * r, "up", tuple(values)))
+        lanes.append(Lane(2 * r + 1, "down", tuple(reversed(values))))
+    return lanes
+
+
+def reference_rows(cfg: FitConfig) -> list[dict[str, Any]]:
+    """The reduced model's gaits on the fit's grid, up and down (what a body is judged against)."""
+    from ..reduced.models import get_model
+    from ..reduced.simulate import ReducedRunner
+    runner = ReducedRunner(get_model(cfg.body))
+    return continuation(runner, "omega", replicate_lanes(cfg.grid, 1), seed=cfg.seed, progress=False)
+
+
+def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]]) -> dict[str, float]:
+    """The fit's measures of one candidate's rows (all replicates; lane // 2 names a replicate)."""
+    reps = sorted({int(r["lane"]) // 2 for r in body})
+    per = [[r for r in body if int(r["lane"]) // 2 == k] for k in reps]
+    contact = [agreement(reduced, by_contacts(rows), "omega", "omega") for rows in per]
+    cpg = [agreement(reduced, rows, "omega", "omega") for rows in per]
+    match = contacts_match_cpg(body)
+    bad = sum(1 for r in body if r["gait"] in ("fell", "diverged")) / max(len(body), 1)
+    frac = match["fraction"] if math.isfinite(match["fraction"]) else 0.0
+    return {"score": float(np.mean(contact)) + 0.25 * frac - bad,
+            "agreement_contacts": float(np.mean(contact)), "agreement_contacts_min": float(np.min(contact)),
+            "agreement_cpg": float(np.mean(cpg)), "contacts_match_cpg": frac, "fall_fraction": bad}
+
+
+def evaluate(cfg: FitConfig, overrides: dict[str, Any], reduced: Sequence[dict[str, Any]], store_dir: Path,
+             seed: int, *, executor: str, workers: int | None, scheduler: str | None
+             ) -> tuple[dict[str, float], list[dict[str, Any]]]:
+    """Sweep one candidate (resuming from ``store_dir``) and score it."""
+    spec = EmbodiedRunnerSpec(model=cfg.body, segment_duration=cfg.segment_duration,
+                              slow_duration=cfg.slow_duration, overrides=dict(overrides),
+                              nthread=threads_for(executor, workers))
+    identity = {"fit": cfg.body, "grid": list(cfg.grid), "seed": seed, "replicates": cfg.replicates,
+                "spec": spec_identity(spec)}
+    job = SweepJob(spec, "omega", seed, 1e-2, str(store_dir), identity)
+    rows = run_sweep(job, replicate_lanes(cfg.grid, cfg.replicates), executor=executor, workers=workers,
+                     scheduler=scheduler, progress=False)
+    return score(reduced, rows), rows
+
+
+# ---------------------------------------------------------------------------------------------
+# The search
+
+
+def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial", workers: int | None = None,
+            scheduler: str | None = None, progress: bool = True,
+            echo: Callable[[str], None] = print) -> dict[str, Any]:
+    """Run (or resume) the study, then judge the best candidate on held-out replicates."""
+    import optuna
+    from tqdm import tqdm
+
+    check_body(cfg)
+    out = ensure_dir(out)
+    _claim(out, cfg)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = f"sqlite:///{(out / 'study.db').resolve()}"
+    study = optuna.create_study(study_name=f"gaitshift-fit-{cfg.body}", storage=storage, direction="maximize",
+                                sampler=optuna.samplers.TPESampler(seed=cfg.seed), load_if_exists=True)
+    reduced = reference_rows(cfg)
+    # the packaged body first (trial 0), so every study starts from the known point
+    if not study.trials:
+        study.enqueue_trial({k.path: _default_value(cfg, k) for k in cfg.space}, skip_if_exists=True)
+    # a trial killed half-way stays RUNNING in the study: run its parameters again (its sweep
+    # resumes from its store) rather than leaving a hole
+    for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+        study.tell(t.number, state=optuna.trial.TrialState.FAIL)
+        study.enqueue_trial(t.params)
+    done = sum(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials)
+    bar = tqdm(total=cfg.trials, initial=done, desc=f"fit {cfg.body}", unit="trial", disable=not progress)
+
+    def objective(trial: Any) -> float:
+        values = {k.path: sample(trial, k) for k in cfg.space}
+        folder = out / "trials" / _trial_folder(values)
+        cand = make_candidate(cfg, values, folder)
+        measures, _ = evaluate(cfg, cand.overrides, reduced, folder / "store", cfg.seed,
+                               executor=executor, workers=workers, scheduler=scheduler)
+        for k, v in measures.items():
+            trial.set_user_attr(k, v)
+        bar.update(1)
+        bar.set_postfix(best=f"{max(measures['score'], _best(study)):.3f}")
+        return measures["score"]
+
+    try:
+        remaining = cfg.trials - done
+        if remaining > 0:
+            study.optimize(objective, n_trials=remaining, catch=())
+    finally:
+        bar.close()
+    return _finish(out, cfg, study, reduced, executor=executor, workers=workers, scheduler=scheduler, echo=echo)
+
+
+def _claim(out: Path, cfg: FitConfig) -> None:
+    """A fit folder holds one fit: resuming with another body, space, grid or seed is refused (only
+    ``trials`` may grow)."""
+    import json
+    ident = json.dumps(dict(_config_dict(cfg), trials=None), sort_keys=True, default=str)
+    path = out / "fit_identity.json"
+    if path.exists():
+        if path.read_text() != ident:
+            raise GaitshiftError(f"{out} holds a different fit (another body, knob, grid or seed); "
+                                 "use a new --out, or the same settings to resume it")
+    else:
+        write_text(path, ident)
+
+
+def _default_value(cfg: FitConfig, knob: Knob) -> float:
+    """The packaged body's (or the user's MJCF's) current value of a knob, clipped into its range."""
+    from . import episode
+    kind, *rest = knob.parts
+    if kind == "config":
+        v = episode.make_config(model=cfg.body).resolved(rest[0])
+    else:
+        m = load_model(cfg.model_file or str(model_path(cfg.body)))
+        name, attr = rest
+        if kind == "tendon":
+            i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, name)
+            v = m.tendon_stiffness[i] if attr == "stiffness" else m.tendon_damping[i]
+        elif kind == "joint":
+            j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+            v = m.jnt_stiffness[j] if attr == "stiffness" else m.dof_damping[m.jnt_dofadr[j]]
+        else:
+            ids = [i for i in range(m.nu) if fnmatch.fnmatch(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or "", name)]
+            v = m.actuator_gainprm[ids[0], 0] if attr == "kp" else -m.actuator_biasprm[ids[0], 2]
+    return float(min(max(float(v), knob.low), knob.high))
+
+
+def _trial_folder(values: dict[str, float]) -> str:
+    """A trial's folder is named by its parameters (a re-run trial finds its own saved points)."""
+    import hashlib
+    import json
+    return hashlib.sha1(json.dumps(values, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def _best(study: Any) -> float:
+    try:
+        return float(study.best_value)
+    except ValueError:
+        return -math.inf
+
+
+def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, Any]], *, executor: str,
+            workers: int | None, scheduler: str | None, echo: Callable[[str], None]) -> dict[str, Any]:
+    import optuna
+    from . import episode
+    complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    trials_rows = [{"trial": t.number, **{k: t.params[k] for k in sorted(t.params)}, **t.user_attrs}
+                   for t in complete]
+    write_csv(out / "trials.csv", trials_rows)
+    best = study.best_trial
+    baseline = next((t for t in complete if t.number == 0), None)
+    values = dict(best.params)
+    cand = make_candidate(cfg, values, out / "best")
+    held, held_rows = evaluate(cfg, cand.overrides, reduced, out / "best" / "holdout_store", cfg.holdout_seed,
+                               executor=executor, workers=workers, scheduler=scheduler)
+    base_cand = make_candidate(cfg, dict(baseline.params) if baseline else
+                               {k.path: _default_value(cfg, k) for k in cfg.space}, out / "baseline")
+    base_held, _ = evaluate(cfg, base_cand.overrides, reduced, out / "baseline" / "holdout_store", cfg.holdout_seed,
+                            executor=executor, workers=workers, scheduler=scheduler)
+    write_csv(out / "best" / "holdout_sweep.csv", held_rows)
+    best_config = episode.make_config(model=cfg.body, **cand.overrides)
+    write_json(out / "best" / "config.json", {"config": dataclasses.asdict(best_config), "versions": versions(),
+                                              "seed": cfg.seed, "fit": {"trial": best.number, "values": values}})
+    summary = {"best_trial": best.number, "train": dict(best.user_attrs), "holdout": held,
+               "baseline_train": dict(baseline.user_attrs) if baseline else None, "baseline_holdout": base_held,
+               "values": values, "gains": {k: cand.overrides[k] for k in ("gain_roll", "gain_pitch", "gain_twist")},
+               "trials": len(complete)}
+    write_json(out / "fit.json", {"config": _config_dict(cfg), "versions": versions(), "seed": cfg.seed,
+                                  "summary": summary})
+    _report(out, cfg, summary)
+    echo(f"fit {cfg.body}: {len(complete)} trials; best #{best.number} score {best.value:.3f} "
+         f"(contact agreement {best.user_attrs.get('agreement_contacts', math.nan):.2f}); held-out: score "
+         f"{held['score']:.3f}, contact agreement {held['agreement_contacts']:.2f} (packaged body "
+         f"{base_held['agreement_contacts']:.2f}); body {out / 'best' / 'body.xml'}")
+    return summary
+
+
+def _config_dict(cfg: FitConfig) -> dict[str, Any]:
+    d = dataclasses.asdict(cfg)
+    d["knobs"] = [dataclasses.asdict(k) for k in cfg.space]
+    return d
+
+
+def _report(out: Path, cfg: FitConfig, s: dict[str, Any]) -> None:
+    def row(name: str, m: dict[str, float] | None) -> str:
+        if not m:
+            return f"| {name} | – | – | – | – | – |"
+        return (f"| {name} | {m['score']:.3f} | {m['agreement_contacts']:.2f} (min {m['agreement_contacts_min']:.2f}) | "
+                f"{m['agreement_cpg']:.2f} | {m['contacts_match_cpg']:.2f} | {m['fall_fraction']:.2f} |")
+    lines = [f"# gaitshift fit {cfg.body}", "",
+             f"{s['trials']} trials (Optuna TPE, seed {cfg.seed}); grid ω_m {cfg.start:g}–{cfg.stop:g} by "
+             f"{cfg.step:g}, up and down, {cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
+             f"({cfg.slow_duration:g} s below 0.9). Held-out: {cfg.replicates} new replicates (seed "
+             f"{cfg.holdout_seed}).", "",
+             "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | falls |",
+             "|---|---|---|---|---|---|",
+             row(f"best (trial {s['best_trial']}), training", s["train"]),
+             row("best, held-out", s["holdout"]),
+             row("packaged body, training", s["baseline_train"]),
+             row("packaged body, held-out", s["baseline_holdout"]), "",
+             "## Best values", "", "| knob | value |", "|---|---|"]
+    lines += [f"| `{k}` | {v:.4g} |" for k, v in sorted(s["values"].items())]
+    lines += [f"| calibrated `{k}` | {v:.4g} |" for k, v in s["gains"].items()]
+    lines += ["", "`best/body.xml` and `best/config.json` hold the body and its episode config.", ""]
+    write_text(out / "report.md", "\n".join(lines))

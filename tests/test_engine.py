@@ -1,0 +1,64 @@
+"""The batched engine (mujoco.batch) against the plain single-MjData loop, bit for bit."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from gaitshift.experiments import episode as ep
+from gaitshift.experiments.engine import run_batch
+
+
+def _same(a: ep.EpisodeResult, b: ep.EpisodeResult) -> None:
+    assert sorted(a.trajectory) == sorted(b.trajectory)
+    for k in a.trajectory:
+        np.testing.assert_array_equal(a.trajectory[k], b.trajectory[k], err_msg=k)
+    assert a.metrics == b.metrics
+    for f in dataclasses.fields(ep.EpisodeState):
+        x, y = getattr(a.end_state, f.name), getattr(b.end_state, f.name)
+        if isinstance(x, np.ndarray):
+            np.testing.assert_array_equal(x, y, err_msg=f.name)
+        else:
+            assert x == y, f.name
+
+
+CASES = [
+    dict(model="quadruped", omega=1.5, duration=3.0, seed=0),
+    dict(model="quadruped", omega=3.0, duration=2.0, seed=2, trunk_filter=True),
+    dict(model="quadruped", omega=2.0, duration=2.0, seed=1, feedback="tegotae"),
+    dict(model="biped", omega=3.0, duration=3.0, seed=0),
+    dict(model="quadruped", omega=1.5, duration=6.0, seed=0, hip_amplitude=5.0, lift_height=0.5),  # falls
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c['model']}-{c['omega']}-{c.get('feedback', 'trunk')}")
+def test_a_batch_of_one_is_the_plain_loop(case):
+    """Fresh start, then a continued segment: every array, metric and end state is identical."""
+    cfg = ep.make_config(**case)
+    ref, got = ep.simulate_reference(cfg, None), run_batch([cfg], nthread=1)[0]
+    _same(ref, got)
+    if ref.metrics["fell"]:
+        assert got.metrics["fall_time"] is not None
+        return
+    nxt = dataclasses.replace(cfg, omega=cfg.omega + 0.3, duration=1.5)
+    _same(ep.simulate_reference(nxt, ref.end_state), run_batch([nxt], [got.end_state], nthread=1)[0])
+
+
+def test_a_batch_of_n_gives_each_member_its_own_numbers():
+    """Different omega, seeds, durations, feedback, a filter, a fall and a continuation stepped
+    together on two threads: each equals the same episode alone. The fall stops that simulation
+    only."""
+    quad = [ep.make_config(**c) for c in CASES if c["model"] == "quadruped"]
+    start = run_batch([quad[0]], nthread=1)[0].end_state
+    configs = quad + [dataclasses.replace(quad[0], omega=2.2, duration=1.0)]
+    states = [None] * len(quad) + [start]
+    together = run_batch(configs, states, nthread=2)
+    for cfg, st, res in zip(configs, states, together):
+        _same(run_batch([cfg], [st], nthread=1)[0], res)
+    assert [r.metrics["fell"] for r in together] == [False, False, False, True, False]
+    assert together[3].trajectory["time"][-1] == together[3].metrics["fall_time"] < 6.0
+
+
+def test_a_batch_shares_one_body_and_control_period():
+    a = ep.make_config(model="quadruped", duration=1.0)
+    with pytest.raises(Exception, match="shares one body"):
+        run_batch([a, dataclasses.replace(a, control_period=0.02)])

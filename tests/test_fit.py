@@ -1,0 +1,94 @@
+"""``gaitshift fit``: knobs reach the MJCF, gains are recalibrated per candidate, studies resume,
+a user's MJCF that lacks a name is told which."""
+import dataclasses
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from gaitshift.errors import GaitshiftError
+from gaitshift.experiments import episode
+from gaitshift.experiments.fit import FitConfig, Knob, body_xml, check_body, run_fit, score
+from gaitshift.models.body import calibrate_gains, load_model
+from gaitshift.models.names import SPECS, model_path
+from gaitshift.output.files import read_csv
+
+TINY = dict(body="quadruped", start=1.0, stop=2.0, step=1.0, segment_duration=2.0, slow_duration=2.0, replicates=1,
+            knobs=(Knob("config:lift_height", 0.04, 0.08), Knob("tendon:susp_roll:stiffness", 100.0, 300.0, log=True),
+                   Knob("actuators:*_lift:kp", 2000.0, 4000.0)))
+
+
+def test_knobs_reach_the_compiled_model():
+    cfg = FitConfig(**TINY)
+    m = mujoco.MjModel.from_xml_string(body_xml(cfg, {"config:lift_height": 0.05, "tendon:susp_roll:stiffness": 123.0,
+                                                     "actuators:*_lift:kp": 3210.0}))
+    roll = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, "susp_roll")
+    assert m.tendon_stiffness[roll] == 123.0
+    lifts = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{leg}_lift") for leg in SPECS["quadruped"].leg_names]
+    hips = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{leg}_hip") for leg in SPECS["quadruped"].leg_names]
+    np.testing.assert_array_equal(m.actuator_gainprm[lifts, 0], 3210.0)
+    np.testing.assert_array_equal(m.actuator_biasprm[lifts, 1], -3210.0)  # a position servo: bias -kp q
+    assert np.all(m.actuator_gainprm[hips, 0] == 150.0)  # the pattern touched the lifts only
+
+
+@pytest.mark.parametrize("knob,match", [
+    (Knob("tendon:nosuch:stiffness", 1.0, 2.0), "no tendon named 'nosuch'"),
+    (Knob("actuators:*_knee:kp", 1.0, 2.0), "no actuator .* matches"),
+])
+def test_a_knob_the_model_lacks_is_named(knob, match):
+    cfg = FitConfig(**dict(TINY, knobs=(knob,)))
+    with pytest.raises(GaitshiftError, match=match):
+        check_body(cfg)
+
+
+@pytest.mark.parametrize("knob", [Knob("tendon:susp_roll", 1.0, 2.0), Knob("config:sigma", 2.0, 1.0),
+                                  Knob("joint:twist:kp", 1.0, 2.0), Knob("config:sigma", 0.0, 2.0, log=True)])
+def test_malformed_knobs_are_refused(knob):
+    with pytest.raises(GaitshiftError, match="knob"):
+        FitConfig(**dict(TINY, knobs=(knob,)))
+
+
+def test_a_user_model_without_touch_sensors_is_told_what_it_lacks(tmp_path):
+    xml = model_path("quadruped").read_text()
+    start = xml.index("<sensor>")
+    stripped = xml[:start] + xml[xml.index("</sensor>") + len("</sensor>"):]
+    path = tmp_path / "mine.xml"
+    path.write_text(stripped)
+    with pytest.raises(GaitshiftError, match="lacks sensor 'LF_touch'"):
+        check_body(FitConfig(**dict(TINY, model_file=str(path))))
+
+
+def test_score_counts_falls_and_contacts():
+    reduced = [{"direction": d, "omega": w, "gait": g} for d in ("up", "down") for w, g in ((1.0, "walk"), (2.0, "trot"))]
+    body = [{"lane": 0 if d == "up" else 1, "direction": d, "omega": w, "gait": g, "gait_cpg": g, "gait_contacts": c}
+            for d in ("up", "down") for w, g, c in ((1.0, "walk", "walk"), (2.0, "trot", "other"))]
+    s = score(reduced, body)
+    assert s["agreement_contacts"] == 0.5 and s["agreement_cpg"] == 1.0 and s["contacts_match_cpg"] == 0.5
+    assert s["score"] == pytest.approx(0.5 + 0.25 * 0.5)
+    body[0]["gait"] = "fell"
+    assert score(reduced, body)["fall_fraction"] == 0.25
+
+
+def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
+    cfg = FitConfig(**dict(TINY, trials=2))
+    out = tmp_path / "fit"
+    summary = run_fit(out, cfg, progress=False, echo=lambda s: None)
+    assert len(read_csv(out / "trials.csv")) == 2
+    # trial 0 is the packaged body: its knobs hold the packaged values
+    first = read_csv(out / "trials.csv")[0]
+    assert float(first["tendon:susp_roll:stiffness"]) == pytest.approx(190.0)
+    stored = json.loads((out / "best" / "config.json").read_text())["config"]
+    config = episode.make_config(**{k: v for k, v in stored.items()})
+    assert config.model_file == str(out / "best" / "body.xml")
+    # the gains are the body's own calibration, not fitted
+    gains = calibrate_gains(load_model(config.model_file), SPECS["quadruped"], config.resolved("lift_height"))
+    assert (config.gain_roll, config.gain_pitch, config.gain_twist) == (gains.k_roll, gains.k_pitch, gains.k_twist)
+    result = episode.run_episode(dataclasses.replace(config, omega=2.0, duration=2.0))
+    assert result.metrics["gait_cpg"] is not None
+    assert set(summary["holdout"]) >= {"score", "agreement_contacts", "fall_fraction"}
+    # resuming with more trials runs only the new one; another grid in the same folder is refused
+    run_fit(out, dataclasses.replace(cfg, trials=3), progress=False, echo=lambda s: None)
+    assert len(read_csv(out / "trials.csv")) == 3
+    with pytest.raises(GaitshiftError, match="different fit"):
+        run_fit(out, dataclasses.replace(cfg, step=0.5), progress=False, echo=lambda s: None)
