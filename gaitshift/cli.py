@@ -412,7 +412,7 @@ STABILITY_DT = 0.01
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
-    from .analysis import stability
+    from .reduced import stability
     from .output.files import dumps
     from .reduced.models import get_model
     model = get_model(args.model)
@@ -539,6 +539,35 @@ def _protect_run_folder(out: Path, config: dict[str, Any], force: bool) -> None:
                              f"use another --out, or --force to replace it")
 
 
+RAMP_MIN_SEGMENT_S = 2.0
+"""A ramp segment shorter than this holds less than a few strides at low omega: refused."""
+
+
+def _parse_ramp(text: str, duration: float) -> list[float]:
+    """--omega-ramp FROM:TO:STEP -> the segments' omega_m (up, then back down)."""
+    from .experiments.episode import ramp_values
+    try:
+        start, stop, step = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise GaitshiftError(f"--omega-ramp {text!r}: write FROM:TO:STEP, e.g. 0.4:4.8:0.4") from None
+    if start < 0:
+        raise GaitshiftError(f"--omega-ramp {text!r}: omega_m must be >= 0")
+    values = ramp_values(start, stop, step)
+    seg = duration / len(values)
+    if seg < RAMP_MIN_SEGMENT_S:
+        raise GaitshiftError(f"--omega-ramp {text!r} makes {len(values)} segments of {seg:.3g} s in --duration "
+                             f"{duration:g}; give --duration >= {RAMP_MIN_SEGMENT_S * len(values):g} or a larger step")
+    return values
+
+
+def _ramp_with_bar(args: argparse.Namespace, run_ramp: Any, cfg: Any, omegas: list[float]) -> Any:
+    if not _progress(args):
+        return run_ramp(cfg, omegas)
+    from tqdm import tqdm
+    with tqdm(total=len(omegas), desc="ramp", unit="segment", leave=False) as bar:
+        return run_ramp(cfg, omegas, on_progress=lambda done, total: bar.update(done - bar.n))
+
+
 def _simulate_with_bar(args: argparse.Namespace, run_episode: Any, cfg: Any, n_steps: int) -> Any:
     """The episode, with a progress bar on a terminal (``run_episode`` reports every few hundred
     control updates)."""
@@ -556,6 +585,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .output.files import check_creatable, dumps
     overrides = _settings(args.set)
     _refuse_set(overrides, RUN_DECIDED)
+    ramp = _parse_ramp(args.omega_ramp, args.duration) if args.omega_ramp else None
     # a --config file is the base; options given on the command line and --set override it
     flags = {"omega": args.omega, "duration": args.duration, "seed": args.seed, "feedback": args.feedback,
              "control_period": args.control_period, "model_file": args.model_file}
@@ -573,11 +603,20 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.video or args.rrd:  # bad media options fail before the simulation
         check_outputs(config, args.video, args.rrd, _video_options(args))
         _check_frames(args, sizes["control_steps"] * sizes["substeps"] * sizes["timestep"])
-    from .experiments.episode import run_episode, save
-    result = _simulate_with_bar(args, run_episode, cfg, sizes["control_steps"])
+    from .experiments.episode import run_episode, run_ramp, save
+    if ramp:
+        result = _ramp_with_bar(args, run_ramp, cfg, ramp)
+    else:
+        result = _simulate_with_bar(args, run_episode, cfg, sizes["control_steps"])
     out = save(result, args.out)
     if args.json:
         print(dumps(result.metrics))
+    elif ramp:
+        print(f"{args.model} ramp over ω_m {', '.join(f'{w:g}' for w in ramp)} "
+              f"({result.metrics['segment_s']:g} s each), seed {cfg.seed}; saved {out}")
+        for seg in result.metrics["ramp"]:
+            print(f"  ω_m {seg['omega_m']:<4g} contacts {str(seg['gait_contacts']):6s} phases {str(seg['gait_cpg']):6s} "
+                  f"v {seg['forward_speed_m_s'] or 0:.3f} m/s{'  FELL' if seg['fell'] else ''}")
     else:
         m = result.metrics
         print(f"{args.model} ω_m={cfg.omega:g} ({cfg.omega_rad_s:.2f} rad/s), {cfg.duration:g} s, seed {cfg.seed}: "
@@ -602,7 +641,8 @@ def cmd_render(args: argparse.Namespace) -> int:
 def cmd_modes(args: argparse.Namespace) -> int:
     import math as _m
     from .experiments.episode import MODEL_DEFAULTS
-    from .models.body import load_model, measure_modes
+    from .experiments.calibration import measure_modes
+    from .models.body import load_model
     from .models.names import SPECS, model_path
     from .output.files import dumps
     from .reduced.biped import BipedParams
@@ -738,6 +778,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="episode settings (gains, σ, ...)")
     e.add_argument("--config", metavar="JSON", help="start from the config.json of a run or a fit "
                    "(options and --set given here override it)")
+    e.add_argument("--omega-ramp", metavar="FROM:TO:STEP", help="one continuous episode whose ω_m steps "
+                   "FROM -> TO by STEP and back down, --duration split evenly (the source's sweep as a film; "
+                   "the video names each segment's ω_m and gaits)")
     e.add_argument("--out", default="runs/episode", help="folder for config.json, metrics.json, trajectory.npz")
     e.add_argument("--force", action="store_true", help="replace a run folder that holds another model or configuration")
     e.add_argument("--json", action="store_true", help="print the metrics as one JSON object")

@@ -142,7 +142,7 @@ def _no_work():
     import gaitshift.experiments.episode as episode
     import gaitshift.experiments.executor as executor
     import gaitshift.experiments.reproduce as reproduce
-    import gaitshift.models.body as body
+    import gaitshift.experiments.calibration as body
     import gaitshift.reduced.simulate as simulate
 
     def ran(*a, **k):

@@ -236,7 +236,8 @@ def test_biped_roll_mode_matches_the_reduced_spring():
     reduced sqrt(k_x) = 2 and its damping ratio within 0.1 of gamma_x / (2 sqrt(k_x)) = 0.25 (the
     issue's targets; measured 1.99, 0.244)."""
     from gaitshift.experiments.episode import MODEL_DEFAULTS
-    from gaitshift.models.body import load_model, measure_modes
+    from gaitshift.experiments.calibration import measure_modes
+    from gaitshift.models.body import load_model
     from gaitshift.reduced.biped import BipedParams
 
     p = BipedParams()

@@ -62,3 +62,32 @@ def test_a_batch_shares_one_body_and_control_period():
     a = ep.make_config(model="quadruped", duration=1.0)
     with pytest.raises(Exception, match="shares one body"):
         run_batch([a, dataclasses.replace(a, control_period=0.02)])
+
+
+def test_a_ramp_is_one_continuous_episode():
+    """run_ramp: segments continue one another (time strictly increasing, forward distance
+    continuous), each row carries its omega_m, the first segment is the plain episode, and the
+    captions name each segment's omega_m and gaits."""
+    from gaitshift.experiments.episode import ramp_values, run_ramp
+    assert ramp_values(1.0, 2.0, 0.5) == [1.0, 1.5, 2.0, 1.5, 1.0]
+    cfg = ep.make_config(model="quadruped", omega=1.0, duration=6.0, seed=0)
+    r = run_ramp(cfg, [1.0, 2.0, 3.0])
+    t = r.trajectory["time"]
+    assert np.all(np.diff(t) > 0) and t[-1] == pytest.approx(6.0)
+    assert np.max(np.abs(np.diff(r.trajectory["forward_distance"]))) < 0.05  # no jump at a seam
+    assert sorted(set(r.trajectory["omega_m"])) == [1.0, 2.0, 3.0]
+    first = run_batch([dataclasses.replace(cfg, duration=2.0)], nthread=1)[0]
+    n = first.trajectory["time"].size
+    np.testing.assert_array_equal(r.trajectory["qpos"][:n], first.trajectory["qpos"])
+    assert [s["omega_m"] for s in r.metrics["ramp"]] == [1.0, 2.0, 3.0]
+    assert len(r.trajectory["caption_text"]) == 3 and "omega_m 2" in r.trajectory["caption_text"][1]
+
+
+def test_a_caption_is_drawn_into_the_frame():
+    from gaitshift.output.video import caption_at, draw_caption
+    caps = [(0.0, "omega_m 1"), (2.0, "omega_m 2")]
+    assert caption_at(caps, 1.9) == "omega_m 1" and caption_at(caps, 2.0) == "omega_m 2"
+    frame = np.full((60, 160, 3), 128, np.uint8)
+    draw_caption(frame, "omega_m 2")
+    band = frame[:22, :80]
+    assert (band == 0).any() and band.max() > 240 and (frame[40:] == 128).all()  # dark band, light text, rest untouched

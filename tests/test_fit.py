@@ -10,7 +10,8 @@ import pytest
 from gaitshift.errors import GaitshiftError
 from gaitshift.experiments import episode
 from gaitshift.experiments.fit import FitConfig, Knob, body_xml, check_body, run_fit, score
-from gaitshift.models.body import calibrate_gains, load_model
+from gaitshift.experiments.calibration import calibrate_gains
+from gaitshift.models.body import load_model
 from gaitshift.models.names import SPECS, model_path
 from gaitshift.output.files import read_csv
 

@@ -4,7 +4,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from gaitshift.analysis import stability
+from gaitshift.reduced import stability
 from gaitshift.reduced.models import get_model
 from gaitshift.reduced.simulate import run_single
 

@@ -7,8 +7,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from gaitshift.models.body import (DEFAULT_GAINS, Body, TrunkGains, calibrate_gains, load_model,
-                                   static_attitude)
+from gaitshift.experiments.calibration import calibrate_gains, static_attitude
+from gaitshift.models.body import DEFAULT_GAINS, Body, TrunkGains, load_model
 from gaitshift.experiments.episode import MODEL_DEFAULTS
 from gaitshift.models.names import BIPED, QUADRUPED, model_path
 from gaitshift.reduced.biped import BipedParams

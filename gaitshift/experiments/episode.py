@@ -305,6 +305,72 @@ def run_episode(config: EpisodeConfig, state: EpisodeState | None = None, *,
     return run_batch([config], [state], nthread=1, on_progress=on_progress)[0]
 
 
+RAMP_KICK = 1e-2
+"""rad: the Gaussian phase kick between a ramp's segments (the sweeps' default perturbation)."""
+
+
+def ramp_values(start: float, stop: float, step: float) -> list[float]:
+    """omega_m of a ramp episode's segments: start -> stop by step, then back down to start."""
+    from .sweep import grid
+    up = list(grid(start, stop, step))
+    return up + up[-2::-1]
+
+
+def run_ramp(config: EpisodeConfig, omegas: list[float], *,
+             on_progress: Callable[[int, int], None] | None = None) -> EpisodeResult:
+    """One continuous episode whose omega_m steps through ``omegas`` (each segment
+    config.duration / len(omegas) s, continuing from the last): the source's sweep as a film.
+
+    The trajectory is the segments' concatenated (each segment's first row, which repeats the
+    previous one's last, dropped; forward distance accumulated), with ``omega_m`` per row and
+    ``caption_time``/``caption_text`` (each segment's start, its omega_m and the gaits read from its
+    contacts and phases) for the video. ``metrics["ramp"]`` holds every segment's metrics; a fall
+    ends the ramp there.
+    """
+    if not omegas:
+        raise GaitshiftError("a ramp needs at least one omega_m")
+    seg = config.duration / len(omegas)
+    state: EpisodeState | None = None
+    parts: list[dict[str, np.ndarray]] = []
+    segments: list[dict[str, Any]] = []
+    captions: list[tuple[float, str]] = []
+    result = None
+    offset = 0.0
+    for i, w in enumerate(omegas):
+        cfg = dataclasses.replace(config, omega=float(w), duration=seg)
+        result = run_episode(cfg, state)
+        traj = dict(result.trajectory)
+        m = result.metrics
+        if traj:
+            start = 0 if i == 0 else 1
+            traj = {k: v[start:] for k, v in traj.items()}
+            traj["forward_distance"] = traj["forward_distance"] + offset
+            offset = float(traj["forward_distance"][-1]) if traj["forward_distance"].size else offset
+            traj["omega_m"] = np.full(traj["time"].shape, float(w))
+            parts.append(traj)
+            captions.append((float(result.trajectory["time"][0]),
+                             f"omega_m {w:g}   contacts: {m.get('gait_contacts')}   phases: {m.get('gait_cpg')}"))
+        segments.append({"omega_m": float(w), **{k: m.get(k) for k in (
+            "gait_cpg", "gait_contacts", "forward_speed_m_s", "flight_fraction_contacts",
+            "duty_factor_contacts", "stride_frequency_hz", "fell", "diverged")}})
+        if on_progress is not None:
+            on_progress(i + 1, len(omegas))
+        if m.get("fell") or m.get("diverged"):
+            break
+        # the sweeps' seeded phase kick between points, so a symmetric state can leave an
+        # unstable branch here too
+        kick = np.random.default_rng([config.seed, 0, i + 1]).normal(0.0, RAMP_KICK, len(result.end_state.theta))
+        state = dataclasses.replace(result.end_state,
+                                    theta=tuple(float(t) for t in np.asarray(result.end_state.theta) + kick))
+    traj = {k: np.concatenate([p_[k] for p_ in parts]) for k in parts[0]} if parts else {}
+    if traj:
+        traj["caption_time"] = np.array([c[0] for c in captions])
+        traj["caption_text"] = np.array([c[1] for c in captions])
+    metrics = {"model": config.model, "ramp": segments, "segment_s": seg, "seed": int(config.seed),
+               "fell": any(x["fell"] for x in segments), "diverged": any(x["diverged"] for x in segments)}
+    return EpisodeResult(config, metrics, traj, result.end_state, versions())
+
+
 def filter_coefficients(config: EpisodeConfig) -> tuple[list[float], list[float]]:
     """The trunk filter's (rad/s)^2 stiffnesses and 1/s dampings in physical time: the reduced
     springs' k and gamma mapped by sigma (Eq. (2) / (5); the biped's y and psi are unused)."""

@@ -35,7 +35,8 @@ import numpy as np
 from ..analysis.compare import by_contacts, contacts_match_cpg
 from ..analysis.transitions import agreement
 from ..errors import GaitshiftError
-from ..models.body import calibrate_gains, load_model
+from ..models.body import load_model
+from .calibration import calibrate_gains
 from ..models.names import SPECS, model_path
 from ..output.files import ensure_dir, versions, write_csv, write_json, write_text
 from .embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
@@ -49,8 +50,8 @@ ATTRS = {"tendon": ("stiffness", "damping"), "joint": ("stiffness", "damping"), 
 @dataclass(frozen=True)
 class Knob:
     """One searched quantity: ``config:FIELD``, ``tendon:NAME:stiffness|damping``,
-    ``joint:NAME:stiffness|damping`` or ``actuators:PATTERN:kp|kv`` (every position actuator whose
-    name matches the glob PATTERN, e.g. ``*_lift``)."""
+    ``joint:NAME:stiffness|damping`` or ``actuators:NAME:kp|kv``. NAME is a glob: every element
+    whose name matches it gets the value (``joint:*_ankle:stiffness`` sets both ankles)."""
 
     path: str
     low: float
@@ -92,11 +93,14 @@ SPACES: dict[str, tuple[Knob, ...]] = {
         Knob("joint:twist:stiffness", 4.0, 40.0, log=True),
         Knob("actuators:*_lift:kp", 1500.0, 10000.0, log=True),
     ),
+    # sigma stays 4: the pelvis roll spring is sized from it, k = (2 sigma)^2 I (biped.xml)
     "biped": (
-        Knob("config:sigma", 3.0, 6.0),
-        Knob("config:lift_height", 0.02, 0.07),
-        Knob("config:hip_amplitude", 0.0, 0.2),
-        Knob("actuators:*_lift:kp", 1000.0, 8000.0, log=True),
+        Knob("config:lift_height", 0.03, 0.06),
+        Knob("config:hip_amplitude", 0.05, 0.15),
+        Knob("joint:[LR]_roll:stiffness", 250.0, 800.0, log=True),  # not pelvis_roll
+        Knob("joint:*_ankle:stiffness", 100.0, 400.0, log=True),
+        Knob("joint:*_ankle:damping", 8.0, 50.0, log=True),
+        Knob("actuators:*_lift:kp", 6000.0, 24000.0, log=True),
     ),
 }
 
@@ -181,12 +185,14 @@ def body_xml(cfg: FitConfig, values: dict[str, float]) -> str:
         value = float(values[knob.path])
         if kind in ("tendon", "joint"):
             elems = {e.name: e for e in (spec.tendons if kind == "tendon" else spec.joints)}
-            if name not in elems:
+            hits = [e for n, e in elems.items() if n and fnmatch.fnmatch(n, name)]
+            if not hits:
                 raise GaitshiftError(f"knob {knob.path!r}: the model {path!r} has no {kind} named {name!r}; "
                                      f"it has {', '.join(sorted(n for n in elems if n)) or 'none'}")
-            arr = getattr(elems[name], attr)
-            arr[0] = value
-            setattr(elems[name], attr, arr)
+            for e in hits:
+                arr = getattr(e, attr)
+                arr[0] = value
+                setattr(e, attr, arr)
         else:
             acts = [a for a in spec.actuators if fnmatch.fnmatch(a.name, name)]
             if not acts:
@@ -378,15 +384,20 @@ def _default_value(cfg: FitConfig, knob: Knob) -> float:
         m = load_model(cfg.model_file or str(model_path(cfg.body)))
         name, attr = rest
         if kind == "tendon":
-            i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, name)
+            i = _first(m, mujoco.mjtObj.mjOBJ_TENDON, m.ntendon, name)
             v = m.tendon_stiffness[i] if attr == "stiffness" else m.tendon_damping[i]
         elif kind == "joint":
-            j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+            j = _first(m, mujoco.mjtObj.mjOBJ_JOINT, m.njnt, name)
             v = m.jnt_stiffness[j] if attr == "stiffness" else m.dof_damping[m.jnt_dofadr[j]]
         else:
             ids = [i for i in range(m.nu) if fnmatch.fnmatch(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or "", name)]
             v = m.actuator_gainprm[ids[0], 0] if attr == "kp" else -m.actuator_biasprm[ids[0], 2]
     return float(min(max(float(v), knob.low), knob.high))
+
+
+def _first(m: mujoco.MjModel, obj: mujoco.mjtObj, n: int, pattern: str) -> int:
+    """The first element whose name matches the glob ``pattern``."""
+    return next(i for i in range(n) if fnmatch.fnmatch(mujoco.mj_id2name(m, obj, i) or "", pattern))
 
 
 def _trial_folder(values: dict[str, float]) -> str:

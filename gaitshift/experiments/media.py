@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import GaitshiftError
 
-SERIES = ("theta", "sin_theta", "model_loads", "foot_loads", "g_x", "g_y", "psi", "forward_speed")
+SERIES = ("theta", "sin_theta", "model_loads", "foot_loads", "g_x", "g_y", "psi", "forward_speed", "omega_m")
 """Trajectory arrays logged as time series (per-leg arrays become one line per leg)."""
 
 
@@ -134,7 +134,14 @@ def write_episode_video(path: str | os.PathLike, config: Mapping[str, Any], traj
                        height=opts.height, camera=opts.camera,
                        track_body=None if opts.camera else spec.root_body,
                        footfall=_footfall(traj) if opts.overlay else None, leg_names=spec.leg_names,
-                       shadows=opts.shadows, on_frame=on_frame)
+                       shadows=opts.shadows, on_frame=on_frame, captions=_captions(traj))
+
+
+def _captions(traj: Mapping[str, np.ndarray]) -> list[tuple[float, str]] | None:
+    """A ramp episode's captions (its segments' start times and texts), if it has any."""
+    if "caption_time" not in traj:
+        return None
+    return [(float(t), str(c)) for t, c in zip(traj["caption_time"], traj["caption_text"])]
 
 
 def write_episode_recording(path: str | os.PathLike, config: Mapping[str, Any], traj: Mapping[str, np.ndarray],

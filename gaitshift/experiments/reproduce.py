@@ -19,7 +19,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ..analysis import stability
+from ..reduced import stability
 from ..analysis.transitions import differing, in_sweep_order, transitions
 from ..analysis.gait import display_name, format_phase
 from ..output import figures

@@ -13,8 +13,9 @@ Why attitude and not CoM-vs-support: the attitude is what the reduced springs mo
 trunk that the legs deflect), it is smooth (no contact switching) and it costs a few float ops.
 
 Gains are dimensionless per radian, calibrated from the body's own static response so that a slow
-lift pattern gives the reduced springs' static deflection g = forcing / k (see ``calibrate_gains``
-and docs/embodied.md). Per-foot normal loads come from touch sensors (N).
+lift pattern gives the reduced springs' static deflection g = forcing / k (the calibration and the
+trunk-mode measurement run the body, so they live in ``experiments/calibration.py``; see
+docs/embodied.md). Per-foot normal loads come from touch sensors (N).
 """
 from __future__ import annotations
 
@@ -37,7 +38,7 @@ class TrunkGains:
     k_twist: float
 
 
-# Calibrated by calibrate_gains() on the packaged bodies at their default lift heights H (5 cm
+# Calibrated by experiments.calibration.calibrate_gains() on the packaged bodies at their default lift heights H (5 cm
 # quadruped, 4 cm biped; see experiments/episode.py MODEL_DEFAULTS), lift 0.2 H. The gains scale
 # as 1/H: sin(theta) = 1 means a lift of H. Re-run after changing a body or H.
 # Measured static angles: quadruped roll -0.02569 rad (left legs up 1 cm), pitch +0.01304 (fore
@@ -162,151 +163,3 @@ class Body:
     def upright(self) -> float:
         """z component of the root body's up axis: 1 upright, 0 on its side, < 0 upside down."""
         return float(self._root_xmat[8])
-
-
-# --- calibration ------------------------------------------------------------------------------
-# Lift patterns (fraction of H per leg, leg order) and the reduced springs' static answer to them:
-# forcing F = sum(-A_i * s_i) over the lifted legs, deflection g = F / k (Eq. (2) at rest, default
-# QuadrupedParams / BipedParams).
-CALIBRATION_LIFT = 0.2
-"""Fraction of the lift height H used for calibration: small enough that all feet stay down."""
-
-
-def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float],
-                    lift_height: float = 0.05, settle_s: float = 3.0) -> tuple[float, float, float]:
-    """(roll, pitch, twist) after holding lift targets ``lifts`` * H from the home pose."""
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home"))
-    body = Body(model, data, spec, TrunkGains(1.0, 1.0, 1.0))
-    for i, a in enumerate(lifts):
-        data.ctrl[body.lift_act[i]] = a * lift_height
-    mujoco.mj_step(model, data, nstep=int(round(settle_s / model.opt.timestep)))
-    return body.roll(), body.pitch(), body.twist()
-
-
-def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, lift_height: float = 0.05) -> TrunkGains:
-    """Gains that make the body's static response to small lift patterns equal the springs' g = F/k."""
-    from gaitshift.reduced.biped import BipedParams
-    from gaitshift.reduced.quadruped import QuadrupedParams
-
-    a = CALIBRATION_LIFT
-    if spec.kind == "quadruped":
-        p = QuadrupedParams()
-        roll = static_attitude(model, spec, [a, 0, a, 0], lift_height)[0]     # left legs up
-        pitch = static_attitude(model, spec, [a, a, 0, 0], lift_height)[1]    # fore legs up
-        twist = static_attitude(model, spec, [a, 0, 0, a], lift_height)[2]    # LF + RH up
-        # reduced static deflections: g_x = 2a/k_x, g_y = -2a/k_y, psi = -2a/k_psi
-        return TrunkGains(k_roll=(2 * a / p.k_x) / roll, k_pitch=(-2 * a / p.k_y) / pitch,
-                          k_twist=(-2 * a / p.k_psi) / twist)
-    p = BipedParams()
-    roll = static_attitude(model, spec, [a, 0], lift_height)[0]               # left leg up
-    return TrunkGains(k_roll=(a / p.k_x) / roll, k_pitch=0.0, k_twist=0.0)
-
-
-# --- trunk modes ------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Mode:
-    """A fitted damped oscillation x(t) = a exp(-zeta wn t) cos(wd t + phi) + c."""
-
-    name: str
-    omega_n: float
-    """Natural frequency (rad/s, physical time)."""
-    zeta: float
-    rms_residual: float
-    """RMS fit residual relative to the response's peak amplitude."""
-
-
-# torque pulses (N m) on (fore, hind) about x or y for each mode; twist = opposite roll torques
-_PULSES = {"roll": ((1, 0, 0), (1, 0, 0)), "pitch": ((0, 1, 0), (0, 1, 0)),
-           "twist": ((-1, 0, 0), (1, 0, 0))}
-
-
-def impulse_response(model: mujoco.MjModel, spec: BodySpec, mode: str, torque: float = 10.0,
-                     pulse_s: float = 0.02, record_s: float = 1.5) -> tuple[np.ndarray, np.ndarray]:
-    """Stand at home with the legs at their stance targets, apply a short torque pulse, and
-    record the mode's angle (roll, pitch or twist) from the end of the pulse on."""
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home"))
-    body = Body(model, data, spec, TrunkGains(1.0, 1.0, 1.0))
-    mujoco.mj_step(model, data, nstep=500)           # settle
-    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in spec.trunk_bodies]
-    pulses = _PULSES[mode][:len(ids)]
-    for i, p in zip(ids, pulses):
-        data.xfrc_applied[i, 3:6] = torque * np.asarray(p, dtype=float)
-    mujoco.mj_step(model, data, nstep=int(round(pulse_s / model.opt.timestep)))
-    data.xfrc_applied[:] = 0.0
-    read = {"roll": body.roll, "pitch": body.pitch, "twist": body.twist}[mode]
-    n = int(round(record_s / model.opt.timestep))
-    t = np.arange(n) * model.opt.timestep
-    x = np.empty(n)
-    for k in range(n):
-        x[k] = read()
-        mujoco.mj_step(model, data)
-    return t, x
-
-
-def fit_mode(name: str, t: np.ndarray, x: np.ndarray) -> Mode:
-    """Second-order fit of a free response (scipy curve_fit, started from the FFT peak)."""
-    from scipy.optimize import curve_fit
-
-    def f(tt, a, zw, wd, phi, c):
-        return a * np.exp(-zw * tt) * np.cos(wd * tt + phi) + c
-
-    x0 = x - x[-1]
-    x0 = x0 * np.hanning(2 * x0.size)[x0.size:]     # taper the tail before the FFT guess
-    spec_ = np.abs(np.fft.rfft(x0, 8 * x0.size))
-    freqs = np.fft.rfftfreq(8 * x0.size, t[1] - t[0]) * 2 * np.pi
-    wd0 = float(freqs[1 + np.argmax(spec_[1:])])
-    amp = float(np.max(np.abs(x0)))
-    best = None
-    for zw0 in (0.3 * wd0, wd0, 3 * wd0):
-        try:
-            p, _ = curve_fit(f, t, x, p0=[amp, zw0, wd0, 0.0, float(x[-1])], maxfev=20000)
-        except RuntimeError:
-            continue
-        r = float(np.sqrt(np.mean((f(t, *p) - x) ** 2)) / max(amp, 1e-12))
-        if best is None or r < best[1]:
-            best = (p, r)
-    if best is None:
-        return Mode(name, float("nan"), float("nan"), float("nan"))
-    (a, zw, wd, phi, c), r = best
-    wn = float(np.hypot(zw, wd))
-    return Mode(name, wn, float(zw / wn), r)
-
-
-# The lift patterns of calibrate_gains: the channel through which the CPG forces each mode.
-_LIFT_PATTERNS = {"quadruped": {"roll": (1, 0, 1, 0), "pitch": (1, 1, 0, 0), "twist": (1, 0, 0, 1)},
-                  "biped": {"roll": (1, 0)}}
-
-
-def lift_step_response(model: mujoco.MjModel, spec: BodySpec, mode: str,
-                       lift: float = CALIBRATION_LIFT * 0.05,
-                       record_s: float = 1.5) -> tuple[np.ndarray, np.ndarray]:
-    """Stand at home, step the lift targets of the mode's pattern by ``lift`` (m), record the
-    mode's angle: the response of the trunk to the leg forcing that Eq. (2)'s springs model."""
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home"))
-    body = Body(model, data, spec, TrunkGains(1.0, 1.0, 1.0))
-    mujoco.mj_step(model, data, nstep=500)           # settle
-    for i, on in enumerate(_LIFT_PATTERNS[spec.kind][mode]):
-        data.ctrl[body.lift_act[i]] = lift * on
-    read = {"roll": body.roll, "pitch": body.pitch, "twist": body.twist}[mode]
-    n = int(round(record_s / model.opt.timestep))
-    t = np.arange(n) * model.opt.timestep
-    x = np.empty(n)
-    for k in range(n):
-        mujoco.mj_step(model, data)
-        x[k] = read()
-    return t, x
-
-
-def measure_modes(model: mujoco.MjModel, spec: BodySpec,
-                  method: str = "lift_step") -> dict[str, Mode]:
-    """Roll, pitch and (quadruped) twist modes of the standing body with a second-order fit.
-
-    ``method``: 'lift_step' (a step in the mode's lift pattern: the CPG's forcing channel) or
-    'torque_impulse' (a 20 ms torque pulse on the trunk).
-    """
-    names = tuple(_LIFT_PATTERNS[spec.kind])
-    fn = lift_step_response if method == "lift_step" else impulse_response
-    return {n: fit_mode(n, *fn(model, spec, n)) for n in names}

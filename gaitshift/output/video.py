@@ -285,6 +285,29 @@ def draw_stance_overlay(
     return frame
 
 
+def caption_at(captions: Sequence[tuple[float, str]], t: float) -> str:
+    """The text of the latest caption that has started at time t ('' before the first)."""
+    text = ""
+    for start, label in captions:
+        if start <= t + 1e-9:
+            text = label
+    return text
+
+
+def draw_caption(frame: np.ndarray, text: str) -> None:
+    """Write ``text`` in white on a dark band at the frame's top-left, in place (Pillow, which
+    imageio already needs)."""
+    if not text:
+        return
+    from PIL import Image, ImageDraw
+    img = Image.fromarray(frame)
+    draw = ImageDraw.Draw(img)
+    box = draw.textbbox((8, 6), text)
+    draw.rectangle((box[0] - 4, box[1] - 3, box[2] + 4, box[3] + 3), fill=(0, 0, 0))
+    draw.text((8, 6), text, fill=(255, 255, 255))
+    frame[...] = np.asarray(img)
+
+
 def write_video(
     path: str | os.PathLike[str],
     model: mujoco.MjModel,
@@ -302,11 +325,14 @@ def write_video(
     quality: float = 7.0,
     preset: str = "ultrafast",
     on_frame: Callable[[float, np.ndarray], None] | None = None,
+    captions: Sequence[tuple[float, str]] | None = None,
 ) -> int:
     """Render the trajectory ``qpos`` (T, nq) at ``times`` (T,) seconds into ``path`` (.mp4/.gif),
     sampled at ``fps`` frames per simulated second (real-time playback). ``footfall`` (T, n_legs)
-    bool (True = stance) adds the stance/swing overlay. ``on_frame(t, frame)`` sees each frame
-    (e.g. to keep JPEGs for a recording: ``recording.encode_jpeg``). Returns the frame count."""
+    bool (True = stance) adds the stance/swing overlay. ``captions`` [(t_start, text), ...] writes
+    the latest caption that has started in the frame's top-left corner (a ramp's ω and gait).
+    ``on_frame(t, frame)`` sees each frame (e.g. to keep JPEGs for a recording:
+    ``recording.encode_jpeg``). Returns the frame count."""
     times = np.asarray(times, dtype=np.float64)
     qpos = np.asarray(qpos, dtype=np.float64)
     check_trajectory(model, times, qpos)
@@ -328,6 +354,8 @@ def write_video(
             frame = renderer.render_qpos(qpos[i])
             if footfall is not None:
                 draw_stance_overlay(frame, footfall[i])
+            if captions:
+                draw_caption(frame, caption_at(captions, float(times[i])))
             video.write(frame)
             if on_frame is not None:
                 on_frame(float(times[i]), frame)

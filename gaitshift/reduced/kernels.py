@@ -23,15 +23,27 @@ import math
 
 import numba as nb
 
+from . import biped, quadruped
+
 
 # ---------------------------------------------------------------- quadruped (Eq. 1-2)
+
+
+# The load-shift coefficients A of Eq. (1) and (3)-(4), from the models (the controller takes the
+# same arrays through models/names.py); numba freezes them as constants. Multiplying by +-1 and
+# adding in the same order as the written-out signs gives the same floats.
+_QA_X, _QA_Y, _QA_PSI = quadruped.A_X.copy(), quadruped.A_Y.copy(), quadruped.A_PSI.copy()
+_BA_X = biped.A_X.copy()
 
 
 @nb.njit(cache=True)
 def _quadruped_loads(y, p):
     base = 0.25 * p[1]
     gx, gy, ps = y[12], y[14], y[16]
-    return (base - gx + gy + ps, base + gx + gy - ps, base - gx - gy - ps, base + gx - gy + ps)
+    return (base + _QA_X[0] * gx + _QA_Y[0] * gy + _QA_PSI[0] * ps,
+            base + _QA_X[1] * gx + _QA_Y[1] * gy + _QA_PSI[1] * ps,
+            base + _QA_X[2] * gx + _QA_Y[2] * gy + _QA_PSI[2] * ps,
+            base + _QA_X[3] * gx + _QA_Y[3] * gy + _QA_PSI[3] * ps)
 
 
 @nb.njit(cache=True)
@@ -45,13 +57,21 @@ def quadruped_rhs(y, p, d):
         d[i] = w
         d[4 + i] = -s * w
         d[8 + i] = c * w
-    s0, s1, s2, s3 = y[8], y[9], y[10], y[11]
+    # Eq. (2): each mode is forced by -A . sin(theta)
+    fx = -p[2] * y[13] - p[5] * y[12]
+    fy = -p[3] * y[15] - p[6] * y[14]
+    fp = -p[4] * y[17] - p[7] * y[16]
+    for i in range(4):
+        s = y[8 + i]
+        fx -= _QA_X[i] * s
+        fy -= _QA_Y[i] * s
+        fp -= _QA_PSI[i] * s
     d[12] = y[13]
-    d[13] = -p[2] * y[13] - p[5] * y[12] + s0 - s1 + s2 - s3
+    d[13] = fx
     d[14] = y[15]
-    d[15] = -p[3] * y[15] - p[6] * y[14] - s0 - s1 + s2 + s3
+    d[15] = fy
     d[16] = y[17]
-    d[17] = -p[4] * y[17] - p[7] * y[16] - s0 + s1 + s2 - s3
+    d[17] = fp
 
 
 @nb.njit(cache=True)
@@ -83,8 +103,8 @@ def biped_rhs(y, p, d):
     omega = p[0]
     half_m = 0.5 * p[1]
     gx = y[6]
-    n0 = half_m - gx
-    n1 = half_m + gx
+    n0 = half_m + _BA_X[0] * gx
+    n1 = half_m + _BA_X[1] * gx
     w0 = omega - n0 * y[2]
     w1 = omega - n1 * y[3]
     d[0] = w0
@@ -94,14 +114,14 @@ def biped_rhs(y, p, d):
     d[4] = y[2] * w0
     d[5] = y[3] * w1
     d[6] = y[7]
-    d[7] = -p[2] * y[7] - p[3] * gx + y[4] - y[5]
+    d[7] = -p[2] * y[7] - p[3] * gx - _BA_X[0] * y[4] - _BA_X[1] * y[5]
 
 
 @nb.njit(cache=True)
 def biped_observe(y, d, p, acc):
     half_m = 0.5 * p[1]
-    n0 = half_m - y[6]
-    n1 = half_m + y[6]
+    n0 = half_m + _BA_X[0] * y[6]
+    n1 = half_m + _BA_X[1] * y[6]
     v = 0.0
     if y[4] < 0.0 and n0 > 0.0:
         v += n0 * (-y[4]) * d[0]
