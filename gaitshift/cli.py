@@ -705,9 +705,9 @@ def cmd_fit(args: argparse.Namespace) -> int:
     lanes = replicate_lanes(cfg.grid, cfg.replicates)
     per_trial = sum(cfg.slow_duration if w < 0.9 else cfg.segment_duration for l in lanes for w in l.values)
     total = per_trial * (cfg.trials + 2)  # the trials, then the best and the packaged body held out
-    check_size(f"the fit: {cfg.trials} trials x {per_trial:,.0f} s of body time", total, "embodied_sim_s",
-               args.allow_large, unit=" s", eta_s=total / EMBODIED_REALTIME / max(1, args.workers or 1))
     check_body(cfg)
+    check_size(f"the fit: {cfg.trials} trials x {per_trial:,.0f} s of body time", total, "fit_sim_s",
+               args.allow_large, unit=" s", eta_s=total / EMBODIED_REALTIME / max(1, args.workers or 1))
     check_creatable(args.out)
     run_fit(args.out, cfg, executor=executor, workers=args.workers, scheduler=args.scheduler,
             progress=_progress(args))

@@ -93,3 +93,19 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     assert len(read_csv(out / "trials.csv")) == 3
     with pytest.raises(GaitshiftError, match="different fit"):
         run_fit(out, dataclasses.replace(cfg, step=0.5), progress=False, echo=lambda s: None)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--trials", "0"], "--trials"),
+    (["--model-file", "/no/such/body.xml"], "cannot load MJCF"),
+    (["--holdout-seed", "0"], "--holdout-seed must differ"),
+    (["--trials", "5000"], "--allow-large"),
+    (["--step", "0"], "--step"),
+])
+def test_fit_command_refuses_bad_input_before_any_work(tmp_path, capsys, args, needle):
+    from gaitshift.cli import main
+    out = tmp_path / "fit"
+    assert main(["fit", "quadruped", "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and "\n" not in err and "Traceback" not in err
+    assert not out.exists()

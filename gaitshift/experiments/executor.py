@@ -240,6 +240,7 @@ LIMITS = {
     "reduced_run_steps": 1e8,       # one reduced run (one lane): ~1 min
     "sweep_points": 200_000,
     "embodied_sim_s": 50_000.0,     # one embodied sweep: ~7 min on 2 workers at ~60x real time
+    "fit_sim_s": 500_000.0,         # one fit, all trials: ~1 h on 2 cores at ~120x real time each
     "episode_physics_steps": 2_000_000,  # one episode: 4000 s of body time at the 2 ms step, ~5 min
     "video_frames": 20_000,         # ~25 min of rendering at ~14 frames/s on a CPU
 }
