@@ -678,15 +678,17 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from .experiments.compare import CompareConfig, run_compare
+    from .experiments.compare import CompareConfig, matched_durations, run_compare
     executor = args.executor or "local"
     _check_workers(args, executor)
+    overrides = {**_config_file(args.config, args.body, tuple(SWEEP_DECIDED) + ("omega",)), **_settings(args.set)}
+    settings = _run_settings(args)
+    duration, slow = matched_durations(args.body, overrides, settings)
     cfg = CompareConfig(body=args.body, param=args.param, start=args.start, stop=args.stop, step=args.step,
-                        both_directions=args.both_directions, seed=args.seed, segment_duration=args.duration,
-                        slow_duration=args.slow_duration,
-                        overrides={**_config_file(args.config, args.body, tuple(SWEEP_DECIDED) + ("omega",)),
-                                   **_settings(args.set)},
-                        reduced_settings=_run_settings(args))
+                        both_directions=args.both_directions, seed=args.seed,
+                        segment_duration=args.duration if args.duration is not None else duration,
+                        slow_duration=args.slow_duration if args.slow_duration is not None else slow,
+                        overrides=overrides, reduced_settings=settings)
     run_compare(args.out, cfg, executor=executor, workers=args.workers,
                 scheduler=args.scheduler, progress=_progress(args), allow_large=args.allow_large)
     return 0
@@ -809,6 +811,12 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--config", metavar="JSON", help="body settings from the config.json of a run or a fit "
                    "(--set overrides it)")
     _add_sweep_run_options(c)
+    for action in c._actions:  # compare: by default the body runs the reduced run's model time
+        if action.dest in ("duration", "slow_duration"):
+            action.default = None
+            action.help = (action.help.split(" (")[0] + " (default: the reduced run's transient + measured "
+                           "time in body seconds, (t_transient + t_measure) / σ, at least "
+                           + ("20 s)" if action.dest == "duration" else "40 s)"))
     _add_time_options(c)
     c.set_defaults(func=cmd_compare)
 
