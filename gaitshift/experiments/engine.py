@@ -16,6 +16,9 @@ Every control period has the same small named steps for all simulations at once:
 A batch of one is bit-identical to the plain single-MjData loop (``episode.simulate_reference``,
 tested), and a batch of n gives each simulation the numbers it gives alone (tested): nothing is
 shared between simulations but the model and the threads.
+
+numba caches ``_period`` beside this file and does not notice edits to the kernel it calls
+(``controllers/kernel.py``): after editing that file, delete ``__pycache__/*.nbi`` / ``*.nbc`` here.
 """
 from __future__ import annotations
 
