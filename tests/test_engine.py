@@ -91,3 +91,16 @@ def test_a_caption_is_drawn_into_the_frame():
     draw_caption(frame, "omega_m 2")
     band = frame[:22, :80]
     assert (band == 0).any() and band.max() > 240 and (frame[40:] == 128).all()  # dark band, light text, rest untouched
+
+
+def test_the_lift_shrinks_at_high_omega_and_the_gains_follow():
+    """lift_factor = min(1, ref / omega); the read-out gains scale as 1 / lift (they were calibrated
+    at the full lift), so the loop gain of Eq. (3)-(4) stays what the calibration made it."""
+    from gaitshift.controllers.cpg import lift_factor
+    from gaitshift.models.body import DEFAULT_GAINS
+    assert lift_factor(0.0, 50.0) == 1.0 and lift_factor(11.4, 10.0) == 1.0
+    assert lift_factor(11.4, 15.2) == pytest.approx(0.75)
+    fast = ep.make_config(model="biped", omega=3.8)           # 15.2 rad/s
+    assert fast.gains().k_roll == pytest.approx(DEFAULT_GAINS["biped"].k_roll / 0.75)
+    assert ep.make_config(model="biped", omega=2.0).gains() == DEFAULT_GAINS["biped"]
+    assert ep.make_config(model="quadruped", omega=4.0).gains() == DEFAULT_GAINS["quadruped"]  # off

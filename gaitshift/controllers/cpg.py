@@ -43,6 +43,16 @@ reset in flight pitches a body without a hip-pitch joint (docs/embodied.md, bipe
 _HIP_CODE = {"phase": _k.HIP_PHASE, "gated": _k.HIP_GATED, "hop_gated": _k.HIP_HOP_GATED}
 
 
+def lift_factor(lift_omega_ref: float, omega: float) -> float:
+    """min(1, lift_omega_ref / omega): the foot lift shrinks at high phase speeds, as the hip sweep
+    does (the biped's 4 cm lift lands each foot twice a stride at omega_m 3.8; 3 cm lands it once).
+    1 where the reference is 0 (off). The read-out gains scale as 1 / lift (sin theta = 1 means a
+    lift of H), so ``EpisodeConfig.gains`` divides them by the same factor."""
+    if lift_omega_ref <= 0.0 or omega <= lift_omega_ref:
+        return 1.0
+    return lift_omega_ref / omega
+
+
 @dataclass(frozen=True)
 class ControllerParams:
     """Controller constants (SI units unless stated)."""
@@ -58,6 +68,8 @@ class ControllerParams:
     """A (rad): hip sweep scale."""
     amp_omega_ref: float = 20.0
     """rad/s above which A shrinks as amp_omega_ref / omega."""
+    lift_omega_ref: float = 0.0
+    """rad/s above which H shrinks as lift_omega_ref / omega (0: never; see ``lift_factor``)."""
     lift_height: float = 0.05
     """H (m): foot lift at sin theta = 1."""
     back_limit: float = 1.5
@@ -126,7 +138,7 @@ class CPGController:
         self._gated = params.hip_mode == "gated"
         self._mode_code = _HIP_CODE[params.hip_mode]
         self._push = params.fore_push
-        self._lift = params.lift_height
+        self._lift = params.lift_height * lift_factor(params.lift_omega_ref, om)
 
     def model_loads(self, g_x: float, g_y: float, psi: float, foot_loads: list[float]) -> list[float]:
         """N_i from the trunk state (Eq. (1)/(3)-(4)) or from the foot loads (tegotae)."""

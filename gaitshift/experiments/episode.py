@@ -26,7 +26,7 @@ import numpy as np
 import gaitshift
 from gaitshift.analysis import gait as gait_mod
 from gaitshift.analysis import metrics as metrics_mod
-from gaitshift.controllers.cpg import FEEDBACK_MODES, HIP_MODES, ControllerParams, CPGController
+from gaitshift.controllers.cpg import FEEDBACK_MODES, HIP_MODES, ControllerParams, CPGController, lift_factor
 from gaitshift.errors import GaitshiftError
 from gaitshift.output.files import atomic_path, ensure_dir, versions, write_json
 from gaitshift.reduced.biped import BipedParams
@@ -47,12 +47,14 @@ MODEL_DEFAULTS: dict[str, dict[str, Any]] = {
     # The notes' matched body: sigma 10.5 puts the trunk modes near the reduced springs in mapped
     # time; A, H, fore push and the gated hip as in embodied-notes sections 3-4.
     "quadruped": {"sigma": 10.5, "hip_amplitude": 0.2, "lift_height": 0.05, "fore_push": 0.15,
-                  "hip_mode": "gated", "amp_omega_ref": 20.0, "trunk_filter": False},
+                  "hip_mode": "gated", "amp_omega_ref": 20.0, "lift_omega_ref": 0.0, "trunk_filter": False},
     # The biped steps slower (sigma 4: 0.8-1.6 Hz strides over its walk range) with a small lift
     # and sweep; faster, higher or wider stepping tipped it over sideways (docs/embodied.md).
     # Phase-driven hip: the gated hip drifts to -1.5 A while standing, which tips a biped forward.
+    # The lift shrinks above 11.4 rad/s (omega_m 2.85): at omega_m 3.8 the 4 cm lift landed each
+    # foot twice a stride, 3 cm (= 4 cm x 11.4 / 15.2) once; the first hop cells (2.6-2.8) keep 4 cm.
     "biped": {"sigma": 4.0, "hip_amplitude": 0.1, "lift_height": 0.04, "fore_push": 0.0,
-              "hip_mode": "hop_gated", "amp_omega_ref": 20.0, "trunk_filter": False},
+              "hip_mode": "hop_gated", "amp_omega_ref": 20.0, "lift_omega_ref": 11.4, "trunk_filter": False},
 }
 
 
@@ -92,6 +94,9 @@ class EpisodeConfig:
     """'gated' (contact-gated hip) or 'phase' (-A cos theta). None = model default."""
     amp_omega_ref: float | None = None
     """rad/s above which the hip amplitude shrinks as amp_omega_ref / omega. None = model default."""
+    lift_omega_ref: float | None = None
+    """rad/s above which the foot lift shrinks as lift_omega_ref / omega (0: never; the read-out
+    gains are scaled up by the same factor, controllers.cpg.lift_factor). None = model default."""
     trunk_filter: bool | None = None
     """Pass the measured g_x, g_y, psi through second-order low-passes with the reduced springs'
     k and gamma in mapped time (unit static gain): g'' = -gamma g' + k (g_meas - g). This puts the
@@ -121,7 +126,7 @@ class EpisodeConfig:
         if self.feedback not in FEEDBACK_MODES:
             raise GaitshiftError(f"unknown feedback {self.feedback!r}; valid: {', '.join(FEEDBACK_MODES)}")
         for name in ("omega", "duration", "control_period", "sigma", "m", "hip_amplitude",
-                     "lift_height", "amp_omega_ref"):
+                     "lift_height", "amp_omega_ref", "lift_omega_ref"):
             v = getattr(self, name)
             if v is None and name in MODEL_DEFAULTS[self.model]:
                 continue
@@ -176,10 +181,13 @@ class EpisodeConfig:
 
     def gains(self) -> TrunkGains:
         d = DEFAULT_GAINS[self.model]
-        return TrunkGains(
+        g = TrunkGains(
             k_roll=d.k_roll if self.gain_roll is None else float(self.gain_roll),
             k_pitch=d.k_pitch if self.gain_pitch is None else float(self.gain_pitch),
             k_twist=d.k_twist if self.gain_twist is None else float(self.gain_twist))
+        f = lift_factor(float(self.resolved("lift_omega_ref")), self.omega_rad_s)
+        # calibrated at the full lift H; the gains scale as 1 / lift
+        return g if f == 1.0 else TrunkGains(g.k_roll / f, g.k_pitch / f, g.k_twist / f)
 
     def resolved(self, name: str) -> Any:
         """A field's value, or the model's default where it is None."""
@@ -196,7 +204,8 @@ class EpisodeConfig:
                                 feedback=self.feedback, hip_amplitude=float(r("hip_amplitude")),
                                 lift_height=float(r("lift_height")), fore_push=float(r("fore_push")),
                                 hip_mode=str(r("hip_mode")),
-                                amp_omega_ref=float(r("amp_omega_ref")))
+                                amp_omega_ref=float(r("amp_omega_ref")),
+                                lift_omega_ref=float(r("lift_omega_ref")))
 
 
 MAX_SEED = 2**63 - 1
@@ -209,7 +218,7 @@ _BOOL_FIELDS = ("record", "trunk_filter")
 
 
 NUMERIC_FIELDS = ("omega", "sigma", "m", "gain_roll", "gain_pitch", "gain_twist", "hip_amplitude",
-                  "lift_height", "fore_push", "amp_omega_ref")
+                  "lift_height", "fore_push", "amp_omega_ref", "lift_omega_ref")
 """EpisodeConfig fields a sweep may vary (numbers that keep their meaning from point to point)."""
 
 
