@@ -560,22 +560,13 @@ def _parse_ramp(text: str, duration: float) -> list[float]:
     return values
 
 
-def _ramp_with_bar(args: argparse.Namespace, run_ramp: Any, cfg: Any, omegas: list[float]) -> Any:
+def _with_bar(args: argparse.Namespace, total: int, desc: str, unit: str, work: Any) -> Any:
+    """``work(on_progress)``, with a progress bar on a terminal (``on_progress(done, total)``)."""
     if not _progress(args):
-        return run_ramp(cfg, omegas)
+        return work(None)
     from tqdm import tqdm
-    with tqdm(total=len(omegas), desc="ramp", unit="segment", leave=False) as bar:
-        return run_ramp(cfg, omegas, on_progress=lambda done, total: bar.update(done - bar.n))
-
-
-def _simulate_with_bar(args: argparse.Namespace, run_episode: Any, cfg: Any, n_steps: int) -> Any:
-    """The episode, with a progress bar on a terminal (``run_episode`` reports every few hundred
-    control updates)."""
-    if not _progress(args):
-        return run_episode(cfg)
-    from tqdm import tqdm
-    with tqdm(total=n_steps, desc="simulating", unit="step", leave=False) as bar:
-        return run_episode(cfg, on_progress=lambda done, total: bar.update(done - bar.n))
+    with tqdm(total=total, desc=desc, unit=unit, leave=False) as bar:
+        return work(lambda done, _total: bar.update(done - bar.n))
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -605,9 +596,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         _check_frames(args, sizes["control_steps"] * sizes["substeps"] * sizes["timestep"])
     from .experiments.episode import run_episode, run_ramp, save
     if ramp:
-        result = _ramp_with_bar(args, run_ramp, cfg, ramp)
+        result = _with_bar(args, len(ramp), "ramp", "segment", lambda cb: run_ramp(cfg, ramp, on_progress=cb))
     else:
-        result = _simulate_with_bar(args, run_episode, cfg, sizes["control_steps"])
+        result = _with_bar(args, sizes["control_steps"], "simulating", "step",
+                           lambda cb: run_episode(cfg, on_progress=cb))
     out = save(result, args.out)
     if args.json:
         print(dumps(result.metrics))

@@ -40,9 +40,11 @@ def _alive(pid: int) -> bool:
 
 
 def _start_sweep(out: Path) -> subprocess.Popen:
-    """An embodied sweep on 2 local workers, long enough to be killed mid-way (6 x 2 lanes of 3 s)."""
+    """An embodied sweep on 2 local workers, long enough to be killed mid-way: 11 x 2 lanes of 20 s,
+    about 2 s of work per worker after its start-up (with 3 s points the batched engine finished the
+    whole sweep within ~0.15 s of its first saved point, and the test could miss the window)."""
     cmd = [sys.executable, "-m", "gaitshift.cli", "sweep", "embodied-biped", "--from", "1", "--to", "3.5",
-           "--step", "0.5", "--both-directions", "--executor", "local", "--workers", "2", "--duration", "3",
+           "--step", "0.25", "--both-directions", "--executor", "local", "--workers", "2", "--duration", "20",
            "--out", str(out)]
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
 

@@ -162,11 +162,9 @@ def wrap_phase(x: np.ndarray | float, digits: int | None = None) -> np.ndarray |
     """A phase in cycles wrapped to [0, 1), the one convention of every output. With ``digits`` it is
     rounded first, so a value that would print as 1.00 prints as 0.00."""
     x = np.asarray(x, dtype=float)
+    out = np.mod(x if digits is None else np.round(x, digits), 1.0)
     if digits is not None:
-        x = np.round(x, digits)
-    out = np.mod(x, 1.0)
-    if digits is not None:
-        out = np.round(out, digits) % 1.0
+        out = np.round(out, digits)  # the mod's float noise (1.2346 % 1 = 0.23460000000000003)
     out = np.where(out >= 1.0, 0.0, out)  # -1e-17 % 1.0 == 1.0 in floating point
     return float(out) if out.ndim == 0 else out
 

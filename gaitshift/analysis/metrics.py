@@ -52,7 +52,7 @@ def increment_mean(t: np.ndarray, c: np.ndarray, window: tuple[float, float]) ->
     """(c(b) - c(a)) / (b - a) for a sampled running integral c: the mean of its integrand over [a, b]."""
     a, b = window
     if b <= a:
-        return np.asarray(at(t, c, a)) * 0.0
+        return np.zeros(np.shape(c)[1:])
     return (at(t, c, b) - at(t, c, a)) / (b - a)
 
 

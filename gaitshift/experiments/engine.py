@@ -51,8 +51,9 @@ def _period(k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
             t_rec, theta_rec, load_rec, foot_rec, cont_rec, af_rec, av_rec, ctrl_rec, scal_rec,
             qpos_rec, qvel_rec, record):
     """One control period of every running simulation (see the module docstring); the same
-    arithmetic, in the same order, as ``episode.simulate_reference``."""
+    arithmetic, in the same order, as ``episode.simulate_reference``. Returns how many still run."""
     n_sim = status.shape[0]
+    running = 0
     n = theta.shape[1]
     n_trunk = trunk.shape[0]
     for i in range(n_sim):
@@ -131,6 +132,8 @@ def _period(k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
             load_rec[i, k, j] = loads[i, j]
             cont_rec[i, k, j] = contact[i, j]
         ctrl_rec[i, k] = ctrl[i]
+        running += 1
+    return running
 
 
 @dataclass
@@ -138,7 +141,6 @@ class _Sim:
     """One simulation's constants and its controller (built exactly as the single loop builds it)."""
 
     config: Any
-    state: Any
     n_ctrl: int
     cpg: CPGController
     ramp: int
@@ -208,7 +210,7 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
             theta0, hip0 = list(s.theta), list(s.hip)
         cpg = CPGController(spec, c.controller_params(), theta0, probe.weight, hip0)
         cpg.bind(ctrl[i], sensordata[i, ids["touch_adr"]:ids["touch_adr"] + n], probe.hip_act, probe.lift_act)
-        sims.append(_Sim(c, s, int(round(c.duration / dt)), cpg,
+        sims.append(_Sim(c, int(round(c.duration / dt)), cpg,
                          int(round(c.start_ramp / dt)) if s is None else 0))
     T = max(s.n_ctrl for s in sims) + 1
     rec = bool(c0.record)
@@ -257,16 +259,15 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
     for k in range(T):
         # the warning counters are read where the divergence test looks at them (every 10th period)
         badqacc = np.ascontiguousarray(batch.warning[:, bad, 1]) if k % 10 == 0 else no_warnings
-        period(k, *rest, badqacc, *rest2)
+        running = period(k, *rest, badqacc, *rest2)
         if on_progress is not None and k % every == 0:
             on_progress(k, T - 1)
-        running = np.flatnonzero(status == RUNNING)
-        if running.size == 0:
+        if running == 0:
             break
-        if running.size == nsim:  # the common case; an id list costs ~10 us a call
+        if running == nsim:  # the common case; an id list costs ~10 us a call
             batch.step(nstep=nsub, stage=vel)
         else:
-            batch.step(ids=running, nstep=nsub, stage=vel)
+            batch.step(ids=np.flatnonzero(status == RUNNING), nstep=nsub, stage=vel)
 
     out = []
     for i, sim in enumerate(sims):
@@ -289,13 +290,10 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
     return out
 
 
-def _compiled(fn: Any, args: tuple) -> Callable[..., None]:
+def _compiled(fn: Any, args: tuple) -> Callable[..., int]:
     """The compiled entry point of a numba function for these argument types: calling it skips
     the dispatcher's type resolution (~1-2 us of the ~60-argument call, every control period)."""
-    fn.compile(tuple(numba.typeof(a) for a in args))
-    sig = fn.signatures[-1] if len(fn.signatures) == 1 else next(
-        s for s in fn.signatures if s == tuple(numba.typeof(a) for a in args))
-    return fn.overloads[sig].entry_point
+    return fn.compile(tuple(numba.typeof(a) for a in args))
 
 
 def _layout(model: mujoco.MjModel, spec: Any) -> dict[str, Any]:
