@@ -27,9 +27,9 @@ def ensure_dir(path: str | os.PathLike) -> Path:
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise GaitshiftError(f"cannot create output folder {p}: {e.strerror}") from None
+        raise GaitshiftError(f"cannot create output folder {p}: {e.strerror}; choose another path") from None
     if not os.access(p, os.W_OK):
-        raise GaitshiftError(f"output folder {p} is not writable")
+        raise GaitshiftError(f"output folder {p} is not writable; choose another path")
     return p
 
 
@@ -49,7 +49,7 @@ def check_creatable(path: str | os.PathLike, what: str = "output folder") -> Pat
             break
         q = q.parent
     if not q.is_dir():
-        raise GaitshiftError(f"cannot create {what} {p}: {q} is a file, not a folder")
+        raise GaitshiftError(f"cannot create {what} {p}: {q} is a file, not a folder; choose another path")
     if not os.access(q, os.W_OK | os.X_OK):
         raise GaitshiftError(f"cannot create {what} {p}: {q} is not writable; choose another path")
     return p
