@@ -12,7 +12,7 @@ from rerun.chunk import RrdReader
 
 from gaitshift.errors import GaitshiftError
 from gaitshift.output import recording
-from gaitshift.output.recording import write_recording
+from gaitshift.output.recording import make_blueprint, write_recording
 
 XML = """
 <mujoco>
@@ -134,8 +134,25 @@ def test_recording_reads_back_with_entities_rows_and_values(model, tmp_path):
     assert len(states) == n_changes
     assert states[0] == ("stance" if footfall[0, 0] else "swing")
     assert set(states) == {"stance", "swing"}
+    # gait diagrams: the CPG's stance (sin theta < 0) for the body and for the reduced run
+    for path, th in (("/footfall_cpg/R", series["theta"][:, 1]), ("/reduced/footfall/R", reduced["theta"][:, 1])):
+        st = np.sin(th) < 0
+        states = _column(ch[path], "StateChange:state")
+        assert len(states) == 1 + np.count_nonzero(st[1:] != st[:-1])
+        assert states[0] == ("stance" if st[0] else "swing")
     # a blueprint travels with the recording
     assert len(RrdReader(out).blueprints()) == 1
+
+
+def test_blueprint_shows_the_three_gait_diagrams_one_above_the_other():
+    left = make_blueprint(["theta", "g_x"], reduced_names=["theta"]).root_container.contents[0]
+    views = [(type(v).__name__, v.name) for v in left.contents]
+    assert views == [("Spatial3DView", "body"), ("StateTimelineView", "gait diagram: foot contacts"),
+                     ("StateTimelineView", "gait diagram: CPG phases"),
+                     ("StateTimelineView", "gait diagram: reduced model")]
+    # without phases there is nothing to draw the intent from
+    left = make_blueprint(["g_x"]).root_container.contents[0]
+    assert [v.name for v in left.contents] == ["body", "gait diagram: foot contacts"]
 
 
 def _xyzw(mat9: np.ndarray) -> np.ndarray:
@@ -257,7 +274,7 @@ def test_logging_is_batched_not_one_call_per_scalar(model, tmp_path, monkeypatch
 
         monkeypatch.setattr(rr.RecordingStream, name, counting)
     write_recording(tmp_path / "x.rrd", model, times, qpos, series, footfall, LEGS)
-    n_entities = len(series) + len(LEGS) + 5  # series, footfall legs, 4 moving shapes + 1 mesh
+    n_entities = len(series) + 2 * len(LEGS) + 5  # series, footfall (contacts, CPG) legs, 4 moving shapes + 1 mesh
     assert calls["send_columns"] == n_entities  # one per entity for the whole episode
     assert calls["log"] < 3 * (model.ngeom + len(series))  # static things only, not per step
     assert recording.TIMELINE == "sim_time"

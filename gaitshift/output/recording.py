@@ -13,9 +13,14 @@ Entity layout (``P`` = ``prefix``, default empty)::
                               are the geom names, planes are thin boxes)
     P/scene/meshes/<geom>     a mesh geom: static Mesh3D in the mesh frame + Transform3D per step
     P/series/<name>           Scalars per step ((T,) -> one line, (T, k) -> k lines)
-    P/footfall/<leg>          StateChange "stance"/"swing" at each transition
+    P/footfall/<leg>          StateChange "stance"/"swing" at each transition (foot contacts)
+    P/footfall_cpg/<leg>      the same from the CPG phases (sin theta < 0), where theta is a series
     P/camera/image            EncodedImage (JPEG) per video frame, optional
     reduced/<name>            Scalars of a reduced-model run on the same timeline, optional
+    reduced/footfall/<leg>    its stance from its phases, where it has theta
+
+The footfall entities are Hildebrand gait diagrams in the blueprint's state-timeline views: the
+body's real footfalls, its controller's intent and the reduced model, one above the other.
 
 Why not ``rerun-loader-mjcf`` (1.0.1, PyPI): it skips untextured planes (our floor), ties the scene
 to rerun's unstable implicit ``tf#`` frames, logs its initial pose on the log-time timeline, and adds
@@ -329,8 +334,11 @@ def log_footfall(
     leg_names: Sequence[str],
     *,
     prefix: str = "",
+    entity: str = "footfall",
 ) -> list[str]:
-    """Stance/swing per leg as ``StateChange`` rows at the first step and at each transition."""
+    """Stance/swing per leg as ``StateChange`` rows at the first step and at each transition,
+    under ``prefix/entity/<leg>``: one lane per leg, so a state-timeline view of ``entity`` is a
+    Hildebrand gait diagram (stance bars per leg over time)."""
     times = np.asarray(times, dtype=np.float64)
     footfall = np.asarray(footfall, dtype=bool)
     if footfall.ndim != 2 or footfall.shape != (times.shape[0], len(leg_names)):
@@ -341,7 +349,7 @@ def log_footfall(
     for j, leg in enumerate(leg_names):
         col = footfall[:, j]
         rows = np.flatnonzero(np.r_[True, col[1:] != col[:-1]])
-        path = _join(prefix, "footfall", _safe(leg))
+        path = _join(prefix, entity, _safe(leg))
         rec.send_columns(path, indexes=_time(times[rows]), columns=rr.StateChange.columns(
             state=np.where(col[rows], "stance", "swing").tolist()))
         paths.append(path)
@@ -370,6 +378,15 @@ def log_frames(
     rec.send_columns(path, indexes=_time(frame_times), columns=rr.EncodedImage.columns(
         blob=blobs, media_type=["image/jpeg"] * len(blobs)))
     return path
+
+
+FOOTFALL_CPG = "footfall_cpg"
+"""Entity of the body's stance from its CPG phases (``footfall`` holds the foot contacts)."""
+
+
+def phase_stance(theta: np.ndarray) -> np.ndarray:
+    """Stance from oscillator phases, sin theta < 0 (the models' convention, docs/models.md)."""
+    return np.sin(np.asarray(theta, dtype=np.float64)) < 0.0
 
 
 # -- blueprint ----------------------------------------------------------------------------------
@@ -407,7 +424,13 @@ def make_blueprint(
     if has_frames:
         left.append(rrb.Spatial2DView(origin=_join(prefix, "camera"), name="camera"))
     if has_footfall:
-        left.append(rrb.StateTimelineView(origin=_join(prefix, "footfall"), name="footfall"))
+        left.append(rrb.StateTimelineView(origin=_join(prefix, "footfall"), name="gait diagram: foot contacts"))
+    # the controller's intent and the reduced model beside the body's real footfalls
+    if "theta" in series_names:
+        left.append(rrb.StateTimelineView(origin=_join(prefix, FOOTFALL_CPG), name="gait diagram: CPG phases"))
+    if "theta" in reduced_names:
+        left.append(rrb.StateTimelineView(origin=_join("reduced", "footfall"),
+                                          name="gait diagram: reduced model"))
     right: list[rrb.View] = []
     for title, names in groups.items():
         contents = [_join(prefix, "series", _safe(n)) for n in names if n in series_names]
@@ -504,6 +527,10 @@ def write_recording(
         log_series(rec, times, series, leg_names=leg_names)
         if footfall is not None:
             log_footfall(rec, times, footfall, leg_names)
+        if leg_names is not None and "theta" in series:
+            log_footfall(rec, times, phase_stance(series["theta"]), leg_names, entity=FOOTFALL_CPG)
+        if leg_names is not None and reduced and "theta" in reduced:
+            log_footfall(rec, r_times, phase_stance(reduced["theta"]), leg_names, prefix="reduced")
         if frames is not None:
             log_frames(rec, frames[0], frames[1])
         if reduced:
