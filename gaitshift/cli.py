@@ -66,7 +66,9 @@ def _value(text: str) -> Any:
     return v
 
 
-def _settings(pairs: Sequence[str]) -> dict[str, Any]:
+def _settings(pairs: Sequence[str], *, text: bool = False) -> dict[str, Any]:
+    """--set NAME=VALUE pairs: numbers where the text is one (the reduced models' parameters are
+    all numbers), or with ``text`` the text itself (for ``_episode_settings``)."""
     out = {}
     for pair in pairs:
         if "=" not in pair:
@@ -75,11 +77,21 @@ def _settings(pairs: Sequence[str]) -> dict[str, Any]:
         k = k.strip()
         if not k:
             raise GaitshiftError(f"--set expects NAME=VALUE, got {pair!r} (no name)")
-        val = _value(v.strip())
+        val = v.strip() if text else _value(v.strip())
         if isinstance(val, float) and not math.isfinite(val):
             raise GaitshiftError(f"--set {k}: the value must be finite, got {v.strip()!r}")
         out[k] = val
     return out
+
+
+def _episode_settings(pairs: Sequence[str], decided: dict[str, str] | None = None) -> dict[str, Any]:
+    """--set for a body: each value converted by its EpisodeConfig field's type (bool, int, float,
+    choice), one-line errors for an unknown name or a value of the wrong type; names that another
+    option decides (``decided``) are refused first, whatever their value."""
+    from .experiments.episode import parse_settings
+    texts = _settings(pairs, text=True)
+    _refuse_set(texts, decided or {})
+    return parse_settings(texts)
 
 
 def _refuse_set(values: dict[str, Any], names: dict[str, str]) -> None:
@@ -267,11 +279,11 @@ SWEEP_DECIDED = {"duration": "--duration / --slow-duration", "seed": "--seed", "
 
 def _config_file(path: str | None, body: str, drop: Sequence[str] = ()) -> dict[str, Any]:
     """The EpisodeConfig fields of a config.json written by `run` or `fit` (its "config" object),
-    without ``drop``; {} without --config. A missing, unreadable or foreign file is one line."""
+    without ``drop`` and without nulls (an older file's "the body's default"); {} without --config. A missing, unreadable or foreign file is one line."""
     if path is None:
         return {}
     import json
-    from .experiments.episode import EpisodeConfig
+    from .experiments.episode import EpisodeConfig, stored_settings
     try:
         data = json.loads(Path(path).read_text())
         fields = data["config"]
@@ -288,7 +300,7 @@ def _config_file(path: str | None, body: str, drop: Sequence[str] = ()) -> dict[
         raise GaitshiftError(f"--config {path!r} has settings this version does not know: {', '.join(unknown)}")
     if fields.get("model", body) != body:
         raise GaitshiftError(f"--config {path!r} is a {fields['model']} config, not a {body} one")
-    return {k: v for k, v in fields.items() if k not in drop and k != "model"}
+    return {k: v for k, v in stored_settings(fields).items() if k not in drop and k != "model"}
 
 
 def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[float, ...],
@@ -296,7 +308,7 @@ def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[floa
     from .experiments.embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
     from .experiments.episode import NUMERIC_FIELDS, make_config
     body = args.model.removeprefix("embodied-")
-    overrides = _settings(args.set)
+    overrides = _episode_settings(args.set)
     drop = tuple(SWEEP_DECIDED) + (param,) + ((second[0],) if second else ())
     overrides = {**_config_file(args.config, body, drop + tuple(overrides)), **overrides}
     for name in (param,) + ((second[0],) if second else ()):
@@ -304,7 +316,7 @@ def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[floa
             raise GaitshiftError(f"unknown parameter {name!r} for {args.model}; valid: {', '.join(NUMERIC_FIELDS)}")
     if second and second[0] == param:
         raise GaitshiftError(f"--map-param {param} is the swept --param; choose another")
-    _refuse_set(_settings(args.set), {**SWEEP_DECIDED, param: "the sweep (--from/--to/--step)",
+    _refuse_set(_settings(args.set, text=True), {**SWEEP_DECIDED, param: "the sweep (--from/--to/--step)",
                             **({second[0]: "the map (--map-from/--map-to/--map-step)"} if second else {})})
     make_config(model=body, **overrides)  # the fixed settings alone, then with the grid's ends below
     spec = EmbodiedRunnerSpec(body, segment_duration=args.duration, slow_duration=args.slow_duration,
@@ -530,13 +542,24 @@ def _protect_run_folder(out: Path, config: dict[str, Any], force: bool) -> None:
     except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
         raise GaitshiftError(f"{out} holds an unreadable config.json; use another --out, or --force to replace it") from None
     new = json_safe(config)
-    if not isinstance(old, dict):
-        old = {}
+    old = _completed(old) if isinstance(old, dict) else {}
     diff = [k for k in new if old.get(k) != new[k]] + [k for k in old if k not in new]
     if diff:
         what = f"{old.get('model', '?')} omega {old.get('omega', '?')}"
         raise GaitshiftError(f"{out} holds another run ({what}; differs in {', '.join(diff[:4])}); "
                              f"use another --out, or --force to replace it")
+
+
+def _completed(stored: dict[str, Any]) -> dict[str, Any]:
+    """A stored config as this version writes it (an older file's nulls become the body's
+    defaults), so rerunning a run's own command into its folder is not refused; a config this
+    version cannot build is compared as it is (and so differs)."""
+    from .experiments.episode import make_config, stored_settings
+    from .output.files import json_safe
+    try:
+        return json_safe(dataclasses.asdict(make_config(**stored_settings(stored))))
+    except (GaitshiftError, TypeError):
+        return stored
 
 
 RAMP_MIN_SEGMENT_S = 2.0
@@ -574,8 +597,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .experiments.executor import check_memory, check_size
     from .experiments.media import check_outputs
     from .output.files import check_creatable, dumps
-    overrides = _settings(args.set)
-    _refuse_set(overrides, RUN_DECIDED)
+    overrides = _episode_settings(args.set, RUN_DECIDED)
     ramp = _parse_ramp(args.omega_ramp, args.duration) if args.omega_ramp else None
     # a --config file is the base; options given on the command line and --set override it
     flags = {"omega": args.omega, "duration": args.duration, "seed": args.seed, "feedback": args.feedback,
@@ -632,7 +654,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 def cmd_modes(args: argparse.Namespace) -> int:
     import math as _m
-    from .experiments.episode import MODEL_DEFAULTS
+    from .experiments.episode import make_config
     from .experiments.calibration import measure_modes
     from .models.body import load_model
     from .models.names import SPECS, model_path
@@ -644,7 +666,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
     if args.model_file is not None and not Path(args.model_file).is_file():
         raise GaitshiftError(f"--model-file {args.model_file!r} does not exist")
     model = load_model(args.model_file or str(model_path(args.model)))
-    sigma = float(MODEL_DEFAULTS[args.model]["sigma"])
+    sigma = make_config(model=args.model).sigma
     if args.model == "quadruped":
         q = QuadrupedParams()
         springs = {"roll": (q.k_x, q.gamma_x), "pitch": (q.k_y, q.gamma_y), "twist": (q.k_psi, q.gamma_psi)}
@@ -673,7 +695,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import CompareConfig, matched_durations, run_compare
     executor = args.executor or "local"
     _check_workers(args, executor)
-    overrides = {**_config_file(args.config, args.body, tuple(SWEEP_DECIDED) + ("omega",)), **_settings(args.set)}
+    overrides = {**_config_file(args.config, args.body, tuple(SWEEP_DECIDED) + ("omega",)),
+                 **_episode_settings(args.set)}
     settings = _run_settings(args)
     duration, slow = matched_durations(args.body, overrides, settings)
     cfg = CompareConfig(body=args.body, param=args.param, start=args.start, stop=args.stop, step=args.step,

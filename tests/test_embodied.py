@@ -14,7 +14,7 @@ from numpy.testing import assert_array_equal
 from scipy.integrate import solve_ivp
 
 from gaitshift.analysis import gait as gait_mod
-from gaitshift.controllers.cpg import ControllerParams, CPGController
+from gaitshift.controllers.cpg import CPGController
 from gaitshift.errors import GaitshiftError
 from gaitshift.experiments.episode import (EpisodeConfig, control_substeps, run_episode,
                                            run_segment, save)
@@ -66,8 +66,13 @@ def _inputs(t):
     return 0.3 * math.sin(2.0 * t), 0.1 * math.cos(3.0 * t), 0.2 * math.sin(1.3 * t + 0.5)
 
 
+def _params(**settings):
+    """Controller parameters as an episode builds them (the config holds their defaults)."""
+    return EpisodeConfig(**settings).controller_params()
+
+
 def _controller(sigma, theta0):
-    p = ControllerParams(omega_m=1.5, sigma=sigma)
+    p = _params(omega=1.5, sigma=sigma)
     return CPGController(QUADRUPED, p, list(theta0), weight=100.0)
 
 
@@ -122,7 +127,7 @@ def test_controller_time_mapping_and_convergence():
 
 
 def test_tegotae_loads_are_measured_foot_loads():
-    p = ControllerParams(omega_m=1.0, feedback="tegotae")
+    p = _params(omega=1.0, feedback="tegotae")
     c = CPGController(QUADRUPED, p, [0.0] * 4, weight=100.0)
     # N_i = m F_i / (M g): standing evenly gives m/4 per leg
     assert c.model_loads(0.9, 0.9, 0.9, [25.0] * 4) == pytest.approx([0.5] * 4)
@@ -235,14 +240,13 @@ def test_biped_roll_mode_matches_the_reduced_spring():
     """The lift-step roll mode in model units (omega_n / sigma, sigma 4) is within 20 % of the
     reduced sqrt(k_x) = 2 and its damping ratio within 0.1 of gamma_x / (2 sqrt(k_x)) = 0.25 (the
     issue's targets; measured 1.99, 0.244)."""
-    from gaitshift.experiments.episode import MODEL_DEFAULTS
     from gaitshift.experiments.calibration import measure_modes
     from gaitshift.models.body import load_model
     from gaitshift.reduced.biped import BipedParams
 
     p = BipedParams()
     mode = measure_modes(load_model(model_path("biped")), SPECS["biped"])["roll"]
-    sigma = MODEL_DEFAULTS["biped"]["sigma"]
+    sigma = EpisodeConfig(model="biped").sigma
     assert mode.omega_n / sigma == pytest.approx(math.sqrt(p.k_x), rel=0.2)
     assert mode.zeta == pytest.approx(p.gamma_x / (2 * math.sqrt(p.k_x)), abs=0.1)
 
@@ -281,8 +285,8 @@ def test_hop_gated_hip_rule():
     r = 2 A omega / pi, an unloaded foot moves forward at hop_swing_rate r (2) while the other foot
     is loaded, and both hold while no foot is loaded; limits +-A. The quadruped's swing_rate is
     not used."""
-    p = ControllerParams(omega_m=2.0, sigma=4.0, hip_mode="hop_gated", hip_amplitude=0.1,
-                         lift_height=0.05, fore_push=0.0, swing_rate=7.0)
+    p = dataclasses.replace(_params(model="biped", omega=2.0, sigma=4.0, hip_amplitude=0.1, lift_height=0.05),
+                            swing_rate=7.0)
     spec = SPECS["biped"]
     c = CPGController(spec, p, [4.7, 1.6], weight=85.0)
     ctrl, dt = np.zeros(4), 0.01
@@ -355,7 +359,7 @@ def test_compiled_update_matches_python_reference(feedback, hip_mode):
     """The numba kernel and the plain-Python update give the same phases, hip targets, contact
     flags and ctrl over 300 random control periods (1e-12: same operations, same order)."""
     rng = np.random.default_rng(5)
-    p = ControllerParams(omega_m=2.0, feedback=feedback, hip_mode=hip_mode)
+    p = _params(omega=2.0, feedback=feedback, hip_mode=hip_mode)
     theta0 = list(rng.uniform(0, 2 * np.pi, 4))
     ref = CPGController(QUADRUPED, p, theta0, weight=104.0)
     fast = CPGController(QUADRUPED, p, theta0, weight=104.0)

@@ -80,10 +80,10 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     first = read_csv(out / "trials.csv")[0]
     assert float(first["tendon:susp_roll:stiffness"]) == pytest.approx(190.0)
     stored = json.loads((out / "best" / "config.json").read_text())["config"]
-    config = episode.make_config(**{k: v for k, v in stored.items()})
+    config = episode.make_config(**stored)
     assert config.model_file == str(out / "best" / "body.xml")
     # the gains are the body's own calibration, not fitted
-    gains = calibrate_gains(load_model(config.model_file), SPECS["quadruped"], config.resolved("lift_height"))
+    gains = calibrate_gains(load_model(config.model_file), SPECS["quadruped"], config.lift_height)
     assert (config.gain_roll, config.gain_pitch, config.gain_twist) == (gains.k_roll, gains.k_pitch, gains.k_twist)
     result = episode.run_episode(dataclasses.replace(config, omega=2.0, duration=2.0))
     assert result.metrics["gait_cpg"] is not None

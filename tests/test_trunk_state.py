@@ -9,7 +9,7 @@ import pytest
 
 from gaitshift.experiments.calibration import calibrate_gains, static_attitude
 from gaitshift.models.body import DEFAULT_GAINS, Body, TrunkGains, load_model
-from gaitshift.experiments.episode import MODEL_DEFAULTS
+from gaitshift.experiments.episode import EpisodeConfig
 from gaitshift.models.names import BIPED, QUADRUPED, model_path
 from gaitshift.reduced.biped import BipedParams
 from gaitshift.reduced.quadruped import A_PSI, A_X, A_Y, QuadrupedParams
@@ -98,7 +98,7 @@ def test_static_lift_signs_quadruped(quad, pattern, unloaded):
 def test_calibration_reproduces_default_gains(quad, biped):
     """The stored gains are what calibrate_gains gives on the packaged bodies (to rounding)."""
     for model, spec in ((quad, QUADRUPED), (biped, BIPED)):
-        g = calibrate_gains(model, spec, MODEL_DEFAULTS[spec.kind]["lift_height"])
+        g = calibrate_gains(model, spec, EpisodeConfig(model=spec.kind).lift_height)
         d = DEFAULT_GAINS[spec.kind]
         assert g.k_roll == pytest.approx(d.k_roll, abs=0.01)
         if spec.kind == "quadruped":

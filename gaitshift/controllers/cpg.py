@@ -53,31 +53,36 @@ def lift_factor(lift_omega_ref: float, omega: float) -> float:
     return lift_omega_ref / omega
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ControllerParams:
-    """Controller constants (SI units unless stated)."""
+    """Controller constants (SI units unless stated). The settings a user can change come from
+    the episode's config (experiments/episode.py ``EpisodeConfig.controller_params``), which holds
+    their per-body defaults: here they have none, so no second default can compete. The hip
+    limits and rates below are the controller's own constants, the same for every body."""
 
     omega_m: float
     """Intrinsic phase speed in reduced units; the body runs at omega = sigma * omega_m rad/s."""
-    sigma: float = 10.5
+    sigma: float
     """Time scale (rad/s per reduced unit, i.e. 1/s): sets the CPG's load stiffness sigma*N."""
-    m: float = 2.0
+    m: float
     """The reduced model's mass parameter m (dimensionless; each leg carries m/n standing)."""
-    feedback: str = "trunk"
-    hip_amplitude: float = 0.2
+    feedback: str
+    """FEEDBACK_MODES: N_i from the trunk state or from the foot loads."""
+    hip_amplitude: float
     """A (rad): hip sweep scale."""
-    amp_omega_ref: float = 20.0
+    amp_omega_ref: float
     """rad/s above which A shrinks as amp_omega_ref / omega."""
-    lift_omega_ref: float = 0.0
+    lift_omega_ref: float
     """rad/s above which H shrinks as lift_omega_ref / omega (0: never; see ``lift_factor``)."""
-    lift_height: float = 0.05
+    lift_height: float
     """H (m): foot lift at sin theta = 1."""
+    fore_push: float
+    """rad, extra backward hip offset on fore legs in contact."""
+    hip_mode: str
+    """HIP_MODES."""
     back_limit: float = 1.5
     fwd_limit: float = 0.5
     swing_rate: float = 3.0
-    fore_push: float = 0.15
-    """rad, extra backward hip offset on fore legs in contact (tuned on the notes' sweeps)."""
-    hip_mode: str = "gated"
     contact_min: float = 0.5
     contact_mean: float = 0.9
     hop_back_limit: float = 1.0

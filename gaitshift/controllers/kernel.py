@@ -11,6 +11,8 @@ import math
 import numpy as np
 from numba import njit
 
+from gaitshift.reduced.oscillator import leg_load, phase_rate
+
 # layout of the constant parameter vector passed to the kernel
 P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, P_RATE, \
     P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT = range(15)
@@ -32,17 +34,17 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
             loads[i] = p[P_TEGOTAE_K] * feet[i]
     else:
         for i in range(n):
-            loads[i] = p[P_BASE] + ax[i] * g_x + ay[i] * g_y + apsi[i] * psi
+            loads[i] = leg_load(p[P_BASE], ax[i], g_x, ay[i], g_y, apsi[i], psi)
     # one RK4 step per phase, loads held
     om, sg = p[P_OMEGA], p[P_SIGMA]
     h = 0.5 * dt
     for i in range(n):
         b = sg * loads[i]
         x = theta[i]
-        k1 = om - b * math.cos(x)
-        k2 = om - b * math.cos(x + h * k1)
-        k3 = om - b * math.cos(x + h * k2)
-        k4 = om - b * math.cos(x + dt * k3)
+        k1 = phase_rate(om, b, math.cos(x))
+        k2 = phase_rate(om, b, math.cos(x + h * k1))
+        k3 = phase_rate(om, b, math.cos(x + h * k2))
+        k4 = phase_rate(om, b, math.cos(x + dt * k3))
         theta[i] = x + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
     # joint targets
     total = 0.0

@@ -68,7 +68,7 @@ def matched_durations(body: str, overrides: dict[str, Any], settings: RunSetting
     19 s, so 20 / 40 s; biped (sigma 4): 50 / 50 s. At 20 s the biped's points held 80 model time
     units against the reduced model's 200, too short for a near-threshold walk or hop to settle."""
     from .episode import make_config
-    sigma = float(make_config(model=body, **overrides).resolved("sigma"))
+    sigma = make_config(model=body, **overrides).sigma
     matched = (settings.t_transient + settings.t_measure) / sigma
     return max(20.0, round(matched, 6)), max(40.0, round(matched, 6))
 

@@ -324,7 +324,7 @@ def _filters(configs: Sequence[Any], states: Sequence[Any], xmat: np.ndarray, qp
     fresh start: the measured state, at rest; a continuation: the state it ended with)."""
     from . import episode as ep
     nsim = len(configs)
-    filt = np.array([bool(c.resolved("trunk_filter")) for c in configs], dtype=np.bool_)
+    filt = np.array([c.trunk_filter for c in configs], dtype=np.bool_)
     fw, fc = np.zeros((nsim, 3)), np.zeros((nsim, 3))
     fg, fv = np.zeros((nsim, 3)), np.zeros((nsim, 3))
     for i, (c, s) in enumerate(zip(configs, states)):

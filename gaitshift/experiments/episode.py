@@ -16,9 +16,11 @@ import dataclasses
 import json
 import math
 import os
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from types import MappingProxyType
+from typing import Any, Callable, Mapping
 
 import mujoco
 import numpy as np
@@ -43,24 +45,45 @@ CONTACT_FRACTION = 0.05
 fraction of its standing share M g / n: a small threshold that ignores numerical chatter."""
 
 
-MODEL_DEFAULTS: dict[str, dict[str, Any]] = {
-    # The notes' matched body: sigma 10.5 puts the trunk modes near the reduced springs in mapped
-    # time; A, H, fore push and the gated hip as in embodied-notes sections 3-4.
-    "quadruped": {"sigma": 10.5, "hip_amplitude": 0.2, "lift_height": 0.05, "fore_push": 0.15,
-                  "hip_mode": "gated", "amp_omega_ref": 20.0, "lift_omega_ref": 0.0, "trunk_filter": False},
-    # The biped steps slower (sigma 4: 0.8-1.6 Hz strides over its walk range) with a small lift
-    # and sweep; faster, higher or wider stepping tipped it over sideways (docs/embodied.md).
-    # Phase-driven hip: the gated hip drifts to -1.5 A while standing, which tips a biped forward.
-    # The lift shrinks above 11.4 rad/s (omega_m 2.85): at omega_m 3.8 the 4 cm lift landed each
-    # foot twice a stride, 3 cm (= 4 cm x 11.4 / 15.2) once; the first hop cells (2.6-2.8) keep 4 cm.
-    "biped": {"sigma": 4.0, "hip_amplitude": 0.1, "lift_height": 0.04, "fore_push": 0.0,
-              "hip_mode": "hop_gated", "amp_omega_ref": 20.0, "lift_omega_ref": 11.4, "trunk_filter": False},
-}
+class _BodyDefault:
+    """The constructor default of a per-body field: ``EpisodeConfig.__post_init__`` replaces it
+    with the body's value, so no built config ever holds it."""
+
+    def __repr__(self) -> str:
+        return "<the body's default>"
+
+
+BODY_DEFAULT: Any = _BodyDefault()
+
+
+def per_body(**values: Any) -> Any:
+    """A field whose default depends on the body: one value per body of models/names.SPECS (a
+    body left out is an error at import, so every body's config comes out complete)."""
+    if set(values) != set(SPECS):
+        raise TypeError(f"per_body needs one value for each of {', '.join(SPECS)}, got {', '.join(values)}")
+    return field(default=BODY_DEFAULT, metadata={"per_body": MappingProxyType(dict(values))})
+
+
+def _gains(name: str) -> dict[str, float]:
+    """The bodies' calibrated read-out gain ``name`` (models/body.py DEFAULT_GAINS)."""
+    return {body: getattr(g, name) for body, g in DEFAULT_GAINS.items()}
 
 
 @dataclass(frozen=True)
 class EpisodeConfig:
-    """One embodied episode or sweep point. Frozen: derive variants with dataclasses.replace."""
+    """One embodied episode or sweep point, complete: every field holds a value of its type.
+
+    Body-dependent defaults are written once, in the field (``per_body``); ``__post_init__`` fills
+    them from ``model``, so ``EpisodeConfig(model="biped")``, ``make_config`` and a config loaded
+    from a config.json all come out complete (a constructor hook rather than a factory: no second
+    way to build a config can forget the defaults, and ``dataclasses.replace`` and pickling, which
+    pass every field, leave them alone). Frozen: derive variants with ``make_config(base, ...)``,
+    which refuses a change of body (the base's body defaults would come along).
+
+    Adding a setting: one field here, with its type, default (``per_body(quadruped=..., biped=...)``
+    where the bodies differ) and docstring; the controller reads it in ``controller_params``. Its
+    ``--set`` parsing, checks, config.json and the loading of older files follow from the type.
+    """
 
     model: str = "quadruped"
     """'quadruped' or 'biped'."""
@@ -75,34 +98,43 @@ class EpisodeConfig:
     control_period: float = 0.01
     """s; must be a whole multiple of the model's timestep (2 ms in the packaged models)."""
     model_file: str | None = None
-    """Override the packaged MJCF (same names required, see gaitshift/models/names.py)."""
-    sigma: float | None = None
-    """Time scale (1/s): omega_rad_s = sigma * omega. None = the model's default (MODEL_DEFAULTS)."""
-    gain_roll: float | None = None
-    """Trunk read-out gains (per rad); None = the calibrated default of the body (models/body.py)."""
-    gain_pitch: float | None = None
-    gain_twist: float | None = None
+    """An MJCF to use instead of the packaged body (same names required, see
+    gaitshift/models/names.py). None is a meaning, not a gap: the packaged body of the installed
+    version (a path would tie a config.json to one checkout). A body of your own may need its own
+    read-out gains (``gaitshift fit`` recalibrates them); the default gains are the packaged body's."""
+    sigma: float = per_body(quadruped=10.5, biped=4.0)
+    """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 10.5: the notes' matched body, its
+    trunk modes near the reduced springs in mapped time. Biped 4: it steps slower (0.8-1.6 Hz
+    strides over its walk range); faster stepping tipped it over sideways (docs/embodied.md)."""
+    gain_roll: float = per_body(**_gains("k_roll"))
+    """Trunk read-out gains (per rad, at the full lift H): the body's calibrated DEFAULT_GAINS
+    (models/body.py)."""
+    gain_pitch: float = per_body(**_gains("k_pitch"))
+    gain_twist: float = per_body(**_gains("k_twist"))
     m: float = 2.0
     """The reduced model's m (standing load m/n per leg)."""
-    hip_amplitude: float | None = None
-    """A (rad). None = model default."""
-    lift_height: float | None = None
-    """H (m). None = model default."""
-    fore_push: float | None = None
-    """rad, fore-leg backward offset in contact. None = model default (0 for the biped)."""
-    hip_mode: str | None = None
-    """'gated' (contact-gated hip) or 'phase' (-A cos theta). None = model default."""
-    amp_omega_ref: float | None = None
-    """rad/s above which the hip amplitude shrinks as amp_omega_ref / omega. None = model default."""
-    lift_omega_ref: float | None = None
+    hip_amplitude: float = per_body(quadruped=0.2, biped=0.1)
+    """A (rad). The biped's sweep is small: wider stepping tipped it over sideways."""
+    lift_height: float = per_body(quadruped=0.05, biped=0.04)
+    """H (m). The biped's lift is small: higher stepping tipped it over sideways."""
+    fore_push: float = per_body(quadruped=0.15, biped=0.0)
+    """rad, fore-leg backward offset in contact (embodied-notes sections 3-4; the biped has no fore legs)."""
+    hip_mode: str = per_body(quadruped="gated", biped="hop_gated")
+    """'gated' (contact-gated hip), 'phase' (-A cos theta) or 'hop_gated' (controllers.cpg.HIP_MODES).
+    The biped's is hop-gated: the gated hip drifts to -1.5 A while standing, which tips a biped forward."""
+    amp_omega_ref: float = 20.0
+    """rad/s above which the hip amplitude shrinks as amp_omega_ref / omega."""
+    lift_omega_ref: float = per_body(quadruped=0.0, biped=11.4)
     """rad/s above which the foot lift shrinks as lift_omega_ref / omega (0: never; the read-out
-    gains are scaled up by the same factor, controllers.cpg.lift_factor). None = model default."""
-    trunk_filter: bool | None = None
+    gains are scaled up by the same factor, controllers.cpg.lift_factor). Biped 11.4 (omega_m
+    2.85): at omega_m 3.8 the 4 cm lift landed each foot twice a stride, 3 cm (= 4 cm x 11.4 / 15.2)
+    once; the first hop cells (2.6-2.8) keep 4 cm."""
+    trunk_filter: bool = False
     """Pass the measured g_x, g_y, psi through second-order low-passes with the reduced springs'
     k and gamma in mapped time (unit static gain): g'' = -gamma g' + k (g_meas - g). This puts the
     springs' lag back in software for a body whose own modes are too stiff (the biped's roll mode
-    sits at 11 model units vs the reduced 2). None = model default: off for both. On the biped
-    it made fresh starts fall more (omega_m 3: 10 of 10 seeds vs 1 of 10), docs/embodied.md."""
+    sat at 11 model units vs the reduced 2). Off for both: on the biped it made fresh starts fall
+    more (omega_m 3: 10 of 10 seeds vs 1 of 10), docs/embodied.md."""
     start_ramp: float = 1.0
     """s over which the foot lift ramps from 0 to H on a fresh start (not on a continuation):
     seeded random phases can put every foot into swing at t = 0, and a biped dropped that way
@@ -115,42 +147,11 @@ class EpisodeConfig:
     def __post_init__(self) -> None:
         if self.model not in SPECS:
             raise GaitshiftError(f"unknown model {self.model!r}; valid: {', '.join(SPECS)}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed <= MAX_SEED:
-            raise GaitshiftError(f"seed must be a whole number from 0 to {MAX_SEED}, got {self.seed!r}")
-        if self.model_file is not None and not isinstance(self.model_file, str):
-            raise GaitshiftError(f"model_file must be a path, got {self.model_file!r}")
-        if not isinstance(self.record, bool):
-            raise GaitshiftError(f"record must be true or false, got {self.record!r}")
-        if self.trunk_filter is not None and not isinstance(self.trunk_filter, bool):
-            raise GaitshiftError(f"trunk_filter must be true or false, got {self.trunk_filter!r}")
-        if self.feedback not in FEEDBACK_MODES:
-            raise GaitshiftError(f"unknown feedback {self.feedback!r}; valid: {', '.join(FEEDBACK_MODES)}")
-        for name in ("omega", "duration", "control_period", "sigma", "m", "hip_amplitude",
-                     "lift_height", "amp_omega_ref", "lift_omega_ref"):
-            v = getattr(self, name)
-            if v is None and name in MODEL_DEFAULTS[self.model]:
-                continue
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise GaitshiftError(f"{name} must be a finite number >= 0, got {v!r}")
-        for name in ("duration", "control_period", "sigma"):
-            v = getattr(self, name)
-            if v is not None and v <= 0:
-                raise GaitshiftError(f"{name} must be > 0, got {v!r}")
-        if self.hip_mode is not None and self.hip_mode not in HIP_MODES:
-            raise GaitshiftError(f"unknown hip_mode {self.hip_mode!r}; valid: {', '.join(HIP_MODES)}")
-        for name in ("gain_roll", "gain_pitch", "gain_twist", "fore_push"):
-            v = getattr(self, name)
-            if v is not None and (not isinstance(v, (int, float)) or not math.isfinite(v)):
-                raise GaitshiftError(f"{name} must be a finite number or None, got {v!r}")
-        if not (math.isfinite(self.start_ramp) and self.start_ramp >= 0):
-            raise GaitshiftError(f"start_ramp must be a finite number >= 0, got {self.start_ramp!r}")
-        if not (isinstance(self.transient, (int, float)) and 0.0 <= self.transient < 1.0):
-            raise GaitshiftError(f"transient must be in [0, 1), got {self.transient!r}")
         for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if f.name != "duration" and isinstance(v, (int, float)) and not isinstance(v, bool) \
-                    and f.name != "seed" and abs(v) > MAX_SETTING:
-                raise GaitshiftError(f"{f.name} = {v:g} is out of range (|{f.name}| <= {MAX_SETTING:g})")
+            if getattr(self, f.name) is BODY_DEFAULT:
+                object.__setattr__(self, f.name, f.metadata["per_body"][self.model])
+        for name, kind in FIELD_TYPES.items():
+            object.__setattr__(self, name, _checked(name, kind, getattr(self, name)))
         updates = self.duration / self.control_period
         if updates < MIN_CONTROL_UPDATES * (1 - 1e-9):
             raise GaitshiftError(
@@ -158,10 +159,10 @@ class EpisodeConfig:
                 f"an episode needs at least {MIN_CONTROL_UPDATES}: use --control-period <= "
                 f"{self.duration / MIN_CONTROL_UPDATES:g} or a longer --duration")
         # phase advance of the fastest oscillator per control update: sigma (omega + m) period
-        rate = float(self.resolved("sigma")) * (float(self.omega) + float(self.m))
+        rate = self.sigma * (self.omega + self.m)
         if rate * self.control_period > MAX_PHASE_PER_UPDATE:
             raise GaitshiftError(
-                f"omega {self.omega:g} and m {self.m:g} at sigma {float(self.resolved('sigma')):g} 1/s move the "
+                f"omega {self.omega:g} and m {self.m:g} at sigma {self.sigma:g} 1/s move the "
                 f"CPG phase up to {rate * self.control_period:.3g} rad per control update of {self.control_period:g} s "
                 f"(at most {MAX_PHASE_PER_UPDATE:.2f}); lower --omega (or m) or --control-period")
 
@@ -180,32 +181,20 @@ class EpisodeConfig:
                 "physics_steps": n_ctrl * nsub, "bytes": (n_ctrl + 1) * row}
 
     def gains(self) -> TrunkGains:
-        d = DEFAULT_GAINS[self.model]
-        g = TrunkGains(
-            k_roll=d.k_roll if self.gain_roll is None else float(self.gain_roll),
-            k_pitch=d.k_pitch if self.gain_pitch is None else float(self.gain_pitch),
-            k_twist=d.k_twist if self.gain_twist is None else float(self.gain_twist))
-        f = lift_factor(float(self.resolved("lift_omega_ref")), self.omega_rad_s)
+        g = TrunkGains(k_roll=self.gain_roll, k_pitch=self.gain_pitch, k_twist=self.gain_twist)
+        f = lift_factor(self.lift_omega_ref, self.omega_rad_s)
         # calibrated at the full lift H; the gains scale as 1 / lift
         return g if f == 1.0 else TrunkGains(g.k_roll / f, g.k_pitch / f, g.k_twist / f)
 
-    def resolved(self, name: str) -> Any:
-        """A field's value, or the model's default where it is None."""
-        v = getattr(self, name)
-        return MODEL_DEFAULTS[self.model][name] if v is None else v
-
     @property
     def omega_rad_s(self) -> float:
-        return float(self.resolved("sigma")) * float(self.omega)
+        return self.sigma * self.omega
 
     def controller_params(self) -> ControllerParams:
-        r = self.resolved
-        return ControllerParams(omega_m=float(self.omega), sigma=float(r("sigma")), m=float(self.m),
-                                feedback=self.feedback, hip_amplitude=float(r("hip_amplitude")),
-                                lift_height=float(r("lift_height")), fore_push=float(r("fore_push")),
-                                hip_mode=str(r("hip_mode")),
-                                amp_omega_ref=float(r("amp_omega_ref")),
-                                lift_omega_ref=float(r("lift_omega_ref")))
+        return ControllerParams(omega_m=self.omega, sigma=self.sigma, m=self.m, feedback=self.feedback,
+                                hip_amplitude=self.hip_amplitude, lift_height=self.lift_height,
+                                fore_push=self.fore_push, hip_mode=self.hip_mode,
+                                amp_omega_ref=self.amp_omega_ref, lift_omega_ref=self.lift_omega_ref)
 
 
 MAX_SEED = 2**63 - 1
@@ -214,31 +203,112 @@ MAX_SETTING = 1e6
 MIN_CONTROL_UPDATES = 10
 MAX_PHASE_PER_UPDATE = 1.5
 """rad: the CPG update (one explicit step per control period) must resolve each stride."""
-_BOOL_FIELDS = ("record", "trunk_filter")
 
-
-NUMERIC_FIELDS = ("omega", "sigma", "m", "gain_roll", "gain_pitch", "gain_twist", "hip_amplitude",
-                  "lift_height", "fore_push", "amp_omega_ref", "lift_omega_ref")
+FIELD_TYPES: dict[str, Any] = typing.get_type_hints(EpisodeConfig)
+"""Each field's type (float, int, bool, str or str | None): what --set converts to and checks."""
+CHOICES: dict[str, tuple[str, ...]] = {"model": tuple(SPECS), "feedback": FEEDBACK_MODES, "hip_mode": HIP_MODES}
+# (low, low included, high, high included) of the numbers with a range; other numbers: any finite
+RANGES: dict[str, tuple[float, bool, float, bool]] = {
+    "omega": (0.0, True, math.inf, True), "duration": (0.0, False, math.inf, True),
+    "control_period": (0.0, False, math.inf, True), "sigma": (0.0, False, math.inf, True),
+    "m": (0.0, True, math.inf, True), "hip_amplitude": (0.0, True, math.inf, True),
+    "lift_height": (0.0, True, math.inf, True), "amp_omega_ref": (0.0, True, math.inf, True),
+    "lift_omega_ref": (0.0, True, math.inf, True), "start_ramp": (0.0, True, math.inf, True),
+    "transient": (0.0, True, 1.0, False),
+}
+UNBOUNDED = ("duration",)
+"""Numbers exempt from MAX_SETTING (an episode's length has its own size limits)."""
+EPISODE_TIMING = ("duration", "control_period", "start_ramp", "transient")
+NUMERIC_FIELDS = tuple(n for n, t in FIELD_TYPES.items() if t is float and n not in EPISODE_TIMING)
 """EpisodeConfig fields a sweep may vary (numbers that keep their meaning from point to point)."""
+_TRUE, _FALSE = ("true", "yes", "on", "1"), ("false", "no", "off", "0")
+
+
+def _checked(name: str, kind: Any, v: Any) -> Any:
+    """``v`` as a value of the field's type (an int where a float is meant becomes that float), or
+    a one-line GaitshiftError that says what the field takes."""
+    if kind is bool:
+        if not isinstance(v, bool):
+            raise GaitshiftError(f"{name} must be true or false, got {v!r}")
+        return v
+    if kind is int:  # the seed
+        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= MAX_SEED:
+            raise GaitshiftError(f"{name} must be a whole number from 0 to {MAX_SEED}, got {v!r}")
+        return v
+    if kind is float:
+        lo, lo_in, hi, hi_in = RANGES.get(name, (-math.inf, True, math.inf, True))
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                or not (v >= lo if lo_in else v > lo) or not (v <= hi if hi_in else v < hi):
+            if math.isinf(lo):
+                want = "a finite number"
+            elif math.isinf(hi):
+                want = f"a finite number {'>=' if lo_in else '>'} {lo:g}"
+            else:
+                want = f"in {'[' if lo_in else '('}{lo:g}, {hi:g}{']' if hi_in else ')'}"
+            raise GaitshiftError(f"{name} must be {want}, got {v!r}")
+        if name not in UNBOUNDED and abs(v) > MAX_SETTING:
+            raise GaitshiftError(f"{name} = {v:g} is out of range (|{name}| <= {MAX_SETTING:g})")
+        return float(v)
+    if name in CHOICES:
+        if v not in CHOICES[name]:
+            raise GaitshiftError(f"unknown {name} {v!r}; valid: {', '.join(CHOICES[name])}")
+        return v
+    if kind == (str | None):  # model_file
+        if v is not None and not isinstance(v, str):
+            raise GaitshiftError(f"{name} must be a path, got {v!r}")
+        return v
+    raise TypeError(f"EpisodeConfig.{name}: no check for its type {kind!r}")  # a new field's type: add one
+
+
+def parse_settings(texts: Mapping[str, str]) -> dict[str, Any]:
+    """``--set NAME=TEXT`` values converted by each field's type (bool: true/false, yes/no, on/off,
+    1/0; int; float; a choice or a path as given). An unknown name, or text that is not of the
+    field's type, is a one-line GaitshiftError; ranges and choices are checked by EpisodeConfig."""
+    _check_names(texts, "episode setting")
+    out: dict[str, Any] = {}
+    for name, text in texts.items():
+        kind = FIELD_TYPES[name]
+        t = text.strip()
+        if kind is bool:
+            if t.lower() not in _TRUE + _FALSE:
+                raise GaitshiftError(f"--set {name}={text}: {name} must be true or false")
+            out[name] = t.lower() in _TRUE
+        elif kind is int or kind is float:
+            try:
+                out[name] = int(t, 10) if kind is int else float(t)
+            except ValueError:
+                raise GaitshiftError(f"--set {name}={text}: {name} must be "
+                                     f"{'a whole number' if kind is int else 'a number'}") from None
+        else:
+            out[name] = t
+    return out
+
+
+def stored_settings(stored: Mapping[str, Any]) -> dict[str, Any]:
+    """The settings of a config.json's "config" object: null means the body's default (files
+    written before every field had a value left the body-dependent ones null); unknown names are
+    an error."""
+    _check_names(stored, "setting in the file")
+    return {k: v for k, v in stored.items() if v is not None}
+
+
+def _check_names(values: Mapping[str, Any], what: str) -> None:
+    unknown = [k for k in values if k not in FIELD_TYPES]
+    if unknown:
+        raise GaitshiftError(f"unknown {what} {unknown[0]!r}; valid: {', '.join(FIELD_TYPES)}")
 
 
 def make_config(base: EpisodeConfig | None = None, **values: Any) -> EpisodeConfig:
-    """EpisodeConfig from defaults (or ``base``) with ``values`` set; unknown names are a
-    GaitshiftError listing the valid ones (what --set and sweeps pass through)."""
-    names = [f.name for f in dataclasses.fields(EpisodeConfig)]
-    unknown = [k for k in values if k not in names]
-    if unknown:
-        raise GaitshiftError(f"unknown episode setting {unknown[0]!r}; valid: {', '.join(names)}")
-    values = dict(values)
-    for k in _BOOL_FIELDS:  # --set gives numbers or text
-        v = values.get(k)
-        if isinstance(v, str) and v.lower() in ("true", "false", "yes", "no", "on", "off"):
-            values[k] = v.lower() in ("true", "yes", "on")
-        elif isinstance(v, float) and v in (0.0, 1.0):
-            values[k] = bool(v)
-    if isinstance(values.get("seed"), float) and values["seed"].is_integer():
-        values["seed"] = int(values["seed"])
-    return dataclasses.replace(base, **values) if base is not None else EpisodeConfig(**values)
+    """EpisodeConfig from the body's defaults (or ``base``) with ``values`` set; unknown names are a
+    GaitshiftError listing the valid ones. A base keeps its body: another ``model`` is refused
+    (the base's body defaults would come along); build the other body's config afresh."""
+    _check_names(values, "episode setting")
+    if base is None:
+        return EpisodeConfig(**values)
+    if values.get("model", base.model) != base.model:
+        raise GaitshiftError(f"a {base.model} config cannot become a {values['model']} one; "
+                             f"build it with make_config(model={values['model']!r}, ...)")
+    return dataclasses.replace(base, **values)
 
 
 @dataclass(frozen=True)
@@ -383,7 +453,7 @@ def run_ramp(config: EpisodeConfig, omegas: list[float], *,
 def filter_coefficients(config: EpisodeConfig) -> tuple[list[float], list[float]]:
     """The trunk filter's (rad/s)^2 stiffnesses and 1/s dampings in physical time: the reduced
     springs' k and gamma mapped by sigma (Eq. (2) / (5); the biped's y and psi are unused)."""
-    sg = float(config.resolved("sigma"))
+    sg = config.sigma
     if config.model == "quadruped":
         qp = QuadrupedParams()
         kk, gg = (qp.k_x, qp.k_y, qp.k_psi), (qp.gamma_x, qp.gamma_y, qp.gamma_psi)
@@ -472,7 +542,7 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
     mj_step, mj_step1, mj_step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
     snapshot, heading, step = body.snapshot, body.heading, cpg.step_bound
     isfinite = math.isfinite
-    filt = bool(config.resolved("trunk_filter"))
+    filt = config.trunk_filter
     fw, fc = filter_coefficients(config)
     g0 = body.trunk_state() if state is None else state.trunk_filter
     fg, fv = list(g0[:3]), (list(g0[3:]) if len(g0) > 3 else [0.0, 0.0, 0.0])
@@ -598,7 +668,7 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
     legs = spec.kind
     out: dict[str, Any] = {
         "model": spec.kind, "omega_m": float(config.omega),
-        "omega_rad_s": config.omega_rad_s, "sigma": float(config.resolved("sigma")), "seed": int(config.seed),
+        "omega_rad_s": config.omega_rad_s, "sigma": config.sigma, "seed": int(config.seed),
         "feedback": config.feedback, "simulated_s": _f(t[-1] - t[0]) if n_samples else 0.0,
         "window_s": [_f(tw[0]) if tw.size else None, _f(tw[-1]) if tw.size else None],
         "fell": bool(fell), "fall_time": fall_time, "diverged": bool(diverged),

@@ -51,9 +51,9 @@ def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, Any], dict[str, np.n
     except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as e:
         raise GaitshiftError(f"{cfg_path} is broken ({type(e).__name__}); rerun `gaitshift run` to rewrite it") from None
     try:
-        from .episode import EpisodeConfig, make_config
+        from .episode import EpisodeConfig, make_config, stored_settings
         names = {f.name for f in dataclasses.fields(EpisodeConfig)}
-        make_config(**{k: v for k, v in config.items() if k in names})
+        make_config(**stored_settings({k: v for k, v in config.items() if k in names}))
     except GaitshiftError as e:
         raise GaitshiftError(f"{cfg_path} holds a config gaitshift cannot use: {e}") from None
     except TypeError as e:

@@ -39,7 +39,7 @@ class TrunkGains:
 
 
 # Calibrated by experiments.calibration.calibrate_gains() on the packaged bodies at their default lift heights H (5 cm
-# quadruped, 4 cm biped; see experiments/episode.py MODEL_DEFAULTS), lift 0.2 H. The gains scale
+# quadruped, 4 cm biped; see experiments/episode.py EpisodeConfig.lift_height), lift 0.2 H. The gains scale
 # as 1/H: sin(theta) = 1 means a lift of H. Re-run after changing a body or H.
 # Measured static angles: quadruped roll -0.02569 rad (left legs up 1 cm), pitch +0.01304 (fore
 # legs), twist +0.05807 (LF + RH); biped roll -0.01127 (left leg up 0.8 cm: the hip bar tilts and

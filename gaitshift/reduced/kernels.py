@@ -24,6 +24,7 @@ import math
 import numba as nb
 
 from . import biped, quadruped
+from .oscillator import leg_load, phase_rate
 
 
 # ---------------------------------------------------------------- quadruped (Eq. 1-2)
@@ -40,10 +41,10 @@ _BA_X = biped.A_X.copy()
 def _quadruped_loads(y, p):
     base = 0.25 * p[1]
     gx, gy, ps = y[12], y[14], y[16]
-    return (base + _QA_X[0] * gx + _QA_Y[0] * gy + _QA_PSI[0] * ps,
-            base + _QA_X[1] * gx + _QA_Y[1] * gy + _QA_PSI[1] * ps,
-            base + _QA_X[2] * gx + _QA_Y[2] * gy + _QA_PSI[2] * ps,
-            base + _QA_X[3] * gx + _QA_Y[3] * gy + _QA_PSI[3] * ps)
+    return (leg_load(base, _QA_X[0], gx, _QA_Y[0], gy, _QA_PSI[0], ps),
+            leg_load(base, _QA_X[1], gx, _QA_Y[1], gy, _QA_PSI[1], ps),
+            leg_load(base, _QA_X[2], gx, _QA_Y[2], gy, _QA_PSI[2], ps),
+            leg_load(base, _QA_X[3], gx, _QA_Y[3], gy, _QA_PSI[3], ps))
 
 
 @nb.njit(cache=True)
@@ -53,7 +54,7 @@ def quadruped_rhs(y, p, d):
     for i in range(4):
         c = y[4 + i]
         s = y[8 + i]
-        w = omega - n[i] * c
+        w = phase_rate(omega, n[i], c)
         d[i] = w
         d[4 + i] = -s * w
         d[8 + i] = c * w
@@ -99,14 +100,20 @@ def quadruped_project(y):
 
 
 @nb.njit(cache=True)
-def biped_rhs(y, p, d):
-    omega = p[0]
+def _biped_loads(y, p):
     half_m = 0.5 * p[1]
     gx = y[6]
-    n0 = half_m + _BA_X[0] * gx
-    n1 = half_m + _BA_X[1] * gx
-    w0 = omega - n0 * y[2]
-    w1 = omega - n1 * y[3]
+    return (leg_load(half_m, _BA_X[0], gx, 0.0, 0.0, 0.0, 0.0),
+            leg_load(half_m, _BA_X[1], gx, 0.0, 0.0, 0.0, 0.0))
+
+
+@nb.njit(cache=True)
+def biped_rhs(y, p, d):
+    omega = p[0]
+    gx = y[6]
+    n0, n1 = _biped_loads(y, p)
+    w0 = phase_rate(omega, n0, y[2])
+    w1 = phase_rate(omega, n1, y[3])
     d[0] = w0
     d[1] = w1
     d[2] = -y[4] * w0
@@ -119,9 +126,7 @@ def biped_rhs(y, p, d):
 
 @nb.njit(cache=True)
 def biped_observe(y, d, p, acc):
-    half_m = 0.5 * p[1]
-    n0 = half_m + _BA_X[0] * y[6]
-    n1 = half_m + _BA_X[1] * y[6]
+    n0, n1 = _biped_loads(y, p)
     v = 0.0
     if y[4] < 0.0 and n0 > 0.0:
         v += n0 * (-y[4]) * d[0]

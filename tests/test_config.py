@@ -1,0 +1,125 @@
+"""One complete typed config per body (issue 8): defaults in one place, --set by the field's type,
+old config.json files with nulls still load."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from gaitshift.cli import main
+from gaitshift.controllers.cpg import ControllerParams
+from gaitshift.errors import GaitshiftError
+from gaitshift.experiments.episode import FIELD_TYPES, EpisodeConfig, make_config, parse_settings, per_body
+from gaitshift.models.body import DEFAULT_GAINS
+from gaitshift.models.names import SPECS
+
+BODY_FIELDS = ("sigma", "gain_roll", "gain_pitch", "gain_twist", "hip_amplitude", "lift_height", "fore_push",
+               "hip_mode", "lift_omega_ref")
+"""The fields a config.json written before issue 8 left null (with amp_omega_ref and trunk_filter)."""
+
+
+@pytest.mark.parametrize("body", list(SPECS))
+def test_a_built_config_is_complete_and_typed(body):
+    """Built directly or through make_config, every field holds a value of its own type; only
+    model_file is None (its meaning: the packaged body)."""
+    for cfg in (EpisodeConfig(model=body), make_config(model=body, omega=2, sigma=5)):
+        for name, kind in FIELD_TYPES.items():
+            v = getattr(cfg, name)
+            if name == "model_file":
+                assert v is None
+            else:
+                assert type(v) is kind, (name, v)
+    assert make_config(model=body, sigma=5).sigma == 5.0 and type(make_config(model=body, omega=2).omega) is float
+
+
+def test_body_defaults_are_the_bodies_own():
+    q, b = EpisodeConfig(model="quadruped"), EpisodeConfig(model="biped")
+    assert (q.sigma, q.hip_mode, q.fore_push, q.lift_omega_ref) == (10.5, "gated", 0.15, 0.0)
+    assert (b.sigma, b.hip_mode, b.fore_push, b.lift_omega_ref) == (4.0, "hop_gated", 0.0, 11.4)
+    for cfg in (q, b):
+        d = DEFAULT_GAINS[cfg.model]
+        assert (cfg.gain_roll, cfg.gain_pitch, cfg.gain_twist) == (d.k_roll, d.k_pitch, d.k_twist)
+    # a derived config keeps its values; it cannot change body (the base's defaults would come along)
+    assert make_config(b, omega=3.0).sigma == 4.0
+    with pytest.raises(GaitshiftError, match="cannot become"):
+        make_config(q, model="biped")
+
+
+def test_controller_takes_every_setting_from_the_config():
+    cfg = make_config(model="biped", omega=2.0, sigma=5.0, hip_amplitude=0.07, lift_height=0.03, fore_push=0.01,
+                      hip_mode="phase", amp_omega_ref=9.0, lift_omega_ref=8.0, m=1.5, feedback="tegotae")
+    p = cfg.controller_params()
+    assert (p.omega_m, p.sigma, p.m, p.feedback, p.hip_amplitude, p.lift_height, p.fore_push, p.hip_mode,
+            p.amp_omega_ref, p.lift_omega_ref) == (2.0, 5.0, 1.5, "tegotae", 0.07, 0.03, 0.01, "phase", 9.0, 8.0)
+    with pytest.raises(TypeError):  # no competing defaults to fall back on
+        ControllerParams(omega_m=1.5)
+
+
+def test_a_per_body_default_names_every_body():
+    with pytest.raises(TypeError, match="one value for each"):
+        per_body(quadruped=1.0)
+
+
+def test_set_converts_by_the_fields_type():
+    got = parse_settings({"trunk_filter": "false", "record": "On", "sigma": "11", "seed": "3", "hip_mode": "phase",
+                          "model_file": "body.xml"})
+    assert got == {"trunk_filter": False, "record": True, "sigma": 11.0, "seed": 3, "hip_mode": "phase",
+                   "model_file": "body.xml"}
+    assert type(got["seed"]) is int and type(got["sigma"]) is float
+    for text, needle in ((("start_ramp", "abc"), "start_ramp must be a number"),
+                         (("trunk_filter", "maybe"), "true or false"),
+                         (("seed", "1.5"), "whole number"),
+                         (("gamma_x", "1"), "unknown episode setting 'gamma_x'")):
+        with pytest.raises(GaitshiftError, match=needle):
+            parse_settings(dict([text]))
+
+
+@pytest.mark.parametrize("setting, needle", [("start_ramp=abc", "start_ramp must be a number"),
+                                             ("trunk_filter=maybe", "trunk_filter must be true or false"),
+                                             ("hip_mode=sideways", "unknown hip_mode 'sideways'"),
+                                             ("omega=2", "decided by --omega"),
+                                             ("seed=x", "decided by --seed")])
+def test_set_errors_are_one_line(tmp_path, capsys, setting, needle):
+    assert main(["run", "quadruped", "--duration", "0.5", "--set", setting, "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and err.count("\n") == 1 and "Traceback" not in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_trunk_filter_false_is_off(tmp_path):
+    """The issue's bug: `--set trunk_filter=false` stored the text "false", which is truthy."""
+    out = tmp_path / "r"
+    assert main(["run", "quadruped", "--duration", "0.2", "--set", "trunk_filter=false", "--out", str(out),
+                 "--no-progress"]) == 0
+    assert json.loads((out / "config.json").read_text())["config"]["trunk_filter"] is False
+
+
+def test_an_old_config_json_with_nulls_loads_as_the_bodys_defaults(tmp_path, capsys):
+    """A config.json written before issue 8 (body-dependent fields null) reruns to the same numbers
+    as the body's defaults, renders, and a rerun into its folder is not refused as another run."""
+    new = tmp_path / "new"
+    assert main(["run", "biped", "--omega", "2", "--duration", "1", "--out", str(new), "--no-progress"]) == 0
+    stored = json.loads((new / "config.json").read_text())
+    old_fields = dict(stored["config"], **{k: None for k in BODY_FIELDS + ("amp_omega_ref", "trunk_filter")})
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "config.json").write_text(json.dumps(dict(stored, config=old_fields)))
+    again = tmp_path / "again"
+    assert main(["run", "biped", "--config", str(old / "config.json"), "--out", str(again), "--no-progress"]) == 0
+    assert json.loads((again / "config.json").read_text())["config"] == stored["config"]
+    assert (json.loads((again / "metrics.json").read_text()) == json.loads((new / "metrics.json").read_text()))
+    # the old folder (its config.json with nulls) takes the same run again without --force
+    (old / "trajectory.npz").write_bytes((new / "trajectory.npz").read_bytes())
+    assert main(["run", "biped", "--omega", "2", "--duration", "1", "--out", str(old), "--no-progress"]) == 0
+    capsys.readouterr()
+    # but another run into it is still refused
+    assert main(["run", "biped", "--omega", "3", "--duration", "1", "--out", str(old), "--no-progress"]) == 2
+    assert "--force" in capsys.readouterr().err
+
+
+
+def test_the_run_options_default_to_the_configs_defaults():
+    """`run`'s parser spells its defaults (so --help needs no mujoco import); they are the config's."""
+    from gaitshift.cli import RUN_PARSER_DEFAULTS
+    cfg = EpisodeConfig()
+    assert RUN_PARSER_DEFAULTS == {k: getattr(cfg, k) for k in RUN_PARSER_DEFAULTS}
