@@ -34,8 +34,9 @@ def test_a_built_config_is_complete_and_typed(body):
 
 def test_body_defaults_are_the_bodies_own():
     q, b = EpisodeConfig(model="quadruped"), EpisodeConfig(model="biped")
-    assert (q.sigma, q.hip_mode, q.fore_push, q.lift_omega_ref) == (10.5, "gated", 0.15, 0.0)
-    assert (b.sigma, b.hip_mode, b.fore_push, b.lift_omega_ref) == (4.0, "hop_gated", 0.0, 11.4)
+    assert (q.sigma, q.hip_mode, q.fore_push, q.lift_omega_ref) == (9.21, "gated", 0.017, 0.0)
+    assert (b.sigma, b.hip_mode, b.fore_push, b.lift_omega_ref) == (4.0, "hop_gated", 0.0, 9.12)
+    assert (q.trunk_filter, b.trunk_filter, q.stance_push, b.stance_push) == ("roll+twist", "off", 0.34, 0.0)
     for cfg in (q, b):
         d = DEFAULT_GAINS[cfg.model]
         assert (cfg.gain_roll, cfg.gain_pitch, cfg.gain_twist) == (d.k_roll, d.k_pitch, d.k_twist)
@@ -61,13 +62,12 @@ def test_a_per_body_default_names_every_body():
 
 
 def test_set_converts_by_the_fields_type():
-    got = parse_settings({"trunk_filter": "false", "record": "On", "sigma": "11", "seed": "3", "hip_mode": "phase",
+    got = parse_settings({"trunk_filter": "pitch", "record": "On", "sigma": "11", "seed": "3", "hip_mode": "phase",
                           "model_file": "body.xml"})
-    assert got == {"trunk_filter": False, "record": True, "sigma": 11.0, "seed": 3, "hip_mode": "phase",
+    assert got == {"trunk_filter": "pitch", "record": True, "sigma": 11.0, "seed": 3, "hip_mode": "phase",
                    "model_file": "body.xml"}
     assert type(got["seed"]) is int and type(got["sigma"]) is float
     for text, needle in ((("start_ramp", "abc"), "start_ramp must be a number"),
-                         (("trunk_filter", "maybe"), "true or false"),
                          (("seed", "1.5"), "whole number"),
                          (("gamma_x", "1"), "unknown episode setting 'gamma_x'")):
         with pytest.raises(GaitshiftError, match=needle):
@@ -75,7 +75,7 @@ def test_set_converts_by_the_fields_type():
 
 
 @pytest.mark.parametrize("setting, needle", [("start_ramp=abc", "start_ramp must be a number"),
-                                             ("trunk_filter=maybe", "trunk_filter must be true or false"),
+                                             ("trunk_filter=maybe", "unknown trunk_filter 'maybe'"),
                                              ("hip_mode=sideways", "unknown hip_mode 'sideways'"),
                                              ("omega=2", "decided by --omega"),
                                              ("seed=x", "decided by --seed")])
@@ -87,11 +87,14 @@ def test_set_errors_are_one_line(tmp_path, capsys, setting, needle):
 
 
 def test_trunk_filter_false_is_off(tmp_path):
-    """The issue's bug: `--set trunk_filter=false` stored the text "false", which is truthy."""
+    """The issue's bug: `--set trunk_filter=false` stored the text "false", which is truthy. The
+    filter is now a choice of channels; the switch's words still read as all / off."""
     out = tmp_path / "r"
     assert main(["run", "quadruped", "--duration", "0.2", "--set", "trunk_filter=false", "--out", str(out),
                  "--no-progress"]) == 0
-    assert json.loads((out / "config.json").read_text())["config"]["trunk_filter"] is False
+    assert json.loads((out / "config.json").read_text())["config"]["trunk_filter"] == "off"
+    assert make_config(model="quadruped", trunk_filter=True).trunk_filter == "all"
+    assert make_config(model="quadruped", trunk_filter="TRUE").trunk_filter == "all"
 
 
 def test_an_old_config_json_with_nulls_loads_as_the_bodys_defaults(tmp_path, capsys):

@@ -157,24 +157,22 @@ def test_continuation_equals_one_run():
 
 
 def test_trot_range_shows_diagonal_pairing():
-    """omega_m = 1.5: the CPG phases trot (LF with RH, RF with LH, pairs in antiphase, 0.1 cycle
-    tolerance as in analysis.gait) and the fore feet's real touchdowns alternate; it moves forward."""
-    r = run_episode(EpisodeConfig(omega=1.5, duration=12.0, seed=0))
+    """The README's main job (omega_m 1.5, 20 s, seed 0) is a trot by its CPG phases and by its real
+    foot contacts (LF with RH, RF with LH, pairs in antiphase, the classifier's 0.1 cycle), every
+    foot lands once per stride, the contact duty factors lie in the animal trot range 0.35-0.6
+    (issue 13; measured 0.50-0.59) and it moves forward (measured 0.30 m/s)."""
+    r = run_episode(EpisodeConfig(omega=1.5, duration=20.0, seed=0))
     m = r.metrics
     assert not m["fell"]
-    assert m["gait_cpg"] == "trot"
-    rel = np.array(m["gait_cpg_detail"]["relative_phase"])
+    assert m["gait_cpg"] == "trot" and m["gait_contacts"] == "trot"
     d = gait_mod.circular_distance
-    assert d(rel[3], 0.0) < 0.1 and d(rel[1], 0.5) < 0.1 and d(rel[2], 0.5) < 0.1
-    # debounced real touchdowns (metrics' gait_contacts_detail): the fore feet alternate, and
-    # each lands at least once per CPG stride. (Not locked 1:1: with air gaps of >= 0.1 stride
-    # counted as swings, the fore feet land 13 and 16 times in 12 strides; the hind feet barely
-    # lift: issue 13.)
-    con = m["gait_contacts_detail"]
-    strides = len(m["gait_cpg_detail"]["onset_counts"]) and m["gait_cpg_detail"]["onset_counts"][0]
-    assert d(con["relative_phase"][1], 0.5) < 0.1
-    assert min(con["onset_counts"][:2]) >= strides - 1
-    assert m["forward_speed_m_s"] > 0.05
+    for detail in (m["gait_cpg_detail"], m["gait_contacts_detail"]):
+        rel = detail["relative_phase"]
+        assert d(rel[3], 0.0) < 0.1 and d(rel[1], 0.5) < 0.1 and d(rel[2], 0.5) < 0.1
+    strides = m["gait_cpg_detail"]["onset_counts"][0]
+    assert all(abs(c - strides) <= 1 for c in m["gait_contacts_detail"]["onset_counts"])
+    assert all(0.35 <= f <= 0.6 for f in m["duty_factor_contacts"])
+    assert m["forward_speed_m_s"] > 0.15
 
 
 def test_absurd_gains_fall_is_detected_and_reported(tmp_path):
@@ -285,7 +283,8 @@ def test_hop_gated_hip_rule():
     r = 2 A omega / pi, an unloaded foot moves forward at hop_swing_rate r (2) while the other foot
     is loaded, and both hold while no foot is loaded; limits +-A. The quadruped's swing_rate is
     not used."""
-    p = dataclasses.replace(_params(model="biped", omega=2.0, sigma=4.0, hip_amplitude=0.1, lift_height=0.05),
+    p = dataclasses.replace(_params(model="biped", omega=2.0, sigma=4.0, hip_amplitude=0.1, lift_height=0.05,
+                                    amp_omega_ref=20.0),
                             swing_rate=7.0)
     spec = SPECS["biped"]
     c = CPGController(spec, p, [4.7, 1.6], weight=85.0)
@@ -353,13 +352,17 @@ def test_missing_or_malformed_model_file(tmp_path):
         run_episode(EpisodeConfig(model_file=str(empty), duration=0.1))
 
 
-@pytest.mark.parametrize("feedback, hip_mode", [("trunk", "gated"), ("tegotae", "gated"),
-                                                ("trunk", "phase"), ("trunk", "hop_gated")])
-def test_compiled_update_matches_python_reference(feedback, hip_mode):
+@pytest.mark.parametrize("feedback, hip_mode, push, clear", [
+    ("trunk", "gated", 0.0, 0.0), ("tegotae", "gated", 0.0, 0.0), ("trunk", "phase", 0.0, 0.0),
+    ("trunk", "hop_gated", 0.0, 0.0), ("trunk", "gated", 0.3, 0.0), ("trunk", "gated", 0.0, 0.4),
+    ("trunk", "gated", 0.2, 0.1)])
+def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clear):
     """The numba kernel and the plain-Python update give the same phases, hip targets, contact
-    flags and ctrl over 300 random control periods (1e-12: same operations, same order)."""
+    flags and ctrl over 300 random control periods (1e-12: same operations, same order), with and
+    without the stance push and the swing-clearance term."""
     rng = np.random.default_rng(5)
-    p = _params(omega=2.0, feedback=feedback, hip_mode=hip_mode)
+    p = dataclasses.replace(_params(omega=2.0, feedback=feedback, hip_mode=hip_mode),
+                            stance_push=push, swing_clear=clear)
     theta0 = list(rng.uniform(0, 2 * np.pi, 4))
     ref = CPGController(QUADRUPED, p, theta0, weight=104.0)
     fast = CPGController(QUADRUPED, p, theta0, weight=104.0)
@@ -371,8 +374,9 @@ def test_compiled_update_matches_python_reference(feedback, hip_mode):
         feet[:] = rng.uniform(0, 60, 4)
         if hip_mode == "hop_gated" and k % 7 == 0:
             feet[:] = 0.0                        # all feet in the air: the hop-gated hip holds
-        ref.update_reference(*g, feet.tolist(), 0.01, ctrl_ref, hip_act, lift_act)
-        fast.step_bound(*g, 0.01)
+        drop = rng.normal(0.005, 0.01, 4)          # some hips above their reach: no negative term
+        ref.update_reference(*g, feet.tolist(), 0.01, ctrl_ref, hip_act, lift_act, drop.tolist())
+        fast.step_bound(*g, 0.01, drop)
         np.testing.assert_allclose(ctrl_fast, ctrl_ref, rtol=0, atol=1e-12)
     fast.unbind()
     np.testing.assert_allclose(fast.theta, ref.theta, rtol=0, atol=1e-12)

@@ -100,7 +100,7 @@ def test_the_lift_shrinks_at_high_omega_and_the_gains_follow():
     from gaitshift.models.body import DEFAULT_GAINS
     assert lift_factor(0.0, 50.0) == 1.0 and lift_factor(11.4, 10.0) == 1.0
     assert lift_factor(11.4, 15.2) == pytest.approx(0.75)
-    fast = ep.make_config(model="biped", omega=3.8)           # 15.2 rad/s
-    assert fast.gains().k_roll == pytest.approx(DEFAULT_GAINS["biped"].k_roll / 0.75)
+    fast = ep.make_config(model="biped", omega=3.8)           # 15.2 rad/s, lift_omega_ref 9.12
+    assert fast.gains().k_roll == pytest.approx(DEFAULT_GAINS["biped"].k_roll / (9.12 / 15.2))
     assert ep.make_config(model="biped", omega=2.0).gains() == DEFAULT_GAINS["biped"]
     assert ep.make_config(model="quadruped", omega=4.0).gains() == DEFAULT_GAINS["quadruped"]  # off

@@ -77,8 +77,9 @@ def _loads(g, spec_a):
 ])
 def test_static_lift_signs_quadruped(quad, pattern, unloaded):
     """A static lift pattern unloads the lifted legs in N_i = m/4 + A g, as the reduced springs do."""
-    a = 0.4  # 2 cm: larger than the calibration lift, all feet still down
-    roll, pitch, twist = static_attitude(quad, QUADRUPED, [a * p for p in pattern])
+    a = 0.4  # 2.5 cm: twice the calibration lift, all feet still down
+    h = EpisodeConfig(model="quadruped").lift_height  # the gains are calibrated at this H
+    roll, pitch, twist = static_attitude(quad, QUADRUPED, [a * p for p in pattern], lift_height=h)
     k = DEFAULT_GAINS["quadruped"]
     g = (k.k_roll * roll, k.k_pitch * pitch, k.k_twist * twist)
     n = _loads(g, (A_X, A_Y, A_PSI))

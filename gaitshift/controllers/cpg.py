@@ -11,7 +11,9 @@ so at sigma = 1 it is the reduced equation itself, term for term. Between contro
 inputs are held (zero-order hold) and each phase is advanced by one RK4 step in plain floats.
 
 Joint targets (embodied-notes sections 3-4):
-- lift: H * max(0, sin theta): the CPG decides lift-off (swing while sin theta > 0).
+- lift: H * sin theta in swing (sin theta > 0): the CPG decides lift-off; plus swing_clear times
+  the hip's drop below its reach (the trunk corner sags while its foot is up, which landed the
+  foot early); in stance stance_push * H * sin theta (the leg extends; 0 = it holds its length).
 - hip: contact-gated. A foot is "in contact" when its load exceeds
   max(contact_min * standing load, contact_mean * mean load). With r = 2 A omega / pi: in contact
   during the stance half (sin theta < 0) the hip target moves backward at r (down to -back_limit A);
@@ -80,6 +82,13 @@ class ControllerParams:
     """rad, extra backward hip offset on fore legs in contact."""
     hip_mode: str
     """HIP_MODES."""
+    stance_push: float
+    """Leg extension in stance, as a fraction of H: the lift target is stance_push H sin theta
+    (< 0, the leg extends) while sin theta < 0; 0: the stance leg holds its length."""
+    swing_clear: float
+    """Swing-foot clearance term: in swing the lift target adds swing_clear times how far the hip
+    has dropped below its reach (the leg's length to the sole), so a foot does not land early
+    because the trunk corner above it sags; 0: off."""
     back_limit: float = 1.5
     fwd_limit: float = 0.5
     swing_rate: float = 3.0
@@ -144,6 +153,7 @@ class CPGController:
         self._mode_code = _HIP_CODE[params.hip_mode]
         self._push = params.fore_push
         self._lift = params.lift_height * lift_factor(params.lift_omega_ref, om)
+        self._stance_push, self._swing_clear = params.stance_push, params.swing_clear
 
     def model_loads(self, g_x: float, g_y: float, psi: float, foot_loads: list[float]) -> list[float]:
         """N_i from the trunk state (Eq. (1)/(3)-(4)) or from the foot loads (tegotae)."""
@@ -187,17 +197,19 @@ class CPGController:
         p[_k.P_RATE], p[_k.P_SWING_RATE] = self._rate, self._swing_rate
         p[_k.P_LO], p[_k.P_HI], p[_k.P_AMP] = self._lo, self._hi, self._amp
         p[_k.P_GATED], p[_k.P_PUSH], p[_k.P_LIFT] = self._mode_code, self._push, self._lift
+        p[_k.P_STANCE_PUSH], p[_k.P_SWING_CLEAR] = self._stance_push, self._swing_clear
         self._k_p = p
         self._k_arrays = (np.asarray(self._ax, float), np.asarray(self._ay, float),
                           np.asarray(self._apsi, float), np.asarray(self._fore, dtype=np.bool_))
 
-    def step_bound(self, g_x: float, g_y: float, psi: float, dt: float) -> None:
+    def step_bound(self, g_x: float, g_y: float, psi: float, dt: float, drop: np.ndarray) -> None:
         """The compiled update (after bind): same result as update_reference to rounding.
-        State lives in the bound arrays (theta_array, hip_array, contact_array, loads_array)."""
+        State lives in the bound arrays (theta_array, hip_array, contact_array, loads_array);
+        ``drop`` (m, leg order) is how far each hip sits below its reach (``Body.hip_drops``)."""
         ax, ay, apsi, fore = self._k_arrays
         _k.control_step(self._k_theta, self._k_hip, self._k_contact, self._k_loads, self._k_p,
                         ax, ay, apsi, fore, self._k_feet, g_x, g_y, psi, dt, self.lift_scale,
-                        self._k_ctrl, self._k_hip_act, self._k_lift_act)
+                        self._k_ctrl, self._k_hip_act, self._k_lift_act, drop)
 
     def unbind(self) -> None:
         """Copy the compiled state back into the plain lists (theta, hip, contact, loads)."""
@@ -208,15 +220,19 @@ class CPGController:
 
     # --- plain-Python reference -----------------------------------------------------------
     def update(self, g_x: float, g_y: float, psi: float, foot_loads: list[float], dt: float,
-               ctrl, hip_act: list[int], lift_act: list[int]) -> None:
+               ctrl, hip_act: list[int], lift_act: list[int], drop: list[float] | None = None) -> None:
         """Alias of update_reference (plain Python, for tests and one-off use)."""
-        self.update_reference(g_x, g_y, psi, foot_loads, dt, ctrl, hip_act, lift_act)
+        self.update_reference(g_x, g_y, psi, foot_loads, dt, ctrl, hip_act, lift_act, drop)
 
     def update_reference(self, g_x: float, g_y: float, psi: float, foot_loads: list[float],
-                         dt: float, ctrl, hip_act: list[int], lift_act: list[int]) -> None:
-        """Advance the phases by dt with the measured state and write joint targets into ctrl.
+                         dt: float, ctrl, hip_act: list[int], lift_act: list[int],
+                         drop: list[float] | None = None) -> None:
+        """Advance the phases by dt with the measured state and write joint targets into ctrl
+        (``drop``: how far each hip sits below its reach, m; None = 0, needed only with swing_clear).
 
         Plain floats and lists only: the obvious version the compiled kernel is checked against."""
+        if self._swing_clear > 0.0 and drop is None:
+            raise GaitshiftError("swing_clear > 0 needs the hips' drops (Body.hip_drops)")
         self.advance_phases(self.model_loads(g_x, g_y, psi, foot_loads), dt)
         thresh = max(self._thresh_min, self._contact_mean * sum(foot_loads) / self.n)
         back, fwd = self._rate * dt, self._swing_rate * self._rate * dt
@@ -254,4 +270,10 @@ class CPGController:
                     h = hi
             hip[i] = h
             ctrl[hip_act[i]] = h - push if (c and fore[i]) else h
-            ctrl[lift_act[i]] = lift * s if s > 0.0 else 0.0
+            if s > 0.0:
+                ctrl[lift_act[i]] = lift * s + self._swing_clear * max(0.0, drop[i]) \
+                    if self._swing_clear > 0.0 else lift * s
+            elif self._stance_push > 0.0:
+                ctrl[lift_act[i]] = lift * self._stance_push * s
+            else:
+                ctrl[lift_act[i]] = 0.0

@@ -15,8 +15,8 @@ from gaitshift.reduced.oscillator import leg_load, phase_rate
 
 # layout of the constant parameter vector passed to the kernel
 P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, P_RATE, \
-    P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT = range(15)
-N_PARAMS = 15
+    P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT, P_STANCE_PUSH, P_SWING_CLEAR = range(17)
+N_PARAMS = 17
 # P_GATED holds the hip mode's code: HIP_PHASE, HIP_GATED or HIP_HOP_GATED (cpg.HIP_MODES)
 HIP_PHASE, HIP_GATED, HIP_HOP_GATED = 0.0, 1.0, 2.0
 
@@ -26,7 +26,7 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
                  p: np.ndarray, ax: np.ndarray, ay: np.ndarray, apsi: np.ndarray,
                  fore: np.ndarray, feet: np.ndarray, g_x: float, g_y: float, psi: float,
                  dt: float, lift_scale: float, ctrl: np.ndarray, hip_act: np.ndarray,
-                 lift_act: np.ndarray) -> None:
+                 lift_act: np.ndarray, drop: np.ndarray) -> None:
     n = theta.shape[0]
     # model loads N_i
     if p[P_TEGOTAE] > 0.5:
@@ -89,4 +89,11 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
                 hh = p[P_HI]
         hip[i] = hh
         ctrl[hip_act[i]] = hh - p[P_PUSH] if (c and fore[i]) else hh
-        ctrl[lift_act[i]] = lift * s if s > 0.0 else 0.0
+        # lift: H sin theta in swing, plus swing_clear times how far the hip has dropped below its
+        # reach (drop, m); in stance the leg extends by stance_push H |sin theta|
+        if s > 0.0:
+            ctrl[lift_act[i]] = lift * s + p[P_SWING_CLEAR] * max(0.0, drop[i]) if p[P_SWING_CLEAR] > 0.0 else lift * s
+        elif p[P_STANCE_PUSH] > 0.0:
+            ctrl[lift_act[i]] = lift * p[P_STANCE_PUSH] * s
+        else:
+            ctrl[lift_act[i]] = 0.0

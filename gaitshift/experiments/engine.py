@@ -49,7 +49,7 @@ def _period(k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
             gains, filt, fw, fc, fg, fv, fwd, cxy,
             theta, hip, contact, loads, params, ax, ay, apsi, fore, ctrl, hip_act, lift_act,
             t_rec, theta_rec, load_rec, foot_rec, cont_rec, af_rec, av_rec, ctrl_rec, scal_rec,
-            qpos_rec, qvel_rec, record):
+            qpos_rec, qvel_rec, record, hip_body, reach, drop_buf):
     """One control period of every running simulation (see the module docstring); the same
     arithmetic, in the same order, as ``episode.simulate_reference``. Returns how many still run."""
     n_sim = status.shape[0]
@@ -71,12 +71,21 @@ def _period(k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
         psi = gains[i, 2] * (qpos[i, twist_adr] if twist_adr >= 0 else 0.0)
         cx, cy = com[i, root, 0], com[i, root, 1]
         z, up = xpos[i, root, 2], xmat[i, root, 8]
-        if filt[i]:
+        # the filter state before this row's update: a segment's last row is read again as the
+        # first row of its continuation, which must not update the filter twice
+        f0, f1, f2, v0, v1, v2 = fg[i, 0], fg[i, 1], fg[i, 2], fv[i, 0], fv[i, 1], fv[i, 2]
+        if filt[i, 0] or filt[i, 1] or filt[i, 2]:
             # semi-implicit Euler in physical time: v += dt (-c v + w2 (meas - g)); g += dt v
             fv[i, 0] += dt * (-fc[i, 0] * fv[i, 0] + fw[i, 0] * (g_x - fg[i, 0])); fg[i, 0] += dt * fv[i, 0]
             fv[i, 1] += dt * (-fc[i, 1] * fv[i, 1] + fw[i, 1] * (g_y - fg[i, 1])); fg[i, 1] += dt * fv[i, 1]
             fv[i, 2] += dt * (-fc[i, 2] * fv[i, 2] + fw[i, 2] * (psi - fg[i, 2])); fg[i, 2] += dt * fv[i, 2]
-            g_x, g_y, psi = fg[i, 0], fg[i, 1], fg[i, 2]
+            # the channels not filtered keep the body's own reading (the filter state still runs)
+            if filt[i, 0]:
+                g_x = fg[i, 0]
+            if filt[i, 1]:
+                g_y = fg[i, 1]
+            if filt[i, 2]:
+                psi = fg[i, 2]
         feet = feet_buf[i]
         for j in range(n):
             # a continued segment starts from the previous one's last foot loads (as the single
@@ -115,6 +124,7 @@ def _period(k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
         if stop or k == n_ctrl[i]:
             if not stop:
                 status[i] = DONE
+                fg[i, 0], fg[i, 1], fg[i, 2], fv[i, 0], fv[i, 1], fv[i, 2] = f0, f1, f2, v0, v1, v2
             p = params[i]
             for j in range(n):
                 if p[_k.P_TEGOTAE] > 0.5:
@@ -126,8 +136,11 @@ def _period(k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
         # control
         if ramp[i] > 0 and k <= ramp[i]:
             lift_scale[i] = k / ramp[i]
+        drop = drop_buf[i]
+        for j in range(n):
+            drop[j] = reach[j] - xpos[i, hip_body[j], 2]
         _k.control_step(theta[i], hip[i], contact[i], loads[i], params[i], ax, ay, apsi, fore, feet,
-                        g_x, g_y, psi, dt, lift_scale[i], ctrl[i], hip_act, lift_act)
+                        g_x, g_y, psi, dt, lift_scale[i], ctrl[i], hip_act, lift_act, drop)
         for j in range(n):
             load_rec[i, k, j] = loads[i, j]
             cont_rec[i, k, j] = contact[i, j]
@@ -253,7 +266,8 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
              theta, hip, contact, loads, params, ax, ay, apsi, fore, ctrl, hip_act, lift_act,
              records["t"], records["theta"], records["load"], records["foot"], records["cont"],
              records["af"], records["av"], records["ctrl"], records["scal"], records["qpos"],
-             records["qvel"], rec)
+             records["qvel"], rec, np.asarray(probe.hip_bodies, dtype=np.int64),
+             np.asarray(probe.leg_reach, dtype=float), np.zeros((nsim, n)))
     period = _compiled(_period, (0,) + rest + (no_warnings,) + rest2)
     vel = mujoco.mjtStage.mjSTAGE_VEL
     for k in range(T):
@@ -277,7 +291,7 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
         data = batch.get_data(i)
         kd = int(k_done[i])
         g_last = records["scal"][i, kd - 1, :3]
-        filter_state = (tuple(fg[i]) + tuple(fv[i])) if filt[i] else (tuple(float(v) for v in g_last) + (0.0, 0.0, 0.0))
+        filter_state = (tuple(fg[i]) + tuple(fv[i])) if filt[i].any() else (tuple(float(v) for v in g_last) + (0.0, 0.0, 0.0))
         diverged = status[i] == DIVERGED or int(data.warning[bad].number) > 0
         out.append(ep._result(
             sim.config, spec, probe.weight, dt, data, cpg, filter_state,
@@ -324,7 +338,7 @@ def _filters(configs: Sequence[Any], states: Sequence[Any], xmat: np.ndarray, qp
     fresh start: the measured state, at rest; a continuation: the state it ended with)."""
     from . import episode as ep
     nsim = len(configs)
-    filt = np.array([c.trunk_filter for c in configs], dtype=np.bool_)
+    filt = np.array([ep.filtered_channels(c) for c in configs], dtype=np.bool_).reshape(nsim, 3)
     fw, fc = np.zeros((nsim, 3)), np.zeros((nsim, 3))
     fg, fv = np.zeros((nsim, 3)), np.zeros((nsim, 3))
     for i, (c, s) in enumerate(zip(configs, states)):

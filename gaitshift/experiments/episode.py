@@ -102,9 +102,9 @@ class EpisodeConfig:
     gaitshift/models/names.py). None is a meaning, not a gap: the packaged body of the installed
     version (a path would tie a config.json to one checkout). A body of your own may need its own
     read-out gains (``gaitshift fit`` recalibrates them); the default gains are the packaged body's."""
-    sigma: float = per_body(quadruped=10.5, biped=4.0)
-    """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 10.5: the notes' matched body, its
-    trunk modes near the reduced springs in mapped time. Biped 4: it steps slower (0.8-1.6 Hz
+    sigma: float = per_body(quadruped=9.21, biped=4.0)
+    """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 9.21 (fit, docs/embodied.md section
+    8; the fit's best candidates lay at 9.1-9.8): strides from 1.5 Hz (trot at omega_m 1) to 7 Hz. Biped 4: it steps slower (0.8-1.6 Hz
     strides over its walk range); faster stepping tipped it over sideways (docs/embodied.md)."""
     gain_roll: float = per_body(**_gains("k_roll"))
     """Trunk read-out gains (per rad, at the full lift H): the body's calibrated DEFAULT_GAINS
@@ -113,28 +113,47 @@ class EpisodeConfig:
     gain_twist: float = per_body(**_gains("k_twist"))
     m: float = 2.0
     """The reduced model's m (standing load m/n per leg)."""
-    hip_amplitude: float = per_body(quadruped=0.2, biped=0.1)
-    """A (rad). The biped's sweep is small: wider stepping tipped it over sideways."""
-    lift_height: float = per_body(quadruped=0.05, biped=0.04)
-    """H (m). The biped's lift is small: higher stepping tipped it over sideways."""
-    fore_push: float = per_body(quadruped=0.15, biped=0.0)
-    """rad, fore-leg backward offset in contact (embodied-notes sections 3-4; the biped has no fore legs)."""
+    hip_amplitude: float = per_body(quadruped=0.146, biped=0.08)
+    """A (rad). Quadruped 0.146 (fit). The biped's sweep is small: wider stepping tipped it over
+    sideways, and 0.08 (was 0.1) makes the first hop cell (omega_m 2.6 up) settle into a clean hop
+    (flight >= 0.10) in seeds 0-4 rather than a shuffle."""
+    lift_height: float = per_body(quadruped=0.063, biped=0.05)
+    """H (m). Quadruped 6.3 cm (fit). Biped 5 cm (was 4): with 4 cm the hop going down lost its
+    flight below omega_m 2.6; above omega_m 2.28 the lift shrinks (lift_omega_ref) to what it was."""
+    fore_push: float = per_body(quadruped=0.017, biped=0.0)
+    """rad, fore-leg backward offset in contact (embodied-notes sections 3-4). Quadruped 0.017 (fit;
+    the old 0.15 held the fore feet back and lagged the hind pair into a 'pronk with a lag'); the
+    biped has no fore legs."""
     hip_mode: str = per_body(quadruped="gated", biped="hop_gated")
     """'gated' (contact-gated hip), 'phase' (-A cos theta) or 'hop_gated' (controllers.cpg.HIP_MODES).
     The biped's is hop-gated: the gated hip drifts to -1.5 A while standing, which tips a biped forward."""
-    amp_omega_ref: float = 20.0
-    """rad/s above which the hip amplitude shrinks as amp_omega_ref / omega."""
-    lift_omega_ref: float = per_body(quadruped=0.0, biped=11.4)
+    amp_omega_ref: float = per_body(quadruped=20.0, biped=7.2)
+    """rad/s above which the hip amplitude shrinks as amp_omega_ref / omega. Biped 7.2 (omega_m
+    1.8): a smaller sweep into the hop keeps the hopping feet together."""
+    lift_omega_ref: float = per_body(quadruped=0.0, biped=9.12)
     """rad/s above which the foot lift shrinks as lift_omega_ref / omega (0: never; the read-out
-    gains are scaled up by the same factor, controllers.cpg.lift_factor). Biped 11.4 (omega_m
-    2.85): at omega_m 3.8 the 4 cm lift landed each foot twice a stride, 3 cm (= 4 cm x 11.4 / 15.2)
-    once; the first hop cells (2.6-2.8) keep 4 cm."""
-    trunk_filter: bool = False
-    """Pass the measured g_x, g_y, psi through second-order low-passes with the reduced springs'
-    k and gamma in mapped time (unit static gain): g'' = -gamma g' + k (g_meas - g). This puts the
-    springs' lag back in software for a body whose own modes are too stiff (the biped's roll mode
-    sat at 11 model units vs the reduced 2). Off for both: on the biped it made fresh starts fall
-    more (omega_m 3: 10 of 10 seeds vs 1 of 10), docs/embodied.md."""
+    gains are scaled up by the same factor, controllers.cpg.lift_factor). Biped 9.12 (omega_m
+    2.28): 5 cm x 9.12 = 4 cm x 11.4, the lift the hop had before, while the walk below 2.28
+    steps with up to 5 cm; at omega_m 3.8 a 4 cm lift landed each foot twice a stride, 3 cm once."""
+    trunk_filter: str = per_body(quadruped="roll+twist", biped="off")
+    """Which measured channels pass through second-order low-passes with the reduced springs' k
+    and gamma in mapped time (unit static gain): g'' = -gamma g' + k (g_meas - g), the springs'
+    lag put back in software for a body whose own mode is too stiff (FILTER_CHOICES: off, roll,
+    pitch, twist, their '+' pairs, all). Quadruped roll+twist: its twist hinge is stiff so that a
+    diagonal pair's lifted corners do not collapse (a soft hinge kept every trot foot on the
+    ground), and its roll has no lag of its own; its pitch is left to the body, whose falling front
+    or rear already lags more than the k_y spring (docs/embodied.md). Biped off: its pelvis spring
+    does the filtering in hardware, and the filter made fresh starts fall more (omega_m 3: 10 of
+    10 seeds vs 1 of 10). Old configs' true / false read as all / off."""
+    stance_push: float = per_body(quadruped=0.34, biped=0.0)
+    """Leg extension in stance as a fraction of H: the lift target is stance_push H sin theta while
+    sin theta < 0 (controllers.cpg). Quadruped 0.34 (fit, docs/embodied.md): the stance legs push
+    the trunk up a little, so the swing feet clear; biped 0: its hop comes from the lift alone."""
+    swing_clear: float = per_body(quadruped=0.13, biped=0.0)
+    """Swing-clearance term (m of lift per m of drop): in swing the lift target adds swing_clear
+    times how far the hip sits below its reach, so a foot does not land early because the trunk
+    corner above it sags. Quadruped 0.13 (fit): larger values (0.5-1) let the trunk fall onto the
+    lifted corners (7 of 24 sweep points fell at 1); biped 0."""
     start_ramp: float = 1.0
     """s over which the foot lift ramps from 0 to H on a fresh start (not on a continuation):
     seeded random phases can put every foot into swing at t = 0, and a biped dropped that way
@@ -194,7 +213,8 @@ class EpisodeConfig:
         return ControllerParams(omega_m=self.omega, sigma=self.sigma, m=self.m, feedback=self.feedback,
                                 hip_amplitude=self.hip_amplitude, lift_height=self.lift_height,
                                 fore_push=self.fore_push, hip_mode=self.hip_mode,
-                                amp_omega_ref=self.amp_omega_ref, lift_omega_ref=self.lift_omega_ref)
+                                amp_omega_ref=self.amp_omega_ref, lift_omega_ref=self.lift_omega_ref,
+                                stance_push=self.stance_push, swing_clear=self.swing_clear)
 
 
 MAX_SEED = 2**63 - 1
@@ -206,7 +226,10 @@ MAX_PHASE_PER_UPDATE = 1.5
 
 FIELD_TYPES: dict[str, Any] = typing.get_type_hints(EpisodeConfig)
 """Each field's type (float, int, bool, str or str | None): what --set converts to and checks."""
-CHOICES: dict[str, tuple[str, ...]] = {"model": tuple(SPECS), "feedback": FEEDBACK_MODES, "hip_mode": HIP_MODES}
+FILTER_CHOICES = ("off", "roll", "pitch", "twist", "roll+pitch", "roll+twist", "pitch+twist", "all")
+"""trunk_filter values: the channels (g_x = roll, g_y = pitch, psi = twist) that are low-passed."""
+CHOICES: dict[str, tuple[str, ...]] = {"model": tuple(SPECS), "feedback": FEEDBACK_MODES, "hip_mode": HIP_MODES,
+                                       "trunk_filter": FILTER_CHOICES}
 # (low, low included, high, high included) of the numbers with a range; other numbers: any finite
 RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "omega": (0.0, True, math.inf, True), "duration": (0.0, False, math.inf, True),
@@ -214,6 +237,7 @@ RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "m": (0.0, True, math.inf, True), "hip_amplitude": (0.0, True, math.inf, True),
     "lift_height": (0.0, True, math.inf, True), "amp_omega_ref": (0.0, True, math.inf, True),
     "lift_omega_ref": (0.0, True, math.inf, True), "start_ramp": (0.0, True, math.inf, True),
+    "stance_push": (0.0, True, 1.0, True), "swing_clear": (0.0, True, math.inf, True),
     "transient": (0.0, True, 1.0, False),
 }
 UNBOUNDED = ("duration",)
@@ -249,6 +273,11 @@ def _checked(name: str, kind: Any, v: Any) -> Any:
         if name not in UNBOUNDED and abs(v) > MAX_SETTING:
             raise GaitshiftError(f"{name} = {v:g} is out of range (|{name}| <= {MAX_SETTING:g})")
         return float(v)
+    if name == "trunk_filter":  # it was a switch: true / false (JSON or text) read as all / off
+        if isinstance(v, str) and v.strip().lower() in _TRUE + _FALSE:
+            v = v.strip().lower() in _TRUE
+        if isinstance(v, bool):
+            v = "all" if v else "off"
     if name in CHOICES:
         if v not in CHOICES[name]:
             raise GaitshiftError(f"unknown {name} {v!r}; valid: {', '.join(CHOICES[name])}")
@@ -463,6 +492,15 @@ def filter_coefficients(config: EpisodeConfig) -> tuple[list[float], list[float]
     return [k_ * sg * sg for k_ in kk], [g_ * sg for g_ in gg]
 
 
+def filtered_channels(config: EpisodeConfig) -> tuple[bool, bool, bool]:
+    """(roll, pitch, twist): which of g_x, g_y, psi the trunk filter low-passes."""
+    f = config.trunk_filter
+    if f == "all":
+        return (True, True, True)
+    parts = () if f == "off" else tuple(f.split("+"))
+    return ("roll" in parts, "pitch" in parts, "twist" in parts)
+
+
 PROGRESS_EVERY = 200
 """Control updates between progress reports (2 s of body time at 10 ms)."""
 
@@ -541,20 +579,23 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
     ramp_steps = int(round(config.start_ramp / dt)) if state is None else 0
     mj_step, mj_step1, mj_step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
     snapshot, heading, step = body.snapshot, body.heading, cpg.step_bound
+    drop_a = np.zeros(n)
     isfinite = math.isfinite
-    filt = config.trunk_filter
+    mask = filtered_channels(config)
+    filt = any(mask)
     fw, fc = filter_coefficients(config)
     g0 = body.trunk_state() if state is None else state.trunk_filter
     fg, fv = list(g0[:3]), (list(g0[3:]) if len(g0) > 3 else [0.0, 0.0, 0.0])
     k_done = 0
     for k in range(T):
         g_x, g_y, psi, cx, cy, z, up = snapshot()
+        before = (list(fg), list(fv))  # a continuation reads this row again: update the filter once
         if filt:
             # semi-implicit Euler in physical time: v += dt (-c v + w2 (meas - g)); g += dt v
             fv[0] += dt * (-fc[0] * fv[0] + fw[0] * (g_x - fg[0])); fg[0] += dt * fv[0]
             fv[1] += dt * (-fc[1] * fv[1] + fw[1] * (g_y - fg[1])); fg[1] += dt * fv[1]
             fv[2] += dt * (-fc[2] * fv[2] + fw[2] * (psi - fg[2])); fg[2] += dt * fv[2]
-            g_x, g_y, psi = fg[0], fg[1], fg[2]
+            g_x, g_y, psi = (fg[0] if mask[0] else g_x), (fg[1] if mask[1] else g_y), (fg[2] if mask[2] else psi)
         t_rec[k] = data.time
         theta_rec[k] = theta_a
         foot_rec[k] = touch
@@ -577,12 +618,15 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
             elif z < fall_h or up < FALL_UPRIGHT_MIN:
                 fell, stop, fall_time = True, True, float(data.time)
         if stop or k == n_ctrl:
+            if not stop:
+                fg, fv = before
             load_rec[k] = cpg.model_loads(g_x, g_y, psi, touch.tolist())
             cont_rec[k] = cont_a
             break
         if ramp_steps and k <= ramp_steps:
             cpg.lift_scale = k / ramp_steps
-        step(g_x, g_y, psi, dt)
+        drop_a[:] = body.hip_drops()
+        step(g_x, g_y, psi, dt, drop_a)
         load_rec[k] = load_a
         cont_rec[k] = cont_a
         ctrl_rec[k] = ctrl

@@ -38,15 +38,16 @@ class TrunkGains:
     k_twist: float
 
 
-# Calibrated by experiments.calibration.calibrate_gains() on the packaged bodies at their default lift heights H (5 cm
-# quadruped, 4 cm biped; see experiments/episode.py EpisodeConfig.lift_height), lift 0.2 H. The gains scale
+# Calibrated by experiments.calibration.calibrate_gains() on the packaged bodies at their default lift heights H (6.3 cm
+# quadruped, 5 cm biped; see experiments/episode.py EpisodeConfig.lift_height), lift 0.2 H. The gains scale
 # as 1/H: sin(theta) = 1 means a lift of H. Re-run after changing a body or H.
-# Measured static angles: quadruped roll -0.02569 rad (left legs up 1 cm), pitch +0.01304 (fore
-# legs), twist +0.05807 (LF + RH); biped roll -0.01127 (left leg up 0.8 cm: the hip bar tilts and
-# the pelvis on its soft roll spring follows it statically; the issue-11 body, docs/embodied.md).
+# Measured static angles: quadruped roll -0.02900 rad (left legs up 1.26 cm), pitch +0.01103 (fore
+# legs), twist +0.00931 (LF + RH: the stiff twist hinge of issue 13 turns little, hence the large
+# gain); biped roll -0.01441 (left leg up 1 cm: the hip bar tilts and the pelvis on its soft roll
+# spring follows it statically; the issue-11 body, docs/embodied.md).
 # The biped has no g_y or psi in Eq. (3)-(4), so its pitch and twist gains are 0.
-QUADRUPED_GAINS = TrunkGains(k_roll=-3.89, k_pitch=-1.92, k_twist=-1.72)
-BIPED_GAINS = TrunkGains(k_roll=-4.43, k_pitch=0.0, k_twist=0.0)
+QUADRUPED_GAINS = TrunkGains(k_roll=-3.448, k_pitch=-2.266, k_twist=-10.74)
+BIPED_GAINS = TrunkGains(k_roll=-3.47, k_pitch=0.0, k_twist=0.0)
 DEFAULT_GAINS = {"quadruped": QUADRUPED_GAINS, "biped": BIPED_GAINS}
 
 
@@ -97,6 +98,10 @@ class Body:
         self._touch = data.sensordata[adr[0]:adr[0] + len(adr)]
         self.weight = float(np.sum(model.body_mass)) * float(-model.opt.gravity[2])
         """Total weight M g (N)."""
+        self.hip_bodies = [_id(B, spec.hip_body(leg)) for leg in spec.leg_names]
+        self._hip_xpos = [data.xpos[b] for b in self.hip_bodies]
+        self.leg_reach = leg_reach(model, self.hip_bodies)
+        """Per leg (m): hip height above the sole with every joint at zero (the unloaded leg)."""
 
     # --- attitude -----------------------------------------------------------------------------
     def roll(self) -> float:
@@ -135,6 +140,11 @@ class Body:
         """The touch-sensor slice of data.sensordata (a view, leg order, N): for compiled code."""
         return self._touch
 
+    def hip_drops(self) -> list[float]:
+        """Per leg (m): how far the hip sits below its reach (> 0 where the trunk corner sags or
+        the lift servo holds the foot up)."""
+        return [r - float(x[2]) for r, x in zip(self.leg_reach, self._hip_xpos)]
+
     # --- feet ---------------------------------------------------------------------------------
     def foot_loads(self) -> list[float]:
         """Normal force on each foot (N), leg order, from the touch sensors."""
@@ -163,3 +173,41 @@ class Body:
     def upright(self) -> float:
         """z component of the root body's up axis: 1 upright, 0 on its side, < 0 upside down."""
         return float(self._root_xmat[8])
+
+
+def _geom_half_height(model: mujoco.MjModel, g: int, rot: np.ndarray) -> float:
+    """Half the vertical extent of geom ``g`` with world rotation ``rot`` (3 x 3)."""
+    t, size = int(model.geom_type[g]), model.geom_size[g]
+    zz = abs(float(rot[2, 2]))
+    if t == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return float(size[0])
+    if t == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        return float(size[0]) + zz * float(size[1])
+    if t == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        return zz * float(size[1]) + math.sqrt(max(0.0, 1.0 - zz * zz)) * float(size[0])
+    if t == mujoco.mjtGeom.mjGEOM_BOX:
+        return float(np.abs(rot[2]) @ size)
+    if t == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+        return float(np.sqrt(np.sum((rot[2] * size) ** 2)))
+    return float(model.geom_rbound[g])  # meshes: the bounding sphere (an upper bound)
+
+
+def leg_reach(model: mujoco.MjModel, hip_bodies: list[int]) -> list[float]:
+    """Per leg: the hip's height above the lowest point of the leg's colliding geoms (its sole)
+    at qpos0, every joint at zero: how long the unloaded leg is."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    out = []
+    for hb in hip_bodies:
+        sub = {hb}
+        for b in range(hb + 1, model.nbody):  # bodies are numbered depth-first: a subtree is contiguous
+            if int(model.body_parentid[b]) in sub:
+                sub.add(b)
+        lows = [float(data.geom_xpos[g, 2]) - _geom_half_height(model, g, data.geom_xmat[g].reshape(3, 3))
+                for g in range(model.ngeom)
+                if int(model.geom_bodyid[g]) in sub and (model.geom_contype[g] or model.geom_conaffinity[g])]
+        if not lows:
+            raise GaitshiftError(f"body {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, hb)!r} has no "
+                                 "colliding geom below it: a leg needs a foot that touches the floor")
+        out.append(float(data.xpos[hb, 2]) - min(lows))
+    return out

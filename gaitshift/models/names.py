@@ -43,6 +43,10 @@ class BodySpec:
     def lift_joint(self, leg: str) -> str:
         return f"{leg}_lift"
 
+    def hip_body(self, leg: str) -> str:
+        """The body whose origin is the leg's hip (the swing-clearance term reads its height)."""
+        return f"{leg}_thigh"
+
     def touch_sensor(self, leg: str) -> str:
         return f"{leg}_touch"
 
@@ -63,7 +67,7 @@ QUADRUPED = BodySpec(
     fore_legs=(True, True, False, False),
     leg_length=0.275,
     body_length=0.70,
-    standing_height=0.2656,
+    standing_height=0.2623,
     xml="quadruped.xml",
 )
 
