@@ -47,11 +47,13 @@ def test_body_defaults_are_the_bodies_own():
 
 
 def test_controller_takes_every_setting_from_the_config():
-    cfg = make_config(model="biped", omega=2.0, sigma=5.0, hip_amplitude=0.07, lift_height=0.03, fore_push=0.01,
-                      hip_mode="phase", amp_omega_ref=9.0, lift_omega_ref=8.0, m=1.5, feedback="tegotae")
+    cfg = make_config(model="quadruped", omega=2.0, sigma=5.0, hip_amplitude=0.07, lift_height=0.03, fore_push=0.01,
+                      hip_mode="phase", amp_omega_ref=9.0, lift_omega_ref=8.0, m=1.5, feedback="tegotae",
+                      stance_push=0.2, swing_clear=0.3)
     p = cfg.controller_params()
     assert (p.omega_m, p.sigma, p.m, p.feedback, p.hip_amplitude, p.lift_height, p.fore_push, p.hip_mode,
-            p.amp_omega_ref, p.lift_omega_ref) == (2.0, 5.0, 1.5, "tegotae", 0.07, 0.03, 0.01, "phase", 9.0, 8.0)
+            p.amp_omega_ref, p.lift_omega_ref, p.stance_push, p.swing_clear) == \
+        (2.0, 5.0, 1.5, "tegotae", 0.07, 0.03, 0.01, "phase", 9.0, 8.0, 0.2, 0.3)
     with pytest.raises(TypeError):  # no competing defaults to fall back on
         ControllerParams(omega_m=1.5)
 
@@ -126,3 +128,18 @@ def test_the_run_options_default_to_the_configs_defaults():
     from gaitshift.cli import RUN_PARSER_DEFAULTS
     cfg = EpisodeConfig()
     assert RUN_PARSER_DEFAULTS == {k: getattr(cfg, k) for k in RUN_PARSER_DEFAULTS}
+
+
+@pytest.mark.parametrize("setting, needle", [("fore_push=0.1", "fore_push = 0.1 does not apply to the biped"),
+                                             ("gain_pitch=-2", "gain_pitch = -2.0 does not apply"),
+                                             ("trunk_filter=pitch", "trunk_filter = 'pitch' does not apply")])
+def test_a_setting_the_body_lacks_is_refused(tmp_path, capsys, setting, needle):
+    """Issue 8: a parameter that does not apply to the model is refused, in one line, before anything
+    is made; the same settings are fine for the quadruped."""
+    assert main(["run", "biped", "--duration", "0.5", "--set", setting, "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and err.count("\n") == 1
+    assert not (tmp_path / "r").exists()
+    name, value = setting.split("=")
+    make_config(model="quadruped", **parse_settings({name: value}))
+    make_config(model="biped", trunk_filter="roll")  # the biped's one channel may be filtered

@@ -110,9 +110,12 @@ def fit_mode(name: str, t: np.ndarray, x: np.ndarray) -> Mode:
     best = None
     for zw0 in (0.3 * wd0, wd0, 3 * wd0):
         try:
-            p, _ = curve_fit(f, t, x, p0=[amp, zw0, wd0, 0.0, float(x[-1])], maxfev=20000)
+            with np.errstate(over="ignore", invalid="ignore"):  # the optimizer tries wild decays
+                p, _ = curve_fit(f, t, x, p0=[amp, zw0, wd0, 0.0, float(x[-1])], maxfev=20000)
         except RuntimeError:
             continue
+        if not np.all(np.isfinite(p)) or abs(p[2]) > 0.5 * np.pi / (t[1] - t[0]):
+            continue  # above half the record's Nyquist frequency: not a mode the record can show
         r = float(np.sqrt(np.mean((f(t, *p) - x) ** 2)) / max(amp, 1e-12))
         if best is None or r < best[1]:
             best = (p, r)

@@ -171,6 +171,10 @@ class EpisodeConfig:
                 object.__setattr__(self, f.name, f.metadata["per_body"][self.model])
         for name, kind in FIELD_TYPES.items():
             object.__setattr__(self, name, _checked(name, kind, getattr(self, name)))
+        for name, (allowed, why) in NOT_APPLICABLE.get(self.model, {}).items():
+            if getattr(self, name) not in allowed:
+                raise GaitshiftError(f"{name} = {getattr(self, name)!r} does not apply to the {self.model} ({why}); "
+                                     f"leave it at {' or '.join(repr(a) for a in allowed)}")
         updates = self.duration / self.control_period
         if updates < MIN_CONTROL_UPDATES * (1 - 1e-9):
             raise GaitshiftError(
@@ -224,6 +228,13 @@ MIN_CONTROL_UPDATES = 10
 MAX_PHASE_PER_UPDATE = 1.5
 """rad: the CPG update (one explicit step per control period) must resolve each stride."""
 
+NOT_APPLICABLE: dict[str, dict[str, tuple[tuple[Any, ...], str]]] = {
+    "biped": {"gain_pitch": ((0.0,), "Eq. (3)-(4) have no g_y"), "gain_twist": ((0.0,), "Eq. (3)-(4) have no psi"),
+              "fore_push": ((0.0,), "it has no fore legs"),
+              "trunk_filter": (("off", "roll"), "it has no pitch or twist channel")},
+}
+"""Settings that mean nothing for a body, with the values they may hold: a user who sets one is
+told so, instead of a run that silently ignores it."""
 FIELD_TYPES: dict[str, Any] = typing.get_type_hints(EpisodeConfig)
 """Each field's type (float, int, bool, str or str | None): what --set converts to and checks."""
 FILTER_CHOICES = ("off", "roll", "pitch", "twist", "roll+pitch", "roll+twist", "pitch+twist", "all")

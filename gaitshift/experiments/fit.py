@@ -75,23 +75,24 @@ class Knob:
             raise GaitshiftError(f"knob {self.path!r}: needs finite low < high (and low > 0 on a log scale)")
 
 
-# Ranges around the packaged bodies' values (docs/embodied.md gives each value's reason); wide
-# enough to reach what embodied-notes sections 2-4 and 7 tried (stiffer and softer suspensions,
-# larger lifts, sigma up to 2x).
+# Ranges around the packaged bodies' values (docs/embodied.md gives each value's reason).
 SPACES: dict[str, tuple[Knob, ...]] = {
+    # issue 13's search: the controller's lift map and sweep, the stiff twist hinge, the pitch and
+    # roll suspension and the servos (docs/embodied.md section 12 gives what each one does)
     "quadruped": (
-        Knob("config:sigma", 8.0, 21.0),
-        Knob("config:lift_height", 0.04, 0.10),
-        Knob("config:hip_amplitude", 0.10, 0.35),
-        Knob("config:fore_push", 0.0, 0.3),
-        Knob("tendon:susp_roll:stiffness", 60.0, 600.0, log=True),
-        Knob("tendon:susp_roll:damping", 10.0, 150.0, log=True),
-        Knob("tendon:susp_pitch:stiffness", 60.0, 800.0, log=True),
-        Knob("tendon:susp_pitch:damping", 2.0, 60.0, log=True),
-        Knob("tendon:susp_twist:damping", 2.0, 40.0, log=True),
-        Knob("tendon:susp_heave:damping", 5.0, 80.0, log=True),
-        Knob("joint:twist:stiffness", 4.0, 40.0, log=True),
-        Knob("actuators:*_lift:kp", 1500.0, 10000.0, log=True),
+        Knob("config:sigma", 8.5, 10.5),
+        Knob("config:lift_height", 0.055, 0.075),
+        Knob("config:hip_amplitude", 0.10, 0.20),
+        Knob("config:fore_push", 0.0, 0.05),
+        Knob("config:stance_push", 0.15, 0.5),
+        Knob("config:swing_clear", 0.05, 0.25),
+        Knob("joint:twist:stiffness", 220.0, 500.0, log=True),
+        Knob("tendon:susp_pitch:stiffness", 300.0, 800.0, log=True),
+        Knob("tendon:susp_pitch:damping", 2.0, 8.0, log=True),
+        Knob("tendon:susp_roll:stiffness", 120.0, 320.0, log=True),
+        Knob("tendon:susp_roll:damping", 25.0, 100.0, log=True),
+        Knob("actuators:*_lift:kp", 1400.0, 2400.0, log=True),
+        Knob("actuators:*_hip:kp", 90.0, 180.0, log=True),
     ),
     # sigma stays 4: the pelvis roll spring is sized from it, k = (2 sigma)^2 I (biped.xml)
     "biped": (
@@ -219,7 +220,8 @@ def check_body(cfg: FitConfig) -> None:
                  ("joint", spec.lift_joint(leg), mujoco.mjtObj.mjOBJ_JOINT),
                  ("actuator", spec.hip_joint(leg), mujoco.mjtObj.mjOBJ_ACTUATOR),
                  ("actuator", spec.lift_joint(leg), mujoco.mjtObj.mjOBJ_ACTUATOR),
-                 ("sensor", spec.touch_sensor(leg), mujoco.mjtObj.mjOBJ_SENSOR)]
+                 ("sensor", spec.touch_sensor(leg), mujoco.mjtObj.mjOBJ_SENSOR),
+                 ("body", spec.hip_body(leg), mujoco.mjtObj.mjOBJ_BODY)]
     if spec.twist_joint:
         need.append(("joint", spec.twist_joint, mujoco.mjtObj.mjOBJ_JOINT))
     need.append(("keyframe", "home", mujoco.mjtObj.mjOBJ_KEY))
