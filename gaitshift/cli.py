@@ -300,20 +300,25 @@ def _config_file(path: str | None, body: str, drop: Sequence[str] = ()) -> dict[
         raise GaitshiftError(f"--config {path!r} has settings this version does not know: {', '.join(unknown)}")
     if fields.get("model", body) != body:
         raise GaitshiftError(f"--config {path!r} is a {fields['model']} config, not a {body} one")
+    filled = sorted(k for k, v in fields.items() if v is None and k != "model_file")
+    if filled:  # written before every field had a value: say which take today's defaults
+        print(f"note: {path} leaves {', '.join(filled)} unset (an older gaitshift's file); "
+              f"they take this version's {body} defaults, so its numbers may differ", file=sys.stderr)
     return {k: v for k, v in stored_settings(fields).items() if k not in drop and k != "model"}
 
 
 def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[float, ...],
                         second: tuple[str, tuple[float, ...]] | None, executor: str) -> tuple[Any, dict[str, Any]]:
     from .experiments.embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
-    from .experiments.episode import NUMERIC_FIELDS, make_config
+    from .experiments.episode import NOT_APPLICABLE, NUMERIC_FIELDS, make_config
     body = args.model.removeprefix("embodied-")
     overrides = _episode_settings(args.set)
     drop = tuple(SWEEP_DECIDED) + (param,) + ((second[0],) if second else ())
     overrides = {**_config_file(args.config, body, drop + tuple(overrides)), **overrides}
+    sweepable = [n for n in NUMERIC_FIELDS if n not in NOT_APPLICABLE.get(body, {})]
     for name in (param,) + ((second[0],) if second else ()):
-        if name not in NUMERIC_FIELDS:
-            raise GaitshiftError(f"unknown parameter {name!r} for {args.model}; valid: {', '.join(NUMERIC_FIELDS)}")
+        if name not in sweepable:
+            raise GaitshiftError(f"unknown parameter {name!r} for {args.model}; valid: {', '.join(sweepable)}")
     if second and second[0] == param:
         raise GaitshiftError(f"--map-param {param} is the swept --param; choose another")
     _refuse_set(_settings(args.set, text=True), {**SWEEP_DECIDED, param: "the sweep (--from/--to/--step)",

@@ -2,6 +2,7 @@
 old config.json files with nulls still load."""
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
@@ -143,3 +144,31 @@ def test_a_setting_the_body_lacks_is_refused(tmp_path, capsys, setting, needle):
     name, value = setting.split("=")
     make_config(model="quadruped", **parse_settings({name: value}))
     make_config(model="biped", trunk_filter="roll")  # the biped's one channel may be filtered
+
+
+def test_the_old_switch_reads_as_the_bodys_channels():
+    assert make_config(model="biped", trunk_filter=True).trunk_filter == "roll"
+    assert make_config(model="quadruped", trunk_filter="yes").trunk_filter == "all"
+    assert make_config(model="biped", trunk_filter=False).trunk_filter == "off"
+
+
+def test_a_sweep_store_knows_the_resolved_config_and_the_body_file(tmp_path):
+    """A store made under other defaults or another MJCF is not resumed as if it were this one."""
+    import hashlib
+    from gaitshift.experiments.embodied_runner import EmbodiedRunnerSpec, spec_identity
+    from gaitshift.models.names import model_path
+    ident = spec_identity(EmbodiedRunnerSpec("quadruped"))
+    assert ident["config"] == dataclasses.asdict(EpisodeConfig(model="quadruped"))
+    assert ident["body_sha256"] == hashlib.sha256(model_path("quadruped").read_bytes()).hexdigest()
+    copy = tmp_path / "q.xml"
+    copy.write_text(model_path("quadruped").read_text() + "\n<!-- another body -->\n")
+    other = spec_identity(EmbodiedRunnerSpec("quadruped", overrides={"model_file": str(copy)}))
+    assert other["body_sha256"] != ident["body_sha256"]
+
+
+def test_a_sweep_of_a_setting_the_body_lacks_is_refused(tmp_path, capsys):
+    assert main(["sweep", "embodied-biped", "--param", "fore_push", "--from", "0", "--to", "0",
+                 "--step", "0.1", "--out", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err
+    assert "unknown parameter 'fore_push' for embodied-biped" in err and "fore_push," not in err.split("valid:")[1]
+    assert not (tmp_path / "s").exists()

@@ -145,13 +145,14 @@ def test_recording_reads_back_with_entities_rows_and_values(model, tmp_path):
 
 
 def test_blueprint_shows_the_three_gait_diagrams_one_above_the_other():
-    left = make_blueprint(["theta", "g_x"], reduced_names=["theta"]).root_container.contents[0]
+    left = make_blueprint(["theta", "g_x"], reduced_names=["theta"], has_cpg_footfall=True,
+                          has_reduced_footfall=True).root_container.contents[0]
     views = [(type(v).__name__, v.name) for v in left.contents]
     assert views == [("Spatial3DView", "body"), ("StateTimelineView", "gait diagram: foot contacts"),
                      ("StateTimelineView", "gait diagram: CPG phases"),
                      ("StateTimelineView", "gait diagram: reduced model")]
     # without phases there is nothing to draw the intent from
-    left = make_blueprint(["g_x"]).root_container.contents[0]
+    left = make_blueprint(["theta", "g_x"]).root_container.contents[0]
     assert [v.name for v in left.contents] == ["body", "gait diagram: foot contacts"]
 
 

@@ -47,7 +47,7 @@ _HIP_CODE = {"phase": _k.HIP_PHASE, "gated": _k.HIP_GATED, "hop_gated": _k.HIP_H
 
 def lift_factor(lift_omega_ref: float, omega: float) -> float:
     """min(1, lift_omega_ref / omega): the foot lift shrinks at high phase speeds, as the hip sweep
-    does (the biped's 4 cm lift lands each foot twice a stride at omega_m 3.8; 3 cm lands it once).
+    does (a 4 cm biped lift landed each foot twice a stride at omega_m 3.8; 3 cm lands it once).
     1 where the reference is 0 (off). The read-out gains scale as 1 / lift (sin theta = 1 means a
     lift of H), so ``EpisodeConfig.gains`` divides them by the same factor."""
     if lift_omega_ref <= 0.0 or omega <= lift_omega_ref:

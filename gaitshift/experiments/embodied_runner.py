@@ -53,10 +53,20 @@ def threads_for(executor: str, workers: int | None) -> int:
 
 
 def spec_identity(spec: "EmbodiedRunnerSpec") -> dict[str, Any]:
-    """What decides a sweep's numbers (the thread count does not: a batch of n gives each lane
-    the numbers it gives alone), for a point store's identity."""
+    """What decides a sweep's numbers, for a point store's identity: the recipe, the complete
+    config it resolves to (so a store made under other defaults is not resumed with today's) and
+    a hash of the body's MJCF (the thread count does not count: a batch of n gives each lane the
+    numbers it gives alone)."""
+    import hashlib
+    from . import episode
+    from ..models.names import model_path
     d = dataclasses.asdict(spec)
     d.pop("nthread")
+    config = episode.make_config(model=spec.model, **spec.overrides)
+    d["config"] = dataclasses.asdict(config)
+    path = config.model_file or str(model_path(spec.model))
+    with open(path, "rb") as fh:
+        d["body_sha256"] = hashlib.sha256(fh.read()).hexdigest()
     return d
 
 

@@ -34,6 +34,7 @@ from numba import njit
 
 from ..controllers import kernel as _k
 from ..controllers.cpg import CPGController
+from ..reduced.oscillator import leg_load
 from ..errors import GaitshiftError
 from ..models.body import Body
 from ..models.names import SPECS
@@ -124,13 +125,13 @@ def _period(k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
         if stop or k == n_ctrl[i]:
             if not stop:
                 status[i] = DONE
-                fg[i, 0], fg[i, 1], fg[i, 2], fv[i, 0], fv[i, 1], fv[i, 2] = f0, f1, f2, v0, v1, v2
+            fg[i, 0], fg[i, 1], fg[i, 2], fv[i, 0], fv[i, 1], fv[i, 2] = f0, f1, f2, v0, v1, v2
             p = params[i]
             for j in range(n):
                 if p[_k.P_TEGOTAE] > 0.5:
                     load_rec[i, k, j] = p[_k.P_TEGOTAE_K] * feet[j]
                 else:
-                    load_rec[i, k, j] = p[_k.P_BASE] + ax[j] * g_x + ay[j] * g_y + apsi[j] * psi
+                    load_rec[i, k, j] = leg_load(p[_k.P_BASE], ax[j], g_x, ay[j], g_y, apsi[j], psi)
                 cont_rec[i, k, j] = contact[i, j]
             continue
         # control

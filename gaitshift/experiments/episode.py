@@ -2,7 +2,7 @@
 
 Units. ``omega`` is in the reduced model's units (omega_m, so ``--omega 1.5`` means the same
 thing for the reduced and the embodied quadruped); the body's phase speed is sigma * omega rad/s
-(sigma = ``EpisodeConfig.sigma``; default 10.5 for the quadruped, 4 for the biped, i.e. one model
+(sigma = ``EpisodeConfig.sigma``; default 9.21 for the quadruped, 4 for the biped, i.e. one model
 time unit = 1/sigma s). Times, speeds and frequencies in the outputs are physical (s, m/s, Hz).
 
 Continuation. ``run_segment(state, config)`` starts from the end state of the previous sweep point
@@ -104,7 +104,7 @@ class EpisodeConfig:
     read-out gains (``gaitshift fit`` recalibrates them); the default gains are the packaged body's."""
     sigma: float = per_body(quadruped=9.21, biped=4.0)
     """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 9.21 (fit, docs/embodied.md section
-    8; the fit's best candidates lay at 9.1-9.8): strides from 1.5 Hz (trot at omega_m 1) to 7 Hz. Biped 4: it steps slower (0.8-1.6 Hz
+    12; the fit's best candidates lay at 9.1-9.8): strides from 1.5 Hz (trot at omega_m 1) to 7 Hz. Biped 4: it steps slower (0.8-1.6 Hz
     strides over its walk range); faster stepping tipped it over sideways (docs/embodied.md)."""
     gain_roll: float = per_body(**_gains("k_roll"))
     """Trunk read-out gains (per rad, at the full lift H): the body's calibrated DEFAULT_GAINS
@@ -144,7 +144,7 @@ class EpisodeConfig:
     ground), and its roll has no lag of its own; its pitch is left to the body, whose falling front
     or rear already lags more than the k_y spring (docs/embodied.md). Biped off: its pelvis spring
     does the filtering in hardware, and the filter made fresh starts fall more (omega_m 3: 10 of
-    10 seeds vs 1 of 10). Old configs' true / false read as all / off."""
+    10 seeds vs 1 of 10). Old configs' true / false read as every channel the body has (quadruped all, biped roll) / off."""
     stance_push: float = per_body(quadruped=0.34, biped=0.0)
     """Leg extension in stance as a fraction of H: the lift target is stance_push H sin theta while
     sin theta < 0 (controllers.cpg). Quadruped 0.34 (fit, docs/embodied.md): the stance legs push
@@ -169,6 +169,12 @@ class EpisodeConfig:
         for f in dataclasses.fields(self):
             if getattr(self, f.name) is BODY_DEFAULT:
                 object.__setattr__(self, f.name, f.metadata["per_body"][self.model])
+        # trunk_filter was a switch: true / false (JSON or text) read as every channel the body has / off
+        tf = self.trunk_filter
+        if isinstance(tf, str) and tf.strip().lower() in _TRUE + _FALSE:
+            tf = tf.strip().lower() in _TRUE
+        if isinstance(tf, bool):
+            object.__setattr__(self, "trunk_filter", ("roll" if self.model == "biped" else "all") if tf else "off")
         for name, kind in FIELD_TYPES.items():
             object.__setattr__(self, name, _checked(name, kind, getattr(self, name)))
         for name, (allowed, why) in NOT_APPLICABLE.get(self.model, {}).items():
@@ -284,11 +290,6 @@ def _checked(name: str, kind: Any, v: Any) -> Any:
         if name not in UNBOUNDED and abs(v) > MAX_SETTING:
             raise GaitshiftError(f"{name} = {v:g} is out of range (|{name}| <= {MAX_SETTING:g})")
         return float(v)
-    if name == "trunk_filter":  # it was a switch: true / false (JSON or text) read as all / off
-        if isinstance(v, str) and v.strip().lower() in _TRUE + _FALSE:
-            v = v.strip().lower() in _TRUE
-        if isinstance(v, bool):
-            v = "all" if v else "off"
     if name in CHOICES:
         if v not in CHOICES[name]:
             raise GaitshiftError(f"unknown {name} {v!r}; valid: {', '.join(CHOICES[name])}")
@@ -629,8 +630,7 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
             elif z < fall_h or up < FALL_UPRIGHT_MIN:
                 fell, stop, fall_time = True, True, float(data.time)
         if stop or k == n_ctrl:
-            if not stop:
-                fg, fv = before
+            fg, fv = before
             load_rec[k] = cpg.model_loads(g_x, g_y, psi, touch.tolist())
             cont_rec[k] = cont_a
             break

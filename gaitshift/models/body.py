@@ -141,8 +141,9 @@ class Body:
         return self._touch
 
     def hip_drops(self) -> list[float]:
-        """Per leg (m): how far the hip sits below its reach (> 0 where the trunk corner sags or
-        the lift servo holds the foot up)."""
+        """Per leg (m): how far the hip sits below its reach, > 0 where the trunk corner sags.
+        Measured against world z = 0, the packaged floor (a body of your own on a raised floor
+        gets a constant offset)."""
         return [r - float(x[2]) for r, x in zip(self.leg_reach, self._hip_xpos)]
 
     # --- feet ---------------------------------------------------------------------------------

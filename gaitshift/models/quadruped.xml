@@ -1,6 +1,6 @@
 <!--
   gaitshift embodied quadruped (a small dog-sized body, 10.6 kg). Issue 13 retuned the joints and
-  the suspension with `gaitshift fit` (docs/embodied.md, section 8: what each value changed).
+  the suspension with `gaitshift fit` (docs/embodied.md, section 12: what each value changed).
 
   Frame: x forward, y left, z up. Legs LF, RF, LH, RH (= legs 1..4 of spec section 1).
   Sizes and masses (SI units):

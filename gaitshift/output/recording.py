@@ -410,6 +410,8 @@ def make_blueprint(
     reduced_names: Sequence[str] = (),
     has_scene: bool = True,
     has_footfall: bool = True,
+    has_cpg_footfall: bool = False,
+    has_reduced_footfall: bool = False,
     has_frames: bool = False,
     prefix: str = "",
     groups: Mapping[str, Sequence[str]] | None = None,
@@ -426,9 +428,9 @@ def make_blueprint(
     if has_footfall:
         left.append(rrb.StateTimelineView(origin=_join(prefix, "footfall"), name="gait diagram: foot contacts"))
     # the controller's intent and the reduced model beside the body's real footfalls
-    if "theta" in series_names:
+    if has_cpg_footfall:
         left.append(rrb.StateTimelineView(origin=_join(prefix, FOOTFALL_CPG), name="gait diagram: CPG phases"))
-    if "theta" in reduced_names:
+    if has_reduced_footfall:
         left.append(rrb.StateTimelineView(origin=_join("reduced", "footfall"),
                                           name="gait diagram: reduced model"))
     right: list[rrb.View] = []
@@ -511,9 +513,12 @@ def write_recording(
     rows = scene_rows(times, scene_fps)
     final, tmp = prepare_output(path, (".rrd",))
 
+    cpg_footfall = leg_names is not None and "theta" in series
+    reduced_footfall = leg_names is not None and bool(reduced) and "theta" in reduced
     bp = make_blueprint(
         list(series), reduced_names=list(reduced or {}), has_scene=has_scene,
         has_footfall=footfall is not None, has_frames=frames is not None,
+        has_cpg_footfall=cpg_footfall, has_reduced_footfall=reduced_footfall,
     ) if blueprint else None
     rec = rr.RecordingStream(APPLICATION_ID)
     try:
@@ -527,9 +532,9 @@ def write_recording(
         log_series(rec, times, series, leg_names=leg_names)
         if footfall is not None:
             log_footfall(rec, times, footfall, leg_names)
-        if leg_names is not None and "theta" in series:
+        if cpg_footfall:
             log_footfall(rec, times, phase_stance(series["theta"]), leg_names, entity=FOOTFALL_CPG)
-        if leg_names is not None and reduced and "theta" in reduced:
+        if reduced_footfall:
             log_footfall(rec, r_times, phase_stance(reduced["theta"]), leg_names, prefix="reduced")
         if frames is not None:
             log_frames(rec, frames[0], frames[1])
