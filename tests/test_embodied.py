@@ -160,7 +160,7 @@ def test_trot_range_shows_diagonal_pairing():
     """The README's main job (omega_m 1.5, 20 s, seed 0) is a trot by its CPG phases and by its real
     foot contacts (LF with RH, RF with LH, pairs in antiphase, the classifier's 0.1 cycle), every
     foot lands once per stride, the contact duty factors lie in the animal trot range 0.35-0.6
-    (issue 13; measured 0.50-0.59) and it moves forward (measured 0.30 m/s)."""
+    (issue 13; measured 0.50-0.60) and it moves forward (measured 0.32 m/s)."""
     r = run_episode(EpisodeConfig(omega=1.5, duration=20.0, seed=0))
     m = r.metrics
     assert not m["fell"]

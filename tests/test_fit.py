@@ -30,7 +30,7 @@ def test_knobs_reach_the_compiled_model():
     hips = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{leg}_hip") for leg in SPECS["quadruped"].leg_names]
     np.testing.assert_array_equal(m.actuator_gainprm[lifts, 0], 3210.0)
     np.testing.assert_array_equal(m.actuator_biasprm[lifts, 1], -3210.0)  # a position servo: bias -kp q
-    assert np.all(m.actuator_gainprm[hips, 0] == 115.0)  # the pattern touched the lifts only
+    assert np.all(m.actuator_gainprm[hips, 0] == 146.0)  # the pattern touched the lifts only
 
 
 @pytest.mark.parametrize("knob,match", [
@@ -66,7 +66,12 @@ def test_score_counts_falls_and_contacts():
             for d in ("up", "down") for w, g, c in ((1.0, "walk", "walk"), (2.0, "trot", "other"))]
     s = score(reduced, body)
     assert s["agreement_contacts"] == 0.5 and s["agreement_cpg"] == 1.0 and s["contacts_match_cpg"] == 0.5
-    assert s["score"] == pytest.approx(0.5 + 0.25 * 0.5)
+    assert s["score"] == pytest.approx(0.5 + 0.25 * 0.5) and s["duty_outside"] == 0.0
+    # a walk whose feet are down less than half the stride is a walk in name only
+    body[0].update(duty_factor_contacts_LF=0.3, duty_factor_contacts_RF=0.7)
+    body[2].update(duty_factor_contacts_LF=0.6, duty_factor_contacts_RF=0.7)
+    s = score(reduced, body)
+    assert s["duty_outside"] == 0.5 and s["score"] == pytest.approx(0.5 + 0.25 * 0.5 - 0.25 * 0.5)
     body[0]["gait"] = "fell"
     assert score(reduced, body)["fall_fraction"] == 0.25
 
@@ -78,7 +83,7 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     assert len(read_csv(out / "trials.csv")) == 2
     # trial 0 is the packaged body: its knobs hold the packaged values
     first = read_csv(out / "trials.csv")[0]
-    assert float(first["tendon:susp_roll:stiffness"]) == pytest.approx(215.0)
+    assert float(first["tendon:susp_roll:stiffness"]) == pytest.approx(181.0)
     stored = json.loads((out / "best" / "config.json").read_text())["config"]
     config = episode.make_config(**stored)
     assert config.model_file == str(out / "best" / "body.xml")

@@ -10,6 +10,7 @@ up/down pairs at once. The score is what the embodied issues judge a body by:
 
     score = mean over replicates of the agreement with the reduced model judged from the foot
             contacts + 0.25 x (fraction of stepping cells whose contact gait is the CPG gait)
+            - 0.25 x (fraction of named contact gaits with a foot outside the animal duty range)
             - (fraction of points that fell or diverged)
 
 Optuna's TPE sampler proposes candidates (seeded); its study lives in ``OUT/study.db`` (SQLite), and
@@ -282,6 +283,24 @@ def reference_rows(cfg: FitConfig) -> list[dict[str, Any]]:
     return continuation(runner, "omega", replicate_lanes(cfg.grid, 1), seed=cfg.seed, progress=False)
 
 
+ANIMAL_DUTY = {"walk": (0.5, 1.0), "trot": (0.35, 0.6), "bound": (0.0, 0.5), "pronk": (0.0, 0.5)}
+"""Contact duty factors of animals' gaits (issue 13: a walk keeps each foot down more than half
+the stride, a trot 0.35-0.6, a bound or a pronk less than half): a cell whose named contact gait
+has a foot outside its range is a gait in name only (a bound that shuffles with duty 0.7)."""
+
+
+def duty_outside(body: Sequence[dict[str, Any]]) -> float:
+    """Fraction of the cells with a named contact gait of ANIMAL_DUTY in which some foot's contact
+    duty factor lies outside that gait's range (0 where no cell has such a gait)."""
+    cells = [r for r in body if r.get("gait_contacts") in ANIMAL_DUTY and r["gait"] not in ("fell", "diverged")]
+    bad = 0
+    for r in cells:
+        lo, hi = ANIMAL_DUTY[r["gait_contacts"]]
+        duty = [float(v) for k, v in r.items() if k.startswith("duty_factor_contacts_") and v not in (None, "")]
+        bad += any(not (lo <= d <= hi) for d in duty)
+    return bad / len(cells) if cells else 0.0
+
+
 def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]]) -> dict[str, float]:
     """The fit's measures of one candidate's rows (all replicates; lane // 2 names a replicate)."""
     reps = sorted({int(r["lane"]) // 2 for r in body})
@@ -291,9 +310,11 @@ def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]]) -> 
     match = contacts_match_cpg(body)
     bad = sum(1 for r in body if r["gait"] in ("fell", "diverged")) / max(len(body), 1)
     frac = match["fraction"] if math.isfinite(match["fraction"]) else 0.0
-    return {"score": float(np.mean(contact)) + 0.25 * frac - bad,
+    duty = duty_outside(body)
+    return {"score": float(np.mean(contact)) + 0.25 * frac - 0.25 * duty - bad,
             "agreement_contacts": float(np.mean(contact)), "agreement_contacts_min": float(np.min(contact)),
-            "agreement_cpg": float(np.mean(cpg)), "contacts_match_cpg": frac, "fall_fraction": bad}
+            "agreement_cpg": float(np.mean(cpg)), "contacts_match_cpg": frac, "duty_outside": duty,
+            "fall_fraction": bad}
 
 
 def evaluate(cfg: FitConfig, overrides: dict[str, Any], reduced: Sequence[dict[str, Any]], store_dir: Path,

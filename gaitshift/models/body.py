@@ -38,15 +38,15 @@ class TrunkGains:
     k_twist: float
 
 
-# Calibrated by experiments.calibration.calibrate_gains() on the packaged bodies at their default lift heights H (6.3 cm
+# Calibrated by experiments.calibration.calibrate_gains() on the packaged bodies at their default lift heights H (6.8 cm
 # quadruped, 5 cm biped; see experiments/episode.py EpisodeConfig.lift_height), lift 0.2 H. The gains scale
 # as 1/H: sin(theta) = 1 means a lift of H. Re-run after changing a body or H.
-# Measured static angles: quadruped roll -0.02900 rad (left legs up 1.26 cm), pitch +0.01103 (fore
-# legs), twist +0.00931 (LF + RH: the stiff twist hinge of issue 13 turns little, hence the large
+# Measured static angles: quadruped roll -0.03305 rad (left legs up 1.36 cm), pitch +0.00997 (fore
+# legs), twist +0.01290 (LF + RH: the stiff twist hinge of issue 13 turns little, hence the large
 # gain); biped roll -0.01441 (left leg up 1 cm: the hip bar tilts and the pelvis on its soft roll
 # spring follows it statically; the issue-11 body, docs/embodied.md).
 # The biped has no g_y or psi in Eq. (3)-(4), so its pitch and twist gains are 0.
-QUADRUPED_GAINS = TrunkGains(k_roll=-3.448, k_pitch=-2.266, k_twist=-10.74)
+QUADRUPED_GAINS = TrunkGains(k_roll=-3.026, k_pitch=-2.507, k_twist=-7.751)
 BIPED_GAINS = TrunkGains(k_roll=-3.47, k_pitch=0.0, k_twist=0.0)
 DEFAULT_GAINS = {"quadruped": QUADRUPED_GAINS, "biped": BIPED_GAINS}
 

@@ -67,7 +67,7 @@ QUADRUPED = BodySpec(
     fore_legs=(True, True, False, False),
     leg_length=0.275,
     body_length=0.70,
-    standing_height=0.2623,
+    standing_height=0.2622,
     xml="quadruped.xml",
 )
 
