@@ -58,6 +58,7 @@ def spec_identity(spec: "EmbodiedRunnerSpec") -> dict[str, Any]:
     a hash of the body's MJCF (the thread count does not count: a batch of n gives each lane the
     numbers it gives alone)."""
     import hashlib
+    from ..errors import GaitshiftError
     from . import episode
     from ..models.names import model_path
     d = dataclasses.asdict(spec)
@@ -65,8 +66,11 @@ def spec_identity(spec: "EmbodiedRunnerSpec") -> dict[str, Any]:
     config = episode.make_config(model=spec.model, **spec.overrides)
     d["config"] = dataclasses.asdict(config)
     path = config.model_file or str(model_path(spec.model))
-    with open(path, "rb") as fh:
-        d["body_sha256"] = hashlib.sha256(fh.read()).hexdigest()
+    try:
+        with open(path, "rb") as fh:
+            d["body_sha256"] = hashlib.sha256(fh.read()).hexdigest()
+    except OSError as exc:
+        raise GaitshiftError(f"model_file {path!r} cannot be read ({exc.strerror}); give an MJCF file that exists") from None
     return d
 
 

@@ -305,10 +305,20 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
     return out
 
 
+_ENTRIES: dict[tuple, Callable[..., int]] = {}
+
+
 def _compiled(fn: Any, args: tuple) -> Callable[..., int]:
     """The compiled entry point of a numba function for these argument types: calling it skips
-    the dispatcher's type resolution (~1-2 us of the ~60-argument call, every control period)."""
-    return fn.compile(tuple(numba.typeof(a) for a in args))
+    the dispatcher's type resolution (~1-2 us of the ~60-argument call, every control period).
+    Remembered by a cheap key of the types (class, dtype, ndim, layout): numba.typeof on the ~60
+    arguments cost ~2 ms a batch."""
+    key = (fn,) + tuple((type(a), a.dtype.str, a.ndim, a.flags.c_contiguous, a.flags.f_contiguous)
+                        if isinstance(a, np.ndarray) else type(a) for a in args)
+    entry = _ENTRIES.get(key)
+    if entry is None:
+        entry = _ENTRIES[key] = fn.compile(tuple(numba.typeof(a) for a in args))
+    return entry
 
 
 def _layout(model: mujoco.MjModel, spec: Any) -> dict[str, Any]:

@@ -13,6 +13,8 @@ reported in the metrics, never raised.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
 import json
 import math
 import os
@@ -393,9 +395,19 @@ def control_substeps(control_period: float, timestep: float) -> int:
 
 
 def _load(config: EpisodeConfig) -> mujoco.MjModel:
+    """The episode's compiled body, shared read-only: a sweep loads the same MJCF for every
+    point, and compiling it cost ~8 ms of a 10 s point's ~130 ms. Keyed by the file's contents,
+    so an edited file is compiled again; callers never change the model (a Batch copies it)."""
     path = config.model_file if config.model_file is not None else str(model_path(config.model))
     if config.model_file is not None and not os.path.isfile(path):
         raise GaitshiftError(f"model_file {path!r} does not exist")
+    with open(path, "rb") as fh:
+        digest = hashlib.sha1(fh.read()).hexdigest()
+    return _compiled_model(path, digest)
+
+
+@functools.lru_cache(maxsize=8)
+def _compiled_model(path: str, digest: str) -> mujoco.MjModel:
     return load_model(path)
 
 
