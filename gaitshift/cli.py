@@ -312,17 +312,16 @@ def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[floa
     from .experiments.embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
     from .experiments.episode import NOT_APPLICABLE, NUMERIC_FIELDS, make_config
     body = args.model.removeprefix("embodied-")
-    overrides = _episode_settings(args.set)
-    drop = tuple(SWEEP_DECIDED) + (param,) + ((second[0],) if second else ())
-    overrides = {**_config_file(args.config, body, drop + tuple(overrides)), **overrides}
+    decided = {**SWEEP_DECIDED, param: "the sweep (--from/--to/--step)",
+               **({second[0]: "the map (--map-from/--map-to/--map-step)"} if second else {})}
+    overrides = _episode_settings(args.set, decided)
+    overrides = {**_config_file(args.config, body, tuple(decided) + tuple(overrides)), **overrides}
     sweepable = [n for n in NUMERIC_FIELDS if n not in NOT_APPLICABLE.get(body, {})]
     for name in (param,) + ((second[0],) if second else ()):
         if name not in sweepable:
             raise GaitshiftError(f"unknown parameter {name!r} for {args.model}; valid: {', '.join(sweepable)}")
     if second and second[0] == param:
         raise GaitshiftError(f"--map-param {param} is the swept --param; choose another")
-    _refuse_set(_settings(args.set, text=True), {**SWEEP_DECIDED, param: "the sweep (--from/--to/--step)",
-                            **({second[0]: "the map (--map-from/--map-to/--map-step)"} if second else {})})
     make_config(model=body, **overrides)  # the fixed settings alone, then with the grid's ends below
     spec = EmbodiedRunnerSpec(body, segment_duration=args.duration, slow_duration=args.slow_duration,
                               overrides=overrides, nthread=threads_for(executor, args.workers))

@@ -50,49 +50,48 @@ IGNORED_KEYS = ("versions", "version", "*wall*", "*timestamp*", "datetime_*", "e
 (they carry the git state) and clocks."""
 PLACEHOLDER = "<SIDE>"
 
-# (name, argv, whether stdout is an output to compare). Names are the output folders (or files).
-SHORT_JOBS: list[tuple[str, list[str], bool]] = [
-    ("run_quadruped", ["run", "quadruped", "--omega", "1.5", "--duration", "4", "--out", "run_quadruped"], True),
-    ("ramp_biped", ["run", "biped", "--omega-ramp", "1.2:3.2:1", "--duration", "25", "--out", "ramp_biped"], True),
-    ("reduced_quadruped", ["reduced", "quadruped", "--omega", "1.5", "--json"], True),
-    ("stability_biped", ["stability", "biped", "--json"], True),
+# (name, argv): the output folder (or file) and the command; each job's stdout is compared too.
+SHORT_JOBS: list[tuple[str, list[str]]] = [
+    ("run_quadruped", ["run", "quadruped", "--omega", "1.5", "--duration", "4", "--out", "run_quadruped"]),
+    ("ramp_biped", ["run", "biped", "--omega-ramp", "1.2:3.2:1", "--duration", "25", "--out", "ramp_biped"]),
+    ("reduced_quadruped", ["reduced", "quadruped", "--omega", "1.5", "--json"]),
+    ("stability_biped", ["stability", "biped", "--json"]),
     ("sweep_reduced", ["sweep", "reduced-quadruped", "--param", "omega", "--from", "0.5", "--to", "4.5", "--step",
-                       "0.25", "--both-directions", "--out", "sweep_reduced"], True),
+                       "0.25", "--both-directions", "--out", "sweep_reduced"]),
     ("sweep_map", ["sweep", "reduced-quadruped", "--param", "omega", "--from", "0.5", "--to", "4", "--step", "0.5",
                    "--both-directions", "--map-param", "gamma_x", "--map-from", "0.5", "--map-to", "5",
-                   "--map-step", "1.5", "--out", "sweep_map"], True),
+                   "--map-step", "1.5", "--out", "sweep_map"]),
     ("sweep_embodied", ["sweep", "embodied-quadruped", "--param", "omega", "--from", "0.6", "--to", "3", "--step",
                         "1.2", "--both-directions", "--duration", "3", "--slow-duration", "3", "--workers", "2",
-                        "--out", "sweep_embodied"], True),
+                        "--out", "sweep_embodied"]),
     ("compare_quadruped", ["compare", "quadruped", "--from", "1", "--to", "3", "--step", "1", "--both-directions",
                            "--duration", "3", "--slow-duration", "3", "--t-transient", "20", "--t-measure", "30",
-                           "--workers", "2", "--out", "compare_quadruped"], True),
+                           "--workers", "2", "--out", "compare_quadruped"]),
     ("compare_biped", ["compare", "biped", "--from", "1", "--to", "3", "--step", "1", "--both-directions",
                        "--duration", "3", "--slow-duration", "3", "--t-transient", "20", "--t-measure", "30",
-                       "--workers", "2", "--out", "compare_biped"], True),
+                       "--workers", "2", "--out", "compare_biped"]),
     ("fit_quadruped", ["fit", "quadruped", "--trials", "2", "--from", "1", "--to", "2", "--step", "1",
-                       "--replicates", "1", "--duration", "2", "--slow-duration", "2", "--out", "fit_quadruped"],
-     True),
-    ("reproduce", ["reproduce", "--quick", "--out", "reproduce"], True),
+                       "--replicates", "1", "--duration", "2", "--slow-duration", "2", "--out", "fit_quadruped"]),
+    ("reproduce", ["reproduce", "--quick", "--out", "reproduce"]),
 ]
-FULL_JOBS: list[tuple[str, list[str], bool]] = [
-    ("run_quadruped", ["run", "quadruped", "--omega", "1.5", "--duration", "20", "--out", "run_quadruped"], True),
-    ("ramp_biped", ["run", "biped", "--omega-ramp", "0.8:3.6:0.4", "--duration", "150", "--out", "ramp_biped"], True),
-    ("reduced_quadruped", ["reduced", "quadruped", "--omega", "1.5", "--json"], True),
-    ("stability_biped", ["stability", "biped", "--json"], True),
+FULL_JOBS: list[tuple[str, list[str]]] = [
+    ("run_quadruped", ["run", "quadruped", "--omega", "1.5", "--duration", "20", "--out", "run_quadruped"]),
+    ("ramp_biped", ["run", "biped", "--omega-ramp", "0.8:3.6:0.4", "--duration", "150", "--out", "ramp_biped"]),
+    ("reduced_quadruped", ["reduced", "quadruped", "--omega", "1.5", "--json"]),
+    ("stability_biped", ["stability", "biped", "--json"]),
     ("sweep_reduced", ["sweep", "reduced-quadruped", "--param", "omega", "--from", "0.5", "--to", "4.5", "--step",
-                       "0.05", "--both-directions", "--out", "sweep_reduced"], True),
+                       "0.05", "--both-directions", "--out", "sweep_reduced"]),
     ("sweep_map", ["sweep", "reduced-quadruped", "--param", "omega", "--from", "0.5", "--to", "4", "--step", "0.1",
                    "--both-directions", "--map-param", "gamma_x", "--map-from", "0.5", "--map-to", "5",
-                   "--map-step", "0.25", "--out", "sweep_map"], True),
+                   "--map-step", "0.25", "--out", "sweep_map"]),
     ("sweep_embodied", ["sweep", "embodied-quadruped", "--param", "omega", "--from", "0.2", "--to", "5", "--step",
-                        "0.2", "--both-directions", "--out", "sweep_embodied"], True),
+                        "0.2", "--both-directions", "--out", "sweep_embodied"]),
     ("compare_quadruped", ["compare", "quadruped", "--param", "omega", "--from", "0.2", "--to", "5", "--step", "0.2",
-                           "--both-directions", "--out", "compare_quadruped"], True),
+                           "--both-directions", "--out", "compare_quadruped"]),
     ("compare_biped", ["compare", "biped", "--from", "0.4", "--to", "3.8", "--step", "0.2", "--both-directions",
-                       "--out", "compare_biped"], True),
-    ("fit_quadruped", ["fit", "quadruped", "--out", "fit_quadruped", "--trials", "60"], True),
-    ("reproduce", ["reproduce", "--out", "reproduce"], True),
+                       "--out", "compare_biped"]),
+    ("fit_quadruped", ["fit", "quadruped", "--out", "fit_quadruped", "--trials", "60"]),
+    ("reproduce", ["reproduce", "--out", "reproduce"]),
 ]
 
 
@@ -138,17 +137,16 @@ def check_import(src: Path, env: dict[str, str]) -> None:
                  f"({out.stderr.strip()[-300:]})")
 
 
-def run_side(label: str, src: Path, out: Path, jobs: list[tuple[str, list[str], bool]], env: dict[str, str],
+def run_side(label: str, src: Path, out: Path, jobs: list[tuple[str, list[str]]], env: dict[str, str],
              verbose: bool) -> dict[str, str]:
     """Run every job in ``out``; returns {job: error} for the jobs that failed."""
     out.mkdir(parents=True)
     failed = {}
-    for name, argv, keep_stdout in jobs:
+    for name, argv in jobs:
         t0 = time.perf_counter()
         p = subprocess.run([sys.executable, "-m", "gaitshift.cli", *argv, *(["--no-progress"] if _bar(argv) else [])],
                            cwd=out, env=env, capture_output=True, text=True)
-        if keep_stdout:
-            (out / f"{name}.stdout.txt").write_text(p.stdout)
+        (out / f"{name}.stdout.txt").write_text(p.stdout)
         if p.returncode:
             failed[name] = (p.stderr.strip().splitlines() or ["exit %d" % p.returncode])[-1]
         if verbose:
@@ -308,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--after", default=WORKTREE, help=f"git revision, or {WORKTREE} (default: the working tree)")
     p.add_argument("--full", action="store_true", help="the README's jobs as given (hours on 2 cores), not the short ones")
     p.add_argument("--only", action="append", default=[], metavar="JOB",
-                   help="run only this job (repeatable): " + ", ".join(n for n, _, _ in SHORT_JOBS))
+                   help="run only this job (repeatable): " + ", ".join(n for n, _ in SHORT_JOBS))
     p.add_argument("--keep", metavar="DIR", help="work in DIR (created, must not exist) and keep it")
     p.add_argument("--every-key", action="store_true",
                    help="list every differing key of a JSON file, not only the first")

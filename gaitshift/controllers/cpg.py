@@ -271,9 +271,11 @@ class CPGController:
             hip[i] = h
             ctrl[hip_act[i]] = h - push if (c and fore[i]) else h
             if s > 0.0:
-                ctrl[lift_act[i]] = lift * s + self._swing_clear * max(0.0, drop[i]) \
-                    if self._swing_clear > 0.0 else lift * s
-            elif self._stance_push > 0.0:
+                q = lift * s
+                if self._swing_clear > 0.0:
+                    q += self._swing_clear * max(0.0, drop[i])
+                ctrl[lift_act[i]] = q
+            elif self._stance_push > 0.0:  # (0.0 with no push, not -0.0: the records stay bit-identical)
                 ctrl[lift_act[i]] = lift * self._stance_push * s
             else:
                 ctrl[lift_act[i]] = 0.0

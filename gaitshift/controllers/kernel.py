@@ -92,8 +92,11 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
         # lift: H sin theta in swing, plus swing_clear times how far the hip has dropped below its
         # reach (drop, m); in stance the leg extends by stance_push H |sin theta|
         if s > 0.0:
-            ctrl[lift_act[i]] = lift * s + p[P_SWING_CLEAR] * max(0.0, drop[i]) if p[P_SWING_CLEAR] > 0.0 else lift * s
-        elif p[P_STANCE_PUSH] > 0.0:
+            q = lift * s
+            if p[P_SWING_CLEAR] > 0.0:
+                q += p[P_SWING_CLEAR] * max(0.0, drop[i])
+            ctrl[lift_act[i]] = q
+        elif p[P_STANCE_PUSH] > 0.0:  # (0.0 with no push, not -0.0: the records stay bit-identical)
             ctrl[lift_act[i]] = lift * p[P_STANCE_PUSH] * s
         else:
             ctrl[lift_act[i]] = 0.0

@@ -245,8 +245,12 @@ NOT_APPLICABLE: dict[str, dict[str, tuple[tuple[Any, ...], str]]] = {
 told so, instead of a run that silently ignores it."""
 FIELD_TYPES: dict[str, Any] = typing.get_type_hints(EpisodeConfig)
 """Each field's type (float, int, bool, str or str | None): what --set converts to and checks."""
-FILTER_CHOICES = ("off", "roll", "pitch", "twist", "roll+pitch", "roll+twist", "pitch+twist", "all")
-"""trunk_filter values: the channels (g_x = roll, g_y = pitch, psi = twist) that are low-passed."""
+FILTER_CHANNELS: dict[str, tuple[bool, bool, bool]] = {
+    "off": (False, False, False), "roll": (True, False, False), "pitch": (False, True, False),
+    "twist": (False, False, True), "roll+pitch": (True, True, False), "roll+twist": (True, False, True),
+    "pitch+twist": (False, True, True), "all": (True, True, True)}
+"""trunk_filter values and the channels each low-passes: (g_x = roll, g_y = pitch, psi = twist)."""
+FILTER_CHOICES = tuple(FILTER_CHANNELS)
 CHOICES: dict[str, tuple[str, ...]] = {"model": tuple(SPECS), "feedback": FEEDBACK_MODES, "hip_mode": HIP_MODES,
                                        "trunk_filter": FILTER_CHOICES}
 # (low, low included, high, high included) of the numbers with a range; other numbers: any finite
@@ -518,11 +522,7 @@ def filter_coefficients(config: EpisodeConfig) -> tuple[list[float], list[float]
 
 def filtered_channels(config: EpisodeConfig) -> tuple[bool, bool, bool]:
     """(roll, pitch, twist): which of g_x, g_y, psi the trunk filter low-passes."""
-    f = config.trunk_filter
-    if f == "all":
-        return (True, True, True)
-    parts = () if f == "off" else tuple(f.split("+"))
-    return ("roll" in parts, "pitch" in parts, "twist" in parts)
+    return FILTER_CHANNELS[config.trunk_filter]
 
 
 PROGRESS_EVERY = 200
