@@ -104,3 +104,88 @@ def test_the_lift_shrinks_at_high_omega_and_the_gains_follow():
     assert fast.gains().k_roll == pytest.approx(DEFAULT_GAINS["biped"].k_roll / (9.12 / 15.2))
     assert ep.make_config(model="biped", omega=2.0).gains() == DEFAULT_GAINS["biped"]
     assert ep.make_config(model="quadruped", omega=4.0).gains() == DEFAULT_GAINS["quadruped"]  # off
+
+
+@pytest.mark.parametrize("case", CASES[:4], ids=lambda c: f"{c['model']}-{c['omega']}-{c.get('feedback', 'trunk')}")
+def test_stepping_in_c_is_stepping_from_python(case):
+    """The control period run as MuJoCo's control callback (one Batch.step for hundreds of
+    periods) against the same period called from Python between Batch.step calls: fresh and
+    continued, bit for bit."""
+    cfg = ep.make_config(**case)
+    c, py = run_batch([cfg], nthread=1, stepping="c")[0], run_batch([cfg], nthread=1, stepping="python")[0]
+    _same(c, py)
+    nxt = dataclasses.replace(cfg, omega=cfg.omega + 0.3, duration=1.5)
+    _same(run_batch([nxt], [c.end_state], stepping="c")[0], run_batch([nxt], [py.end_state], stepping="python")[0])
+
+
+def test_a_divergence_is_that_simulations_outcome(tmp_path, monkeypatch):
+    """One member starts from a state MuJoCo calls unstable (a vertical speed of 1e12 m/s): it is
+    reported diverged, with the trajectory and end state the plain loop gives, while its batch
+    mates run their whole episodes with the numbers they give alone; both steppings agree."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo's warnings also go to MUJOCO_LOG.TXT in the working folder
+    cfg = ep.make_config(model="quadruped", omega=1.5, duration=1.0, seed=0)
+    start = run_batch([cfg], nthread=1)[0].end_state
+    broken = dataclasses.replace(start, qvel=start.qvel.copy())
+    broken.qvel[2] = 1e12
+    nxt = dataclasses.replace(cfg, duration=2.0)
+    ref = ep.simulate_reference(nxt, broken)
+    alone = run_batch([nxt], [start], nthread=1)[0]
+    for stepping in ("c", "python"):
+        bad, good = run_batch([nxt, nxt], [broken, start], nthread=2, stepping=stepping)
+        assert bad.metrics["diverged"] and not bad.metrics["fell"] and not good.metrics["diverged"]
+        for k in ref.trajectory:
+            np.testing.assert_array_equal(bad.trajectory[k], ref.trajectory[k], err_msg=k)
+        np.testing.assert_array_equal(bad.end_state.qpos, ref.end_state.qpos)
+        _same(good, alone)
+        assert good.trajectory["time"][-1] == pytest.approx(3.0)
+    c, py = (run_batch([nxt], [broken], stepping=s)[0] for s in ("c", "python"))
+    _same(c, py)
+
+
+def test_the_callback_leaves_other_simulations_alone():
+    """Installed once, the control callback stays in MuJoCo; an MjData that is no batch member
+    (the plain loop, here after a batch has run) steps as if it were absent."""
+    import mujoco
+    cfg = ep.make_config(model="quadruped", omega=2.0, duration=1.0, seed=3)
+    got = run_batch([cfg])[0]
+    assert mujoco.get_mjcb_control() is not None
+    _same(ep.simulate_reference(cfg, None), got)
+
+
+def test_the_callbacks_struct_offsets_are_this_mujocos():
+    """The byte offsets written into the callback agree with MuJoCo's own struct description, read
+    back on a live MjData; a wrong one is named, so the engine would step from Python instead."""
+    from gaitshift.experiments import engine, mjlayout
+    assert mjlayout.check(engine._DATA_OFFSETS, engine._MODEL_OFFSETS) == ""
+    assert engine.c_stepping_unavailable() == ""
+    wrong = dict(engine._DATA_OFFSETS, act=engine._DATA_OFFSETS["act"] + 8)
+    assert "act" in mjlayout.check(wrong, engine._MODEL_OFFSETS)
+    with pytest.raises(Exception, match="stepping 'fast'"):
+        run_batch([ep.make_config(model="quadruped", duration=0.1)], stepping="fast")
+
+
+def test_bodies_with_other_parameters_step_together(tmp_path):
+    """A fit's candidates: one body with another tendon stiffness and hip gain (its own MjModel,
+    Batch.set_models) beside the packaged one, on two threads: each gives the numbers it gives
+    alone, and the changed body really moves differently. A body of another mass is refused."""
+    import mujoco
+    from gaitshift.models.names import model_path
+    spec = mujoco.MjSpec.from_file(str(model_path("quadruped")))
+    spec.tendons[0].stiffness = spec.tendons[0].stiffness * 2.0
+    for a in spec.actuators:
+        if "hip" in a.name:
+            a.gainprm[0] *= 1.5
+            a.biasprm[1] = -a.gainprm[0]
+    stiff = tmp_path / "stiff.xml"
+    stiff.write_text(spec.to_xml())
+    base = ep.make_config(model="quadruped", omega=2.0, duration=2.0, seed=1)
+    other = dataclasses.replace(base, model_file=str(stiff))
+    together = run_batch([base, other], nthread=2)
+    _same(together[0], run_batch([base], nthread=1)[0])
+    _same(together[1], run_batch([other], nthread=1)[0])
+    assert not np.array_equal(together[0].trajectory["qpos"], together[1].trajectory["qpos"])
+    spec.geoms[1].mass = spec.geoms[1].mass + 1.0  # the fore trunk
+    heavy = tmp_path / "heavy.xml"
+    heavy.write_text(spec.to_xml())
+    with pytest.raises(Exception, match="one body with other parameters"):
+        run_batch([base, dataclasses.replace(base, model_file=str(heavy))])

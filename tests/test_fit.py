@@ -114,3 +114,21 @@ def test_fit_command_refuses_bad_input_before_any_work(tmp_path, capsys, args, n
     err = capsys.readouterr().err.strip()
     assert needle in err and "\n" not in err and "Traceback" not in err
     assert not out.exists()
+
+
+def test_candidates_swept_together_score_as_they_do_alone(tmp_path):
+    """A round: two candidates (other MJCF stiffness, gains recalibrated) stepping in the same
+    batches, each on its own MjModel, give the rows and measures each gives alone."""
+    from gaitshift.experiments.fit import evaluate, make_candidate, reference_rows
+    cfg = FitConfig(**dict(TINY, trials=2, replicates=2))
+    cands = [make_candidate(cfg, {"config:lift_height": 0.05, "tendon:susp_roll:stiffness": s,
+                                  "actuators:*_lift:kp": 3000.0}, tmp_path / f"c{s:g}") for s in (120.0, 280.0)]
+    reduced = reference_rows(cfg)
+    together = evaluate(cfg, cands, reduced, tmp_path / "round", 0, executor="serial", workers=2, scheduler=None)
+    for j, cand in enumerate(cands):
+        alone = evaluate(cfg, [cand], reduced, tmp_path / f"alone{j}", 0, executor="serial", workers=1, scheduler=None)[0]
+        assert together[j][0] == alone[0]
+        assert [r["lane"] for r in together[j][1]] == [r["lane"] for r in alone[1]]
+        for a, b in zip(together[j][1], alone[1]):
+            assert a == b
+    assert together[0][1] != together[1][1]

@@ -57,7 +57,9 @@ def _wait_for_workers(p: subprocess.Popen, out: Path, timeout: float = 60.0) -> 
         if p.poll() is not None:
             pytest.fail(f"the sweep ended early: {p.returncode} {p.stderr.read()}")
         kids = _children(p.pid)
-        if len(kids) >= 3 and points.is_dir() and any(x.suffix == ".pkl" for x in points.iterdir()):
+        # a whole point: a final name (a temporary being written is hidden, and ends in .pkl too)
+        if len(kids) >= 3 and points.is_dir() and any(x.suffix == ".pkl" and not x.name.startswith(".")
+                                                      for x in points.iterdir()):
             return kids
         time.sleep(0.05)
     p.kill()

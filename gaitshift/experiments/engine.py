@@ -1,28 +1,38 @@
 """The batched closed loop: n embodied episodes stepped together in C by ``mujoco.batch.Batch``.
 
-Every control period has the same small named steps for all simulations at once:
+Every control period has the same small named steps for every simulation:
 
-- **read + control + record + terminate** (``_period``, one compiled call over every simulation):
-  read the trunk state (g_x, g_y, psi from the trunk bodies' attitude, CoM, height, upright) and
-  the foot loads from the batch's live arrays, low-pass it if the trunk filter is on, record the
-  row, judge a fall or a divergence (that simulation stops; the others go on), and run the CPG
-  update (``controllers.kernel.control_step``, the very function the single loop uses), which
-  writes the joint targets into the batch's ``ctrl`` rows;
-- **step** (``Batch.step(ids, nstep, stage=mjSTAGE_VEL)``): the physics substeps of every running
-  simulation on the batch's threads, ending with the position/velocity stages at the new state,
-  as ``mj_step1`` does, so the next read sees the current state at no extra cost (a persistent
-  batch continues its next step from them).
+- **read + control + record + terminate** (``_period_one``, compiled): read the trunk state (g_x,
+  g_y, psi from the trunk bodies' attitude, CoM, height, upright) and the foot loads, low-pass it
+  if the trunk filter is on, record the row, judge a fall or a divergence (that simulation stops;
+  the others go on), and run the CPG update (``controllers.kernel.control_step``, the very
+  function the single loop uses), which writes the joint targets into the simulation's ``ctrl``;
+- **step**: the physics substeps of the period.
+
+Two ways to run them, with the same numbers bit for bit (tested):
+
+- **in C** (default): the period is MuJoCo's control callback (``_control``, compiled to a C
+  function by numba and installed with ``mujoco.set_mjcb_control``), which MuJoCo calls inside
+  every ``mj_step`` on the batch's threads. One ``Batch.step(nstep=…)`` then runs hundreds of
+  periods with no Python in between: the controller costs about 1 µs of a period's ~120 µs of
+  physics, and two threads run two simulations with nothing to wait for.
+- **from Python** (``stepping="python"``, and the fallback where ``mjlayout`` finds that this
+  MuJoCo lays out mjData differently): one compiled ``_period`` call over the batch's live arrays,
+  then ``Batch.step(nstep=substeps, stage=mjSTAGE_VEL)``, every period.
 
 A batch of one is bit-identical to the plain single-MjData loop (``episode.simulate_reference``,
 tested), and a batch of n gives each simulation the numbers it gives alone (tested): nothing is
 shared between simulations but the model and the threads.
 
-numba caches ``_period`` beside this file and does not notice edits to the kernel it calls
-(``controllers/kernel.py``): after editing that file, delete ``__pycache__/*.nbi`` / ``*.nbc`` here.
+numba caches the compiled period and callback beside this file and does not notice edits to the
+kernel they call (``controllers/kernel.py``): after editing that file, delete
+``__pycache__/*.nbi`` / ``*.nbc`` here.
 """
 from __future__ import annotations
 
+import functools
 import math
+import os
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
@@ -30,124 +40,313 @@ import mujoco
 import numpy as np
 from mujoco.batch import Batch
 import numba
-from numba import njit
+from numba import carray, cfunc, njit, types
+from numba.core.extending import intrinsic
 
 from ..controllers import kernel as _k
 from ..controllers.cpg import CPGController
 from ..reduced.oscillator import leg_load
 from ..errors import GaitshiftError
-from ..models.body import Body
+from ..models.body import DEFAULT_GAINS, USERDATA_SLOTS, Body
+from . import mjlayout
 from ..models.names import SPECS
 
 RUNNING, DONE, FELL, DIVERGED = 0, 1, 2, 3
 
 
 @njit(cache=True, nogil=True)
+def _period_one(i, k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
+                trunk, root, twist_adr, touch_adr, fall_h, up_min, dt,
+                time, xmat, xpos, com, qpos, qvel, sensordata, af, av, bad,
+                first_touch, use_first_touch, feet_buf,
+                gains, filt, fw, fc, fg, fv, fwd, cxy,
+                theta, hip, contact, loads, params, ax, ay, apsi, fore, ctrl, hip_act, lift_act,
+                t_rec, theta_rec, load_rec, foot_rec, cont_rec, af_rec, av_rec, ctrl_rec, scal_rec,
+                qpos_rec, qvel_rec, record, hip_body, reach, drop_buf):
+    """Control period ``k`` of simulation ``i`` (see the module docstring): the same arithmetic,
+    in the same order, as ``episode.simulate_reference``. The MjData fields (time ... av, ctrl) are
+    simulation i's own; ``bad`` is its count of bad-state warnings. Returns whether it still runs."""
+    n = theta.shape[1]
+    n_trunk = trunk.shape[0]
+    # read: attitude -> load-shift state, CoM, height, upright
+    roll = 0.0
+    pitch = 0.0
+    for b in range(n_trunk):
+        x = xmat[trunk[b]]
+        roll += math.atan2(x[7], x[8])
+        pitch += math.asin(max(-1.0, min(1.0, -x[6])))
+    g_x = gains[i, 0] * (roll / n_trunk)
+    g_y = gains[i, 1] * (pitch / n_trunk)
+    psi = gains[i, 2] * (qpos[twist_adr] if twist_adr >= 0 else 0.0)
+    cx, cy = com[root, 0], com[root, 1]
+    z, up = xpos[root, 2], xmat[root, 8]
+    # the filter state before this row's update: a segment's last row is read again as the
+    # first row of its continuation, which must not update the filter twice
+    f0, f1, f2, v0, v1, v2 = fg[i, 0], fg[i, 1], fg[i, 2], fv[i, 0], fv[i, 1], fv[i, 2]
+    if filt[i, 0] or filt[i, 1] or filt[i, 2]:
+        # semi-implicit Euler in physical time: v += dt (-c v + w2 (meas - g)); g += dt v
+        fv[i, 0] += dt * (-fc[i, 0] * fv[i, 0] + fw[i, 0] * (g_x - fg[i, 0])); fg[i, 0] += dt * fv[i, 0]
+        fv[i, 1] += dt * (-fc[i, 1] * fv[i, 1] + fw[i, 1] * (g_y - fg[i, 1])); fg[i, 1] += dt * fv[i, 1]
+        fv[i, 2] += dt * (-fc[i, 2] * fv[i, 2] + fw[i, 2] * (psi - fg[i, 2])); fg[i, 2] += dt * fv[i, 2]
+        # the channels not filtered keep the body's own reading (the filter state still runs)
+        if filt[i, 0]:
+            g_x = fg[i, 0]
+        if filt[i, 1]:
+            g_y = fg[i, 1]
+        if filt[i, 2]:
+            psi = fg[i, 2]
+    feet = feet_buf[i]
+    for j in range(n):
+        # a continued segment starts from the previous one's last foot loads (as the single
+        # loop, which restores sensordata), then reads the touch sensors
+        feet[j] = first_touch[i, j] if (k == 0 and use_first_touch[i]) else sensordata[touch_adr + j]
+    # record
+    t_rec[i, k] = time
+    for j in range(n):
+        theta_rec[i, k, j] = theta[i, j]
+        foot_rec[i, k, j] = feet[j]
+    hx, hy = xmat[root, 0], xmat[root, 3]
+    nrm = math.sqrt(hx * hx + hy * hy)
+    if nrm > 1e-9:
+        hx, hy = hx / nrm, hy / nrm
+    else:
+        hx, hy = 1.0, 0.0
+    fwd[i] += (cx - cxy[i, 0]) * hx + (cy - cxy[i, 1]) * hy
+    cxy[i, 0], cxy[i, 1] = cx, cy
+    scal_rec[i, k, 0], scal_rec[i, k, 1], scal_rec[i, k, 2], scal_rec[i, k, 3] = g_x, g_y, psi, fwd[i]
+    af_rec[i, k] = af
+    av_rec[i, k] = av
+    if record:
+        qpos_rec[i, k] = qpos
+        qvel_rec[i, k] = qvel
+    k_done[i] = k + 1
+    # terminate: a fall or a divergence is this simulation's outcome
+    stop = False
+    if k > 0:
+        if not math.isfinite(z) or bad > 0:
+            status[i] = DIVERGED
+            stop = True
+        elif z < fall_h or up < up_min:
+            status[i] = FELL
+            fall_time[i] = time
+            stop = True
+    if stop or k == n_ctrl[i]:
+        if not stop:
+            status[i] = DONE
+        fg[i, 0], fg[i, 1], fg[i, 2], fv[i, 0], fv[i, 1], fv[i, 2] = f0, f1, f2, v0, v1, v2
+        p = params[i]
+        for j in range(n):
+            if p[_k.P_TEGOTAE] > 0.5:
+                load_rec[i, k, j] = p[_k.P_TEGOTAE_K] * feet[j]
+            else:
+                load_rec[i, k, j] = leg_load(p[_k.P_BASE], ax[j], g_x, ay[j], g_y, apsi[j], psi)
+            cont_rec[i, k, j] = contact[i, j]
+        return False
+    # control
+    if ramp[i] > 0 and k <= ramp[i]:
+        lift_scale[i] = k / ramp[i]
+    drop = drop_buf[i]
+    for j in range(n):
+        drop[j] = reach[j] - xpos[hip_body[j], 2]
+    _k.control_step(theta[i], hip[i], contact[i], loads[i], params[i], ax, ay, apsi, fore, feet,
+                    g_x, g_y, psi, dt, lift_scale[i], ctrl, hip_act, lift_act, drop)
+    for j in range(n):
+        load_rec[i, k, j] = loads[i, j]
+        cont_rec[i, k, j] = contact[i, j]
+    ctrl_rec[i, k] = ctrl
+    return True
+
+
+@njit(cache=True, nogil=True)
 def _period(k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
             trunk, root, twist_adr, touch_adr, fall_h, up_min, dt,
-            time, xmat, xpos, com, qpos, qvel, sensordata, af, av, badqacc,
+            time, xmat, xpos, com, qpos, qvel, sensordata, af, av, bad,
             first_touch, use_first_touch, feet_buf,
             gains, filt, fw, fc, fg, fv, fwd, cxy,
             theta, hip, contact, loads, params, ax, ay, apsi, fore, ctrl, hip_act, lift_act,
             t_rec, theta_rec, load_rec, foot_rec, cont_rec, af_rec, av_rec, ctrl_rec, scal_rec,
             qpos_rec, qvel_rec, record, hip_body, reach, drop_buf):
-    """One control period of every running simulation (see the module docstring); the same
-    arithmetic, in the same order, as ``episode.simulate_reference``. Returns how many still run."""
-    n_sim = status.shape[0]
+    """Control period ``k`` of every running simulation, over the batch's bound (nsim, ...)
+    arrays (stepping from Python). Returns how many still run."""
     running = 0
-    n = theta.shape[1]
-    n_trunk = trunk.shape[0]
-    for i in range(n_sim):
-        if status[i] != RUNNING:
-            continue
-        # read: attitude -> load-shift state, CoM, height, upright
-        roll = 0.0
-        pitch = 0.0
-        for b in range(n_trunk):
-            x = xmat[i, trunk[b]]
-            roll += math.atan2(x[7], x[8])
-            pitch += math.asin(max(-1.0, min(1.0, -x[6])))
-        g_x = gains[i, 0] * (roll / n_trunk)
-        g_y = gains[i, 1] * (pitch / n_trunk)
-        psi = gains[i, 2] * (qpos[i, twist_adr] if twist_adr >= 0 else 0.0)
-        cx, cy = com[i, root, 0], com[i, root, 1]
-        z, up = xpos[i, root, 2], xmat[i, root, 8]
-        # the filter state before this row's update: a segment's last row is read again as the
-        # first row of its continuation, which must not update the filter twice
-        f0, f1, f2, v0, v1, v2 = fg[i, 0], fg[i, 1], fg[i, 2], fv[i, 0], fv[i, 1], fv[i, 2]
-        if filt[i, 0] or filt[i, 1] or filt[i, 2]:
-            # semi-implicit Euler in physical time: v += dt (-c v + w2 (meas - g)); g += dt v
-            fv[i, 0] += dt * (-fc[i, 0] * fv[i, 0] + fw[i, 0] * (g_x - fg[i, 0])); fg[i, 0] += dt * fv[i, 0]
-            fv[i, 1] += dt * (-fc[i, 1] * fv[i, 1] + fw[i, 1] * (g_y - fg[i, 1])); fg[i, 1] += dt * fv[i, 1]
-            fv[i, 2] += dt * (-fc[i, 2] * fv[i, 2] + fw[i, 2] * (psi - fg[i, 2])); fg[i, 2] += dt * fv[i, 2]
-            # the channels not filtered keep the body's own reading (the filter state still runs)
-            if filt[i, 0]:
-                g_x = fg[i, 0]
-            if filt[i, 1]:
-                g_y = fg[i, 1]
-            if filt[i, 2]:
-                psi = fg[i, 2]
-        feet = feet_buf[i]
-        for j in range(n):
-            # a continued segment starts from the previous one's last foot loads (as the single
-            # loop, which restores sensordata), then reads the touch sensors
-            feet[j] = first_touch[i, j] if (k == 0 and use_first_touch[i]) else sensordata[i, touch_adr + j]
-        # record
-        t_rec[i, k] = time[i]
-        for j in range(n):
-            theta_rec[i, k, j] = theta[i, j]
-            foot_rec[i, k, j] = feet[j]
-        hx, hy = xmat[i, root, 0], xmat[i, root, 3]
-        nrm = math.sqrt(hx * hx + hy * hy)
-        if nrm > 1e-9:
-            hx, hy = hx / nrm, hy / nrm
-        else:
-            hx, hy = 1.0, 0.0
-        fwd[i] += (cx - cxy[i, 0]) * hx + (cy - cxy[i, 1]) * hy
-        cxy[i, 0], cxy[i, 1] = cx, cy
-        scal_rec[i, k, 0], scal_rec[i, k, 1], scal_rec[i, k, 2], scal_rec[i, k, 3] = g_x, g_y, psi, fwd[i]
-        af_rec[i, k] = af[i]
-        av_rec[i, k] = av[i]
-        if record:
-            qpos_rec[i, k] = qpos[i]
-            qvel_rec[i, k] = qvel[i]
-        k_done[i] = k + 1
-        # terminate: a fall or a divergence is this simulation's outcome
-        stop = False
-        if k > 0:
-            if not math.isfinite(z) or (k % 10 == 0 and badqacc[i] > 0):
-                status[i] = DIVERGED
-                stop = True
-            elif z < fall_h or up < up_min:
-                status[i] = FELL
-                fall_time[i] = time[i]
-                stop = True
-        if stop or k == n_ctrl[i]:
-            if not stop:
-                status[i] = DONE
-            fg[i, 0], fg[i, 1], fg[i, 2], fv[i, 0], fv[i, 1], fv[i, 2] = f0, f1, f2, v0, v1, v2
-            p = params[i]
-            for j in range(n):
-                if p[_k.P_TEGOTAE] > 0.5:
-                    load_rec[i, k, j] = p[_k.P_TEGOTAE_K] * feet[j]
-                else:
-                    load_rec[i, k, j] = leg_load(p[_k.P_BASE], ax[j], g_x, ay[j], g_y, apsi[j], psi)
-                cont_rec[i, k, j] = contact[i, j]
-            continue
-        # control
-        if ramp[i] > 0 and k <= ramp[i]:
-            lift_scale[i] = k / ramp[i]
-        drop = drop_buf[i]
-        for j in range(n):
-            drop[j] = reach[j] - xpos[i, hip_body[j], 2]
-        _k.control_step(theta[i], hip[i], contact[i], loads[i], params[i], ax, ay, apsi, fore, feet,
-                        g_x, g_y, psi, dt, lift_scale[i], ctrl[i], hip_act, lift_act, drop)
-        for j in range(n):
-            load_rec[i, k, j] = loads[i, j]
-            cont_rec[i, k, j] = contact[i, j]
-        ctrl_rec[i, k] = ctrl[i]
-        running += 1
+    for i in range(status.shape[0]):
+        if status[i] == RUNNING and _period_one(
+                i, k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
+                trunk, root, twist_adr, touch_adr, fall_h, up_min, dt,
+                time[i], xmat[i], xpos[i], com[i], qpos[i], qvel[i], sensordata[i], af[i], av[i], bad[i],
+                first_touch, use_first_touch, feet_buf,
+                gains, filt, fw, fc, fg, fv, fwd, cxy,
+                theta, hip, contact, loads, params, ax, ay, apsi, fore, ctrl[i], hip_act, lift_act,
+                t_rec, theta_rec, load_rec, foot_rec, cont_rec, af_rec, av_rec, ctrl_rec, scal_rec,
+                qpos_rec, qvel_rec, record, hip_body, reach, drop_buf):
+            running += 1
     return running
+
+
+# --- stepping in C: the control period as MuJoCo's control callback ----------------------------
+# mjcb_control runs inside every mj_step, after the position and velocity stages and before the
+# actuation: at the first substep of each control period it sees exactly what stepping from Python
+# reads after ``Batch.step(stage=mjSTAGE_VEL)`` (positions, velocities and their sensors current,
+# the touch sensors and actuator forces of the substep before), and the ctrl it writes drives that
+# very substep. So one ``Batch.step(nstep=many)`` runs many control periods with no Python between.
+# The callback finds its simulation through the last USERDATA_SLOTS numbers of mjData.userdata: a
+# marker, the simulation's index and the address of its batch's context (``_context``); any other
+# MjData (another model, a rendering, the reference loop) is left alone.
+
+# Byte offsets in MuJoCo 4.0.1's mjData and mjModel, as literals so that numba caches the compiled
+# callback with them; mjlayout.check confirms them before the callback is ever installed.
+_DATA_OFFSETS = {"time": 160648, "warning": 160264, "qpos": 160688, "qvel": 160696, "act": 160704,
+                 "qacc_warmstart": 160728, "ctrl": 160744, "userdata": 160808, "sensordata": 160816,
+                 "xpos": 160848, "xmat": 160864, "subtree_com": 160992, "actuator_velocity": 161288,
+                 "actuator_force": 161416}
+_MODEL_OFFSETS = {"nuserdata": 736}
+_D_TIME, _D_WARNING, _D_QPOS, _D_QVEL, _D_ACT, _D_WARM, _D_CTRL, _D_USERDATA, _D_SENSOR, _D_XPOS, \
+    _D_XMAT, _D_COM, _D_AV, _D_AF = (_DATA_OFFSETS[f] for f in mjlayout.DATA_FIELDS)
+_M_NUSERDATA = _MODEL_OFFSETS["nuserdata"]
+_MARKER = 7.0713e-301  # an unlikely userdata value: "this MjData is a gaitshift batch member"
+_N_WARNING = int(mujoco.mjtWarning.mjNWARNING)
+_BAD_STATE = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                                    mujoco.mjtWarning.mjWARN_BADQACC))
+
+# the context: one int64 array per batch, sizes first, then the address of every array the
+# period reads or writes (``_context`` builds it, in this order)
+(_X_NSIM, _X_NLEG, _X_NU, _X_NQ, _X_NV, _X_NA, _X_NSENS, _X_NBODY, _X_NTRUNK, _X_NPARAM, _X_T, _X_TREC,
+ _X_NSUB, _X_ROOT, _X_TWIST, _X_TOUCH, _X_RECORD,
+ _A_STEPS, _A_FLOATS, _A_STATUS, _A_NCTRL, _A_RAMP, _A_LIFT, _A_KDONE, _A_FALLT, _A_TRUNK, _A_FIRST,
+ _A_USEFIRST, _A_FEET, _A_GAINS, _A_FILT, _A_FW, _A_FC, _A_FG, _A_FV, _A_FWD, _A_CXY, _A_THETA, _A_HIP,
+ _A_CONTACT, _A_LOADS, _A_PARAMS, _A_AX, _A_AY, _A_APSI, _A_FORE, _A_HIPACT, _A_LIFTACT, _A_HIPBODY,
+ _A_REACH, _A_DROP, _R_T, _R_THETA, _R_LOAD, _R_FOOT, _R_CONT, _R_AF, _R_AV, _R_CTRL, _R_SCAL, _R_QPOS,
+ _R_QVEL, _S_TIME, _S_QPOS, _S_QVEL, _S_ACT, _S_CTRL, _S_WARM, _S_SENS, _S_WARN, _X_LEN) = range(71)
+
+
+@intrinsic
+def _voidptr(typingctx, address):
+    """An integer address as a C void pointer."""
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(types.voidptr))
+    return types.voidptr(types.int64), codegen
+
+
+@intrinsic
+def _address_of(typingctx, pointer):
+    """A C pointer as an integer address."""
+    def codegen(context, builder, signature, args):
+        return builder.ptrtoint(args[0], context.get_value_type(types.int64))
+    return types.int64(types.voidptr), codegen
+
+
+@njit(cache=True, nogil=True)
+def _i8_at(address):
+    return carray(_voidptr(address), 1, np.int64)[0]
+
+
+@njit(cache=True, nogil=True)
+def _i4_at(address):
+    return carray(_voidptr(address), 1, np.int32)[0]
+
+
+@njit(cache=True, nogil=True)
+def _f8_at(address):
+    return carray(_voidptr(address), 1, np.float64)[0]
+
+
+def _control(m, d):
+    """MuJoCo's control callback (compiled to C by ``_callback``): the control period of a batch
+    member at the first substep of each period, nothing at the others or on any other MjData.
+    Ends a simulation exactly as stepping from Python does, keeping its state at that instant
+    (``_S_*``), since the batch steps it to the end of the current chunk."""
+    ma, da = _address_of(m), _address_of(d)
+    nud = _i8_at(ma + _M_NUSERDATA)
+    if nud < USERDATA_SLOTS:
+        return
+    ud = carray(_voidptr(_i8_at(da + _D_USERDATA)), nud, np.float64)
+    if ud[nud - 3] != _MARKER:
+        return
+    i = np.int64(ud[nud - 2])
+    x = carray(_voidptr(np.int64(ud[nud - 1])), _X_LEN, np.int64)
+    nsim, n, nu, T, tr = x[_X_NSIM], x[_X_NLEG], x[_X_NU], x[_X_T], x[_X_TREC]
+    steps = carray(_voidptr(x[_A_STEPS]), nsim, np.int64)
+    s = steps[i]
+    steps[i] = s + 1
+    status = carray(_voidptr(x[_A_STATUS]), nsim, np.int64)
+    if s % x[_X_NSUB] != 0 or status[i] != RUNNING:
+        return
+    nq, nv, nbody, nsens = x[_X_NQ], x[_X_NV], x[_X_NBODY], x[_X_NSENS]
+    time = _f8_at(da + _D_TIME)
+    qpos = carray(_voidptr(_i8_at(da + _D_QPOS)), nq, np.float64)
+    qvel = carray(_voidptr(_i8_at(da + _D_QVEL)), nv, np.float64)
+    ctrl = carray(_voidptr(_i8_at(da + _D_CTRL)), nu, np.float64)
+    sensordata = carray(_voidptr(_i8_at(da + _D_SENSOR)), nsens, np.float64)
+    bad = 0
+    for w in _BAD_STATE:
+        bad += _i4_at(da + _D_WARNING + 8 * w + 4)
+    fl = carray(_voidptr(x[_A_FLOATS]), 3, np.float64)
+    v3 = (nsim, 3)
+    vn = (nsim, n)
+    _period_one(
+        i, s // x[_X_NSUB], status, carray(_voidptr(x[_A_NCTRL]), nsim, np.int64),
+        carray(_voidptr(x[_A_RAMP]), nsim, np.int64), carray(_voidptr(x[_A_LIFT]), nsim, np.float64),
+        carray(_voidptr(x[_A_KDONE]), nsim, np.int64), carray(_voidptr(x[_A_FALLT]), nsim, np.float64),
+        carray(_voidptr(x[_A_TRUNK]), x[_X_NTRUNK], np.int64), x[_X_ROOT], x[_X_TWIST], x[_X_TOUCH],
+        fl[0], fl[1], fl[2], time,
+        carray(_voidptr(_i8_at(da + _D_XMAT)), (nbody, 9), np.float64),
+        carray(_voidptr(_i8_at(da + _D_XPOS)), (nbody, 3), np.float64),
+        carray(_voidptr(_i8_at(da + _D_COM)), (nbody, 3), np.float64), qpos, qvel, sensordata,
+        carray(_voidptr(_i8_at(da + _D_AF)), nu, np.float64),
+        carray(_voidptr(_i8_at(da + _D_AV)), nu, np.float64), bad,
+        carray(_voidptr(x[_A_FIRST]), vn, np.float64), carray(_voidptr(x[_A_USEFIRST]), nsim, np.bool_),
+        carray(_voidptr(x[_A_FEET]), vn, np.float64), carray(_voidptr(x[_A_GAINS]), v3, np.float64),
+        carray(_voidptr(x[_A_FILT]), v3, np.bool_), carray(_voidptr(x[_A_FW]), v3, np.float64),
+        carray(_voidptr(x[_A_FC]), v3, np.float64), carray(_voidptr(x[_A_FG]), v3, np.float64),
+        carray(_voidptr(x[_A_FV]), v3, np.float64), carray(_voidptr(x[_A_FWD]), nsim, np.float64),
+        carray(_voidptr(x[_A_CXY]), (nsim, 2), np.float64), carray(_voidptr(x[_A_THETA]), vn, np.float64),
+        carray(_voidptr(x[_A_HIP]), vn, np.float64), carray(_voidptr(x[_A_CONTACT]), vn, np.bool_),
+        carray(_voidptr(x[_A_LOADS]), vn, np.float64),
+        carray(_voidptr(x[_A_PARAMS]), (nsim, x[_X_NPARAM]), np.float64),
+        carray(_voidptr(x[_A_AX]), n, np.float64), carray(_voidptr(x[_A_AY]), n, np.float64),
+        carray(_voidptr(x[_A_APSI]), n, np.float64), carray(_voidptr(x[_A_FORE]), n, np.bool_), ctrl,
+        carray(_voidptr(x[_A_HIPACT]), n, np.int64), carray(_voidptr(x[_A_LIFTACT]), n, np.int64),
+        carray(_voidptr(x[_R_T]), (nsim, T), np.float64),
+        carray(_voidptr(x[_R_THETA]), (nsim, T, n), np.float64),
+        carray(_voidptr(x[_R_LOAD]), (nsim, T, n), np.float64),
+        carray(_voidptr(x[_R_FOOT]), (nsim, T, n), np.float64),
+        carray(_voidptr(x[_R_CONT]), (nsim, T, n), np.bool_),
+        carray(_voidptr(x[_R_AF]), (nsim, T, nu), np.float64),
+        carray(_voidptr(x[_R_AV]), (nsim, T, nu), np.float64),
+        carray(_voidptr(x[_R_CTRL]), (nsim, T, nu), np.float64),
+        carray(_voidptr(x[_R_SCAL]), (nsim, T, 4), np.float64),
+        carray(_voidptr(x[_R_QPOS]), (nsim, tr, nq), np.float64),
+        carray(_voidptr(x[_R_QVEL]), (nsim, tr, nv), np.float64), x[_X_RECORD] != 0,
+        carray(_voidptr(x[_A_HIPBODY]), n, np.int64), carray(_voidptr(x[_A_REACH]), n, np.float64),
+        carray(_voidptr(x[_A_DROP]), vn, np.float64))
+    if status[i] != RUNNING:  # ended now: keep the state it ended in
+        na = x[_X_NA]
+        carray(_voidptr(x[_S_TIME]), nsim, np.float64)[i] = time
+        carray(_voidptr(x[_S_QPOS]), (nsim, nq), np.float64)[i] = qpos
+        carray(_voidptr(x[_S_QVEL]), (nsim, nv), np.float64)[i] = qvel
+        carray(_voidptr(x[_S_ACT]), (nsim, na), np.float64)[i] = carray(_voidptr(_i8_at(da + _D_ACT)), na, np.float64)
+        carray(_voidptr(x[_S_CTRL]), (nsim, nu), np.float64)[i] = ctrl
+        carray(_voidptr(x[_S_WARM]), (nsim, nv), np.float64)[i] = carray(_voidptr(_i8_at(da + _D_WARM)), nv, np.float64)
+        carray(_voidptr(x[_S_SENS]), (nsim, nsens), np.float64)[i] = sensordata
+        warn = carray(_voidptr(x[_S_WARN]), (nsim, _N_WARNING), np.int64)
+        for w in range(_N_WARNING):
+            warn[i, w] = _i4_at(da + _D_WARNING + 8 * w + 4)
+
+
+@functools.lru_cache(maxsize=1)
+def _callback() -> Any:
+    """The compiled callback (numba's cache keeps it between processes), or the one-line reason it
+    cannot run on this MuJoCo; compiled on first use, so importing the engine costs nothing."""
+    why = mjlayout.check(_DATA_OFFSETS, _MODEL_OFFSETS)
+    if why:
+        return why
+    return cfunc(types.void(types.voidptr, types.voidptr), cache=True, nogil=True)(_control)
+
+
+def c_stepping_unavailable() -> str:
+    """'' when the control callback can run here, else why not (the engine then steps from Python)."""
+    cb = _callback()
+    return cb if isinstance(cb, str) else ""
 
 
 @dataclass
@@ -161,14 +360,27 @@ class _Sim:
 
 
 def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nthread: int = 0,
-              on_progress: Callable[[int, int], None] | None = None) -> list[Any]:
+              on_progress: Callable[[int, int], None] | None = None, stepping: str = "auto") -> list[Any]:
     """Simulate every (config, start state) pair together; one ``EpisodeResult`` each, in order.
 
     All configs must use the same body (model file) and control period; durations, omega, seeds,
     gains and controller settings may differ. ``states[i]`` None = a fresh start from the home
-    keyframe with seeded random phases. ``nthread`` 0 = every CPU.
+    keyframe with seeded random phases. ``nthread`` 0 = every CPU. ``stepping``: "c" runs every
+    control period in MuJoCo's control callback (no Python between periods), "python" calls the
+    compiled period from Python between ``Batch.step`` calls (the same numbers, bit for bit),
+    "auto" the environment's ``GAITSHIFT_STEPPING`` if set (how a benchmark times both through
+    the CLI's worker processes), else "c" where the callback can run on this MuJoCo.
     """
     from . import episode as ep
+    if stepping == "auto":
+        stepping = os.environ.get("GAITSHIFT_STEPPING", "auto")
+    if stepping not in ("auto", "c", "python"):
+        raise GaitshiftError(f"stepping {stepping!r} (GAITSHIFT_STEPPING?): use 'auto', 'c' or 'python'")
+    if stepping != "python":
+        why = c_stepping_unavailable()
+        if why and stepping == "c":
+            raise GaitshiftError(f"cannot step in C: {why}; use stepping='python'")
+        stepping = "python" if why else "c"
     if not configs:
         return []
     states = list(states) if states is not None else [None] * len(configs)
@@ -176,19 +388,22 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
         raise ValueError("one start state per config")
     c0 = configs[0]
     for c in configs[1:]:
-        if (c.model, c.model_file, c.control_period, c.record) != (c0.model, c0.model_file, c0.control_period, c0.record):
-            raise GaitshiftError("a batch shares one body, model file, control period and record setting")
+        if (c.model, c.control_period, c.record) != (c0.model, c0.control_period, c0.record):
+            raise GaitshiftError("a batch shares one body, control period and record setting")
     spec = SPECS[c0.model]
-    model = ep._load(c0)
+    models = [ep._load(c) for c in configs]  # one object per file contents
+    model = models[0]
     dt_phys = float(model.opt.timestep)
     nsub = ep.control_substeps(c0.control_period, dt_phys)
     dt = nsub * dt_phys
     key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
     n, nsim = spec.n_legs, len(configs)
-    probe = Body(model, mujoco.MjData(model), spec, configs[0].gains())  # names checked once
-    ids = _layout(model, spec)
+    probe = _probe(model, spec)
+    ids = probe.ids
 
     batch = Batch(model, nsim, nthread=nthread, persistent=True)
+    if any(m is not model for m in models):
+        _own_models(batch, models, spec, probe)
     fresh = [i for i, s in enumerate(states) if s is None]
     if fresh:
         if key < 0:
@@ -252,13 +467,10 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
     fall_time = np.full(nsim, np.nan)
     fwd = np.zeros(nsim)
     cxy = np.array(com[:, ids["root"], :2])
-    bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
     feet_buf = np.zeros((nsim, n))
     trunk = np.asarray(ids["trunk"], dtype=np.int64)
     hip_act, lift_act = sims[0].cpg._k_hip_act, sims[0].cpg._k_lift_act
     fall_h = ep.FALL_HEIGHT_FRACTION * spec.standing_height
-    every = ep.PROGRESS_EVERY
-    no_warnings = np.zeros(nsim, dtype=batch.warning.dtype)
     rest = (status, n_ctrl, ramp, lift_scale, k_done, fall_time,
             trunk, ids["root"], ids["twist_adr"], ids["touch_adr"], fall_h, ep.FALL_UPRIGHT_MIN, dt,
             btime, xmat, xpos, com, qpos, qvel, sensordata, af, av)
@@ -269,31 +481,22 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
              records["af"], records["av"], records["ctrl"], records["scal"], records["qpos"],
              records["qvel"], rec, np.asarray(probe.hip_bodies, dtype=np.int64),
              np.asarray(probe.leg_reach, dtype=float), np.zeros((nsim, n)))
-    period = _compiled(_period, (0,) + rest + (no_warnings,) + rest2)
-    vel = mujoco.mjtStage.mjSTAGE_VEL
-    for k in range(T):
-        # the warning counters are read where the divergence test looks at them (every 10th period)
-        badqacc = np.ascontiguousarray(batch.warning[:, bad, 1]) if k % 10 == 0 else no_warnings
-        running = period(k, *rest, badqacc, *rest2)
-        if on_progress is not None and k % every == 0:
-            on_progress(k, T - 1)
-        if running == 0:
-            break
-        if running == nsim:  # the common case; an id list costs ~10 us a call
-            batch.step(nstep=nsub, stage=vel)
-        else:
-            batch.step(ids=np.flatnonzero(status == RUNNING), nstep=nsub, stage=vel)
+    if stepping == "c":
+        ends = _step_in_c(batch, model, nsub, T, status, n_ctrl, rest, rest2, on_progress)
+    else:
+        _step_from_python(batch, nsub, T, status, rest, rest2, on_progress)
+        ends = None
 
     out = []
     for i, sim in enumerate(sims):
         cpg = sim.cpg
         cpg._k_theta, cpg._k_hip, cpg._k_contact, cpg._k_loads = theta[i], hip[i], contact[i], loads[i]
         cpg.unbind()
-        data = batch.get_data(i)
+        data = batch.get_data(i) if ends is None else ends(i)
         kd = int(k_done[i])
         g_last = records["scal"][i, kd - 1, :3]
         filter_state = (tuple(fg[i]) + tuple(fv[i])) if filt[i].any() else (tuple(float(v) for v in g_last) + (0.0, 0.0, 0.0))
-        diverged = status[i] == DIVERGED or int(data.warning[bad].number) > 0
+        diverged = status[i] == DIVERGED or int(data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number) > 0
         out.append(ep._result(
             sim.config, spec, probe.weight, dt, data, cpg, filter_state,
             t_rec=records["t"][i], theta_rec=records["theta"][i], load_rec=records["load"][i],
@@ -303,6 +506,122 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
             k_done=kd, fell=status[i] == FELL, fall_time=None if status[i] != FELL else float(fall_time[i]),
             diverged=bool(diverged)))
     return out
+
+
+def _step_from_python(batch: Batch, nsub: int, T: int, status: np.ndarray, rest: tuple, rest2: tuple,
+                      on_progress: Callable[[int, int], None] | None) -> None:
+    """One compiled ``_period`` call over every simulation, then ``Batch.step``, per control
+    period: the fallback where the control callback cannot run, and the callback's reference."""
+    from . import episode as ep
+    nsim = status.shape[0]
+    bad_state = list(_BAD_STATE)
+    bad = np.zeros(nsim, dtype=np.int64)
+    period = _compiled(_period, (0,) + rest + (bad,) + rest2)
+    vel = mujoco.mjtStage.mjSTAGE_VEL
+    for k in range(T):
+        bad[:] = batch.warning[:, bad_state, 1].sum(axis=1)
+        running = period(k, *rest, bad, *rest2)
+        if on_progress is not None and k % ep.PROGRESS_EVERY == 0:
+            on_progress(k, T - 1)
+        if running == 0:
+            break
+        if running == nsim:  # the common case; an id list costs ~10 us a call
+            batch.step(nstep=nsub, stage=vel)
+        else:
+            batch.step(ids=np.flatnonzero(status == RUNNING), nstep=nsub, stage=vel)
+
+
+def _step_in_c(batch: Batch, model: mujoco.MjModel, nsub: int, T: int, status: np.ndarray,
+               n_ctrl: np.ndarray, rest: tuple, rest2: tuple,
+               on_progress: Callable[[int, int], None] | None) -> Callable[[int], mujoco.MjData]:
+    """Every control period in the control callback, the batch stepped in chunks of
+    ``PROGRESS_EVERY`` periods (a chunk ends where the next simulation's episode ends, so a
+    finished one is never stepped past its end; one that falls is stepped to the chunk's end, its
+    end state kept by the callback). Returns each simulation's end state as an MjData."""
+    from . import episode as ep
+    nsim = status.shape[0]
+    cb = _callback()
+    ctx, keep, ends = _context(model, nsub, T, rest, rest2)
+    mujoco.set_mjcb_control(cb.ctypes)  # stays installed: it leaves every other MjData alone
+    userdata = batch.bind("userdata")
+    nud = model.nuserdata
+    userdata[:, nud - 3] = _MARKER
+    userdata[:, nud - 2] = np.arange(nsim)
+    userdata[:, nud - 1] = float(ctx.ctypes.data)
+    steps = keep[0]
+    need = n_ctrl * nsub + 1  # the last period runs at the first substep after the episode's end
+    done = 0
+    while True:
+        run = np.flatnonzero(status == RUNNING)
+        if run.size == 0:
+            break
+        chunk = min(int(need[run].min()) - done, ep.PROGRESS_EVERY * nsub)
+        batch.step(ids=None if run.size == nsim else run, nstep=chunk)
+        done += chunk
+        if np.any(steps[run] != done):
+            raise GaitshiftError("the control callback did not run: another mjcb_control was installed "
+                                 "while gaitshift stepped a batch; leave mujoco.set_mjcb_control alone meanwhile")
+        if on_progress is not None:
+            on_progress(min(done // nsub, T - 1), T - 1)
+    userdata[:, nud - 3] = 0.0  # the batch's MjData no longer answer to the callback
+    del keep
+    return ends
+
+
+def _context(model: mujoco.MjModel, nsub: int, T: int, rest: tuple, rest2: tuple
+             ) -> tuple[np.ndarray, list[np.ndarray], Callable[[int], mujoco.MjData]]:
+    """The callback's context (an int64 array, layout ``_X_*`` / ``_A_*``), the arrays it points
+    into (kept alive by the caller while the batch steps), and the reader of the end states."""
+    (status, n_ctrl, ramp, lift_scale, k_done, fall_time, trunk, root, twist_adr, touch_adr, fall_h,
+     up_min, dt, _time, _xmat, _xpos, _com, _qpos, _qvel, _sens, _af, _av) = rest
+    (first_touch, use_first_touch, feet_buf, gains, filt, fw, fc, fg, fv, fwd, cxy, theta, hip, contact,
+     loads, params, ax, ay, apsi, fore, _ctrl, hip_act, lift_act, t_rec, theta_rec, load_rec, foot_rec,
+     cont_rec, af_rec, av_rec, ctrl_rec, scal_rec, qpos_rec, qvel_rec, record, hip_body, reach,
+     drop_buf) = rest2
+    nsim, n = theta.shape
+    snap = {"time": np.zeros(nsim), "qpos": np.zeros((nsim, model.nq)), "qvel": np.zeros((nsim, model.nv)),
+            "act": np.zeros((nsim, model.na)), "ctrl": np.zeros((nsim, model.nu)),
+            "qacc_warmstart": np.zeros((nsim, model.nv)), "sensordata": np.zeros((nsim, model.nsensordata)),
+            "warning": np.zeros((nsim, _N_WARNING), dtype=np.int64)}
+    steps = np.zeros(nsim, dtype=np.int64)
+    floats = np.array([fall_h, up_min, dt], dtype=np.float64)
+    arrays = [
+        (steps, np.int64), (floats, np.float64), (status, np.int64), (n_ctrl, np.int64), (ramp, np.int64),
+        (lift_scale, np.float64), (k_done, np.int64), (fall_time, np.float64), (trunk, np.int64),
+        (first_touch, np.float64), (use_first_touch, np.bool_), (feet_buf, np.float64),
+        (gains, np.float64), (filt, np.bool_), (fw, np.float64), (fc, np.float64), (fg, np.float64),
+        (fv, np.float64), (fwd, np.float64), (cxy, np.float64), (theta, np.float64), (hip, np.float64),
+        (contact, np.bool_), (loads, np.float64), (params, np.float64), (ax, np.float64),
+        (ay, np.float64), (apsi, np.float64), (fore, np.bool_), (hip_act, np.int64),
+        (lift_act, np.int64), (hip_body, np.int64), (reach, np.float64), (drop_buf, np.float64),
+        (t_rec, np.float64), (theta_rec, np.float64), (load_rec, np.float64), (foot_rec, np.float64),
+        (cont_rec, np.bool_), (af_rec, np.float64), (av_rec, np.float64), (ctrl_rec, np.float64),
+        (scal_rec, np.float64), (qpos_rec, np.float64), (qvel_rec, np.float64),
+        (snap["time"], np.float64), (snap["qpos"], np.float64), (snap["qvel"], np.float64),
+        (snap["act"], np.float64), (snap["ctrl"], np.float64), (snap["qacc_warmstart"], np.float64),
+        (snap["sensordata"], np.float64), (snap["warning"], np.int64)]
+    ctx = np.zeros(_X_LEN, dtype=np.int64)
+    ctx[:_A_STEPS] = (nsim, n, model.nu, model.nq, model.nv, model.na, model.nsensordata, model.nbody,
+                      trunk.shape[0], params.shape[1], T, qpos_rec.shape[1], nsub, root, twist_adr,
+                      touch_adr, int(bool(record)))
+    for slot, (a, dtype) in enumerate(arrays, start=_A_STEPS):
+        # the callback reads raw memory: each array must be exactly what its slot says
+        if a.dtype != dtype or not a.flags.c_contiguous:
+            raise AssertionError(f"context slot {slot}: {a.dtype}, contiguous {a.flags.c_contiguous}")
+        ctx[slot] = a.ctypes.data
+    if float(ctx.ctypes.data) != ctx.ctypes.data:  # it travels as a float64 in userdata
+        raise GaitshiftError("the context's address does not fit a float64; step from Python (stepping='python')")
+
+    def end_state(i: int) -> mujoco.MjData:
+        data = mujoco.MjData(model)
+        data.time = snap["time"][i]
+        for f in ("qpos", "qvel", "act", "ctrl", "qacc_warmstart", "sensordata"):
+            getattr(data, f)[:] = snap[f][i]
+        for w in range(_N_WARNING):
+            data.warning[w].number = int(snap["warning"][i, w])
+        return data
+
+    return ctx, [steps, floats] + [a for a, _ in arrays] + [ctx], end_state
 
 
 _ENTRIES: dict[tuple, Callable[..., int]] = {}
@@ -319,6 +638,50 @@ def _compiled(fn: Any, args: tuple) -> Callable[..., int]:
     if entry is None:
         entry = _ENTRIES[key] = fn.compile(tuple(numba.typeof(a) for a in args))
     return entry
+
+
+def _own_models(batch: Batch, models: list[mujoco.MjModel], spec: Any, probe: "_Probe") -> None:
+    """Each simulation on its own model (``Batch.set_models``): the candidates of a fit, one body
+    whose stiffnesses, dampings or gains differ. What the period shares between simulations (the
+    control step, the body's weight, actuators, hips and leg reach) must then agree."""
+    for m in {id(m): m for m in models}.values():
+        if m.opt.timestep != models[0].opt.timestep or _probe(m, spec) != probe:
+            raise GaitshiftError("a batch's model files must be one body with other parameters: the same "
+                                 "timestep, masses, actuators and legs (run the others in a batch of their own)")
+    try:
+        batch.set_models(models)
+    except ValueError as exc:
+        raise GaitshiftError(f"a batch's model files must give MuJoCo one data layout ({exc})") from None
+
+
+@dataclass(frozen=True)
+class _Probe:
+    """What the batch needs of a body, read once per compiled model (``Body`` checks the names)."""
+
+    weight: float
+    hip_act: list[int]
+    lift_act: list[int]
+    hip_bodies: list[int]
+    leg_reach: list[float]
+    ids: dict[str, Any]
+
+
+_PROBES: dict[int, tuple[mujoco.MjModel, _Probe]] = {}
+
+
+def _probe(model: mujoco.MjModel, spec: Any) -> _Probe:
+    """The body's constants, remembered per model object (episode._load shares one per file
+    contents; reading them cost ~1.5 ms of every sweep point)."""
+    hit = _PROBES.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    body = Body(model, mujoco.MjData(model), spec, DEFAULT_GAINS[spec.kind])
+    probe = _Probe(body.weight, list(body.hip_act), list(body.lift_act), list(body.hip_bodies),
+                   list(body.leg_reach), _layout(model, spec))
+    if len(_PROBES) >= 16:
+        _PROBES.clear()
+    _PROBES[id(model)] = (model, probe)
+    return probe
 
 
 def _layout(model: mujoco.MjModel, spec: Any) -> dict[str, Any]:

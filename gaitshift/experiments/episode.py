@@ -595,6 +595,9 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
     theta_a, load_a, cont_a = cpg._k_theta, cpg._k_loads, cpg._k_contact
     act_force, act_vel = data.actuator_force, data.actuator_velocity
     warn_badqacc = data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]
+    # MuJoCo's bad-state warnings (automatic reset is off: load_model), read every period
+    bad_state = [data.warning[int(w)] for w in (mujoco.mjtWarning.mjWARN_BADQPOS,
+                                                mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)]
     fall_h = FALL_HEIGHT_FRACTION * spec.standing_height
     fell, diverged, fall_time = False, False, None
     # Forward distance: CoM displacement projected on the current heading, accumulated per
@@ -637,7 +640,7 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
             on_progress(k, n_ctrl)
         stop = False
         if k > 0:
-            if not isfinite(z) or (k % 10 == 0 and warn_badqacc.number):
+            if not isfinite(z) or bad_state[0].number + bad_state[1].number + bad_state[2].number:
                 diverged = stop = True
             elif z < fall_h or up < FALL_UPRIGHT_MIN:
                 fell, stop, fall_time = True, True, float(data.time)

@@ -131,11 +131,14 @@ class FitConfig:
     holdout_seed: int = 1000
     """Seeds the held-out replicates the best candidate is judged on at the end."""
     feedback: str = "trunk"
+    batch: int = 4
+    """Candidates proposed and swept together: their lanes step in the same batches (each on its own
+    MjModel), each with the numbers it gives alone."""
 
     def __post_init__(self) -> None:
         if self.body not in SPACES:
             raise GaitshiftError(f"unknown body {self.body!r}; valid: {', '.join(SPACES)}")
-        for name in ("trials", "replicates"):
+        for name in ("trials", "replicates", "batch"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise GaitshiftError(f"--{name} must be a whole number >= 1, got {v!r}")
@@ -317,19 +320,37 @@ def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]]) -> 
             "fall_fraction": bad}
 
 
-def evaluate(cfg: FitConfig, overrides: dict[str, Any], reduced: Sequence[dict[str, Any]], store_dir: Path,
+def candidate_lanes(cfg: FitConfig, candidates: Sequence[Candidate]) -> list[Lane]:
+    """Every candidate's up/down replicate lanes in one list, its own config (MJCF, knobs, gains)
+    held on them: candidate j's lanes are numbered from 2 x replicates x j (their stored points)
+    and draw the random streams of lanes 0 ... 2 x replicates - 1, the ones they draw alone."""
+    per = 2 * cfg.replicates
+    return [Lane(per * j + lane.id, lane.direction, lane.values, fixed=dict(cand.overrides), stream=lane.id)
+            for j, cand in enumerate(candidates) for lane in replicate_lanes(cfg.grid, cfg.replicates)]
+
+
+def evaluate(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[dict[str, Any]], store_dir: Path,
              seed: int, *, executor: str, workers: int | None, scheduler: str | None
-             ) -> tuple[dict[str, float], list[dict[str, Any]]]:
-    """Sweep one candidate (resuming from ``store_dir``) and score it."""
+             ) -> list[tuple[dict[str, float], list[dict[str, Any]]]]:
+    """Sweep the candidates together (resuming from ``store_dir``) and score each: (measures,
+    rows) per candidate, its rows numbered as if it had run alone."""
+    import hashlib
     spec = EmbodiedRunnerSpec(model=cfg.body, segment_duration=cfg.segment_duration,
-                              slow_duration=cfg.slow_duration, overrides=dict(overrides),
+                              slow_duration=cfg.slow_duration, overrides={"feedback": cfg.feedback},
                               nthread=threads_for(executor, workers))
+    bodies = [dict(c.overrides, body_sha256=hashlib.sha256(Path(c.xml_path).read_bytes()).hexdigest())
+              for c in candidates]
     identity = {"fit": cfg.body, "grid": list(cfg.grid), "seed": seed, "replicates": cfg.replicates,
-                "spec": spec_identity(spec)}
+                "spec": spec_identity(spec), "candidates": bodies}
     job = SweepJob(spec, "omega", seed, 1e-2, str(store_dir), identity)
-    rows = run_sweep(job, replicate_lanes(cfg.grid, cfg.replicates), executor=executor, workers=workers,
+    rows = run_sweep(job, candidate_lanes(cfg, candidates), executor=executor, workers=workers,
                      scheduler=scheduler, progress=False)
-    return score(reduced, rows), rows
+    per = 2 * cfg.replicates
+    out = []
+    for j in range(len(candidates)):
+        own = [dict(r, lane=int(r["lane"]) - per * j) for r in rows if per * j <= int(r["lane"]) < per * (j + 1)]
+        out.append((score(reduced, own), own))
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -362,22 +383,23 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
     done = sum(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials)
     bar = tqdm(total=cfg.trials, initial=done, desc=f"fit {cfg.body}", unit="trial", disable=not progress)
 
-    def objective(trial: Any) -> float:
-        values = {k.path: sample(trial, k) for k in cfg.space}
-        folder = out / "trials" / _trial_folder(values)
-        cand = make_candidate(cfg, values, folder)
-        measures, _ = evaluate(cfg, cand.overrides, reduced, folder / "store", cfg.seed,
-                               executor=executor, workers=workers, scheduler=scheduler)
-        for k, v in measures.items():
-            trial.set_user_attr(k, v)
-        bar.update(1)
-        bar.set_postfix(best=f"{max(measures['score'], _best(study)):.3f}")
-        return measures["score"]
-
     try:
-        remaining = cfg.trials - done
-        if remaining > 0:
-            study.optimize(objective, n_trials=remaining, catch=())
+        while done < cfg.trials:
+            # a round: up to ``batch`` proposals (the enqueued first), swept together
+            trials = [study.ask() for _ in range(min(cfg.batch, cfg.trials - done))]
+            values = [{k.path: sample(t, k) for k in cfg.space} for t in trials]
+            folders = [_trial_folder(v) for v in values]
+            cands = [make_candidate(cfg, v, out / "trials" / f) for v, f in zip(values, folders)]
+            round_store = out / "rounds" / _trial_folder({f: 0.0 for f in folders}) / "store"
+            judged = evaluate(cfg, cands, reduced, round_store, cfg.seed,
+                              executor=executor, workers=workers, scheduler=scheduler)
+            for trial, (measures, _) in zip(trials, judged):
+                for k, v in measures.items():
+                    trial.set_user_attr(k, v)
+                study.tell(trial, measures["score"])
+            done += len(trials)
+            bar.update(len(trials))
+            bar.set_postfix(best=f"{_best(study):.3f}")
     finally:
         bar.close()
     return _finish(out, cfg, study, reduced, executor=executor, workers=workers, scheduler=scheduler, echo=echo)
@@ -387,7 +409,7 @@ def _claim(out: Path, cfg: FitConfig) -> None:
     """A fit folder holds one fit: resuming with another body, space, grid or seed is refused (only
     ``trials`` may grow)."""
     import json
-    ident = json.dumps(dict(_config_dict(cfg), trials=None), sort_keys=True, default=str)
+    ident = json.dumps(dict(_config_dict(cfg), trials=None, batch=None), sort_keys=True, default=str)
     path = out / "fit_identity.json"
     if path.exists():
         if path.read_text() != ident:
@@ -449,12 +471,11 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
     baseline = next((t for t in complete if t.number == 0), None)
     values = dict(best.params)
     cand = make_candidate(cfg, values, out / "best")
-    held, held_rows = evaluate(cfg, cand.overrides, reduced, out / "best" / "holdout_store", cfg.holdout_seed,
-                               executor=executor, workers=workers, scheduler=scheduler)
     base_cand = make_candidate(cfg, dict(baseline.params) if baseline else
                                {k.path: _default_value(cfg, k) for k in cfg.space}, out / "baseline")
-    base_held, _ = evaluate(cfg, base_cand.overrides, reduced, out / "baseline" / "holdout_store", cfg.holdout_seed,
-                            executor=executor, workers=workers, scheduler=scheduler)
+    (held, held_rows), (base_held, _) = evaluate(
+        cfg, [cand, base_cand], reduced, out / "best" / "holdout_store", cfg.holdout_seed,
+        executor=executor, workers=workers, scheduler=scheduler)
     write_csv(out / "best" / "holdout_sweep.csv", held_rows)
     best_config = episode.make_config(model=cfg.body, **cand.overrides)
     write_json(out / "best" / "config.json", {"config": dataclasses.asdict(best_config), "versions": versions(),

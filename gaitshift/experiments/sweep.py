@@ -6,7 +6,7 @@ discards a transient and measures the rest (the runner decides how). Lanes advan
 point at a time, so a batched runner (the reduced models' compiled integrator) runs all lanes in one
 call: the up and the down sweep, and every value of a second parameter in a 2-D map.
 
-Randomness is drawn per (seed, lane id, point): a lane gives the same numbers whether it runs alone,
+Randomness is drawn per (seed, lane id or its ``stream``, point): a lane gives the same numbers whether it runs alone,
 in a group, in another process, or resumed from a ``PointStore`` after an interruption.
 """
 from __future__ import annotations
@@ -43,8 +43,15 @@ class Lane:
     direction: str
     """'up' or 'down' (the order of ``values``)."""
     values: tuple[float, ...]
-    fixed: dict[str, float] = field(default_factory=dict)
-    """Other parameters held on this lane (a 2-D map's second axis)."""
+    fixed: dict[str, Any] = field(default_factory=dict)
+    """Other parameters held on this lane (a 2-D map's second axis; a fit candidate's body)."""
+    stream: int | None = None
+    """The random stream's number, if not ``id``: a fit runs several candidates' lanes in one sweep
+    (their own ids, for the store) and each draws the streams it draws alone."""
+
+    @property
+    def rng_id(self) -> int:
+        return self.id if self.stream is None else self.stream
 
 
 def grid(start: float, stop: float, step: float) -> tuple[float, ...]:
@@ -97,7 +104,7 @@ def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed
         for j in range(n):
             rows[(lane.id, j)] = store.load(lane.id, j)["row"]
         states[lane.id] = (store.load(lane.id, n - 1)["end_state"] if n
-                           else runner.initial_state(np.random.default_rng([seed, lane.id])))
+                           else runner.initial_state(np.random.default_rng([seed, lane.rng_id])))
     bar = tqdm(total=n_points * len(lanes), initial=len(rows), desc=f"{runner.name} {param}", unit="pt",
                disable=not progress, leave=False)
     try:
@@ -107,7 +114,7 @@ def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed
                 break
             j = min(next_index[l.id] for l in pending)
             batch = [l for l in pending if next_index[l.id] == j]
-            starts = [runner.perturb(states[l.id], np.random.default_rng([seed, l.id, j]), perturbation)
+            starts = [runner.perturb(states[l.id], np.random.default_rng([seed, l.rng_id, j]), perturbation)
                       for l in batch]
             values = [{**l.fixed, param: l.values[j]} for l in batch]
             for lane, v, (end, metrics) in zip(batch, values, runner.run_points(starts, values)):

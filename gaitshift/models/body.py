@@ -51,13 +51,26 @@ BIPED_GAINS = TrunkGains(k_roll=-3.47, k_pitch=0.0, k_twist=0.0)
 DEFAULT_GAINS = {"quadruped": QUADRUPED_GAINS, "biped": BIPED_GAINS}
 
 
+# The engine's control callback finds its simulation through the last USERDATA_SLOTS numbers of
+# mjData.userdata (a marker, the simulation's index, its context's address): every loaded body gets
+# them after any userdata of its own.
+USERDATA_SLOTS = 3
+
+
 def load_model(path: str) -> mujoco.MjModel:
-    """Compile an MJCF file; a missing or malformed file is a GaitshiftError with MuJoCo's message."""
+    """Compile an MJCF file with the engine's userdata slots and MuJoCo's automatic reset off (a
+    diverged simulation keeps its non-finite state, which the engine reports as a divergence,
+    instead of silently restarting); a missing or malformed file is a GaitshiftError with
+    MuJoCo's message."""
     try:
-        return mujoco.MjModel.from_xml_path(str(path))
+        spec = mujoco.MjSpec.from_file(str(path))
+        spec.nuserdata += USERDATA_SLOTS
+        model = spec.compile()
     except (ValueError, OSError) as exc:
         msg = " ".join(str(exc).split())
         raise GaitshiftError(f"cannot load MJCF model {path!r}: {msg}") from None
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
+    return model
 
 
 class Body:
