@@ -13,7 +13,7 @@ Physics steps per second of simulation (medians of the repeats):
   episode's metrics included), stepping in C (the control callback) and from Python; a 0.1 s
   episode's time is printed too, and the marginal cost of a step (the difference of the two).
 Then the scaling table over nsim 1 ... 64 and threads 1, 2 (closed loop in C, sim-steps/s; the
-C open loop in brackets), and with ``--sweep`` the README's embodied sweep (0.2 ... 5 by 0.2, up
+C open loop in brackets, each member replaying its own closed-loop controls), and with ``--sweep`` the README's embodied sweep (0.2 ... 5 by 0.2, up
 and down) timed as a user runs it, start-up included: 2 local worker processes stepping from
 Python (the previous engine), the same stepping in C, and one process stepping both lanes in a
 2-thread batch.
@@ -21,6 +21,7 @@ Python (the previous engine), the same stepping in C, and one process stepping b
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import subprocess
@@ -75,9 +76,12 @@ def main() -> None:
         mujoco.mj_resetDataKeyframe(model, data, 0)
         mujoco.mj_step(model, data, nstep=n_ctrl_steps)
 
-    def rollout(nsim: int, nthread: int):
+    def rollout(nsim: int, nthread: int, ctrls: np.ndarray | None = None):
+        """Batch.rollout of nsim simulations, each replaying its own closed-loop controls
+        (ctrls, (nsim, periods, nu); default: the single simulation's)."""
         b = Batch(model, nsim, nthread=nthread, persistent=True)
-        u = np.ascontiguousarray(np.broadcast_to(np.repeat(ctrl[:-1], nsub, axis=0), (nsim, n_ctrl_steps, model.nu)))
+        per = ctrl[None, :-1] if ctrls is None else ctrls[:, :-1]
+        u = np.ascontiguousarray(np.broadcast_to(np.repeat(per, nsub, axis=1), (nsim, n_ctrl_steps, model.nu)))
         out = {"qpos": np.zeros((nsim, n_ctrl_steps, model.nq))}
 
         def run():
@@ -124,8 +128,9 @@ def main() -> None:
     print(f"{'nsim':>5} {'1 thread':>22} {'2 threads':>22} {'speed-up':>9}")
     for nsim in (1, 2, 4, 8, 16, 32, 64):
         cs = configs(nsim, args.duration)
+        own = np.stack([r.trajectory["ctrl"] for r in run_batch([dataclasses.replace(c, record=True) for c in cs])])
         t1, t2, o1, o2 = _medians([lambda: run_batch(cs, nthread=1), lambda: run_batch(cs, nthread=2),
-                                   rollout(nsim, 1), rollout(nsim, 2)], max(1, args.repeats - 2))
+                                   rollout(nsim, 1, own), rollout(nsim, 2, own)], max(1, args.repeats - 2))
         w = nsim * n_ctrl_steps
         rates = [(w / t1, w / o1), (w / t2, w / o2)]
         rows.append((nsim, rates))

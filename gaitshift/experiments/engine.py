@@ -563,7 +563,7 @@ def _step_in_c(batch: Batch, model: mujoco.MjModel, nsub: int, T: int, status: n
                                  "while gaitshift stepped a batch; leave mujoco.set_mjcb_control alone meanwhile")
         if on_progress is not None:
             on_progress(min(done // nsub, T - 1), T - 1)
-    userdata[:, nud - 3] = 0.0  # the batch's MjData no longer answer to the callback
+    userdata[:, nud - 3] = 0.0  # a later call on this batch leaves its simulations alone
     del keep
     return ends
 

@@ -13,9 +13,13 @@ up/down pairs at once. The score is what the embodied issues judge a body by:
             - 0.25 x (fraction of named contact gaits with a foot outside the animal duty range)
             - (fraction of points that fell or diverged)
 
-Optuna's TPE sampler proposes candidates (seeded); its study lives in ``OUT/study.db`` (SQLite), and
-every trial's points in ``OUT/trials/NNNN/store``, so rerunning the same command after an
-interruption resumes: finished trials are kept, a half-run trial picks up its saved points. At the
+Optuna's TPE sampler proposes candidates (seeded) in rounds of ``batch``, swept together: their
+lanes step in the same batches, each candidate on its own MjModel and with the random streams it
+draws alone, so a candidate scores the same in any round. The study lives in ``OUT/study.db``
+(SQLite), every trial's body in ``OUT/trials/HASH/`` and every round's points in
+``OUT/rounds/HASH/store``, so rerunning the same command after an interruption resumes: finished
+trials are kept, and a half-run round's trials are proposed again in the same order and pick up
+their saved points. At the
 end the best candidate is evaluated again on held-out replicates (another seed) beside the packaged
 body, and written as ``OUT/best/body.xml`` plus ``OUT/best/config.json`` (the EpisodeConfig, in the
 same form as a run's config.json) for ``run --model-file``/``--config``, ``sweep`` and ``compare``.
