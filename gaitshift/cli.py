@@ -722,7 +722,8 @@ def cmd_fit(args: argparse.Namespace) -> int:
     cfg = FitConfig(body=args.body, model_file=args.model_file, trials=args.trials, start=args.start,
                     stop=args.stop, step=args.step, segment_duration=args.duration,
                     slow_duration=args.slow_duration, replicates=args.replicates, seed=args.seed,
-                    holdout_seed=args.holdout_seed, feedback=args.feedback, batch=args.batch)
+                    holdout_seed=args.holdout_seed, feedback=args.feedback, batch=args.batch,
+                    speed_weight=args.speed_weight)
     lanes = replicate_lanes(cfg.grid, cfg.replicates)
     per_trial = sum(cfg.slow_duration if w < 0.9 else cfg.segment_duration for l in lanes for w in l.values)
     total = per_trial * (cfg.trials + 2)  # the trials, then the best and the packaged body held out
@@ -853,6 +854,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--holdout-seed", type=_number("--holdout-seed", lo=0, hi=MAX_SEED, integer=True), default=1000,
                    help="seed of the held-out replicates the best candidate is judged on")
     f.add_argument("--feedback", choices=FEEDBACK_CHOICES, default="trunk", help="feedback of every candidate")
+    f.add_argument("--speed-weight", type=_number("--speed-weight", lo=0), default=0.0,
+                   help="score weight of the trot's shortfall from 1 body length/s (0: speed unscored)")
     f.add_argument("--batch", type=_number("--batch", lo=1, hi=64, integer=True), default=4,
                    help="candidates proposed and swept together, their lanes stepping in the same batches")
     _add_seed(f, "seed of the sampler and the training replicates")

@@ -74,6 +74,13 @@ def test_score_counts_falls_and_contacts():
     assert s["duty_outside"] == 0.5 and s["score"] == pytest.approx(0.5 + 0.25 * 0.5 - 0.25 * 0.5)
     body[0]["gait"] = "fell"
     assert score(reduced, body)["fall_fraction"] == 0.25
+    # the trot's speed: unscored by default; weighted, its shortfall from 1 body length/s counts
+    body[2].update(gait_contacts="trot", forward_speed_body_lengths_s=0.4)
+    plain = score(reduced, body)
+    assert plain["trot_speed_bl_s"] == pytest.approx(0.4)
+    assert score(reduced, body, speed_weight=0.5)["score"] == pytest.approx(plain["score"] - 0.5 * 0.6)
+    body[2]["forward_speed_body_lengths_s"] = 1.3
+    assert score(reduced, body, speed_weight=0.5)["score"] == pytest.approx(score(reduced, body)["score"])
 
 
 def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):

@@ -376,11 +376,6 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
         stepping = os.environ.get("GAITSHIFT_STEPPING", "auto")
     if stepping not in ("auto", "c", "python"):
         raise GaitshiftError(f"stepping {stepping!r} (GAITSHIFT_STEPPING?): use 'auto', 'c' or 'python'")
-    if stepping != "python":
-        why = c_stepping_unavailable()
-        if why and stepping == "c":
-            raise GaitshiftError(f"cannot step in C: {why}; use stepping='python'")
-        stepping = "python" if why else "c"
     if not configs:
         return []
     states = list(states) if states is not None else [None] * len(configs)
@@ -399,6 +394,13 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
     key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
     n, nsim = spec.n_legs, len(configs)
     probe = _probe(model, spec)
+    if stepping != "python":
+        why = c_stepping_unavailable()
+        if not why and model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
+            why = "the RK4 integrator runs the control callback four times a step"
+        if why and stepping == "c":
+            raise GaitshiftError(f"cannot step in C: {why}; use stepping='python'")
+        stepping = "python" if why else "c"
     ids = probe.ids
 
     batch = Batch(model, nsim, nthread=nthread, persistent=True)
@@ -542,7 +544,10 @@ def _step_in_c(batch: Batch, model: mujoco.MjModel, nsub: int, T: int, status: n
     nsim = status.shape[0]
     cb = _callback()
     ctx, keep, ends = _context(model, nsub, T, rest, rest2)
-    mujoco.set_mjcb_control(cb.ctypes)  # stays installed: it leaves every other MjData alone
+    if mujoco.get_mjcb_control() is not cb.ctypes:
+        # installed once and left there (it leaves every other MjData alone), so a batch stepping
+        # in another thread never sees the callback change under it
+        mujoco.set_mjcb_control(cb.ctypes)
     userdata = batch.bind("userdata")
     nud = model.nuserdata
     userdata[:, nud - 3] = _MARKER

@@ -135,6 +135,8 @@ class FitConfig:
     holdout_seed: int = 1000
     """Seeds the held-out replicates the best candidate is judged on at the end."""
     feedback: str = "trunk"
+    speed_weight: float = 0.0
+    """Score weight of the trot's shortfall from TROT_SPEED_BL body lengths / s (0: speed unscored)."""
     batch: int = 4
     """Candidates proposed and swept together: their lanes step in the same batches (each on its own
     MjModel), each with the numbers it gives alone."""
@@ -152,6 +154,8 @@ class FitConfig:
                 raise GaitshiftError(f"--{name.replace('_', '-')} must be a whole number >= 0, got {v!r}")
         if self.seed == self.holdout_seed:
             raise GaitshiftError("--holdout-seed must differ from --seed (held-out replicates are new starts)")
+        if not (math.isfinite(self.speed_weight) and self.speed_weight >= 0):
+            raise GaitshiftError(f"--speed-weight must be a finite number >= 0, got {self.speed_weight}")
         for name in ("segment_duration", "slow_duration"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -308,8 +312,24 @@ def duty_outside(body: Sequence[dict[str, Any]]) -> float:
     return bad / len(cells) if cells else 0.0
 
 
-def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]]) -> dict[str, float]:
-    """The fit's measures of one candidate's rows (all replicates; lane // 2 names a replicate)."""
+TROT_SPEED_BL = 1.0
+"""Issue 13's trot speed, body lengths per second (a dog trots at 2-4)."""
+
+
+def trot_speed(body: Sequence[dict[str, Any]]) -> float:
+    """Mean forward speed (body lengths / s) over the cells whose contact gait is a trot; 0 where
+    none is."""
+    v = [float(r["forward_speed_body_lengths_s"]) for r in body
+         if r.get("gait_contacts") == "trot" and r["gait"] not in ("fell", "diverged")
+         and r.get("forward_speed_body_lengths_s") not in (None, "") and math.isfinite(float(r["forward_speed_body_lengths_s"]))]
+    return float(np.mean(v)) if v else 0.0
+
+
+def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], speed_weight: float = 0.0
+          ) -> dict[str, float]:
+    """The fit's measures of one candidate's rows (all replicates; lane // 2 names a replicate).
+    ``speed_weight`` > 0 also takes off that weight x the trot's shortfall from TROT_SPEED_BL (as
+    a fraction of it)."""
     reps = sorted({int(r["lane"]) // 2 for r in body})
     per = [[r for r in body if int(r["lane"]) // 2 == k] for k in reps]
     contact = [agreement(reduced, by_contacts(rows), "omega", "omega") for rows in per]
@@ -318,7 +338,10 @@ def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]]) -> 
     bad = sum(1 for r in body if r["gait"] in ("fell", "diverged")) / max(len(body), 1)
     frac = match["fraction"] if math.isfinite(match["fraction"]) else 0.0
     duty = duty_outside(body)
-    return {"score": float(np.mean(contact)) + 0.25 * frac - 0.25 * duty - bad,
+    v_trot = trot_speed(body)
+    slow = max(0.0, 1.0 - v_trot / TROT_SPEED_BL)
+    return {"score": float(np.mean(contact)) + 0.25 * frac - 0.25 * duty - bad - speed_weight * slow,
+            "trot_speed_bl_s": v_trot,
             "agreement_contacts": float(np.mean(contact)), "agreement_contacts_min": float(np.min(contact)),
             "agreement_cpg": float(np.mean(cpg)), "contacts_match_cpg": frac, "duty_outside": duty,
             "fall_fraction": bad}
@@ -353,7 +376,7 @@ def evaluate(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[
     out = []
     for j in range(len(candidates)):
         own = [dict(r, lane=int(r["lane"]) - per * j) for r in rows if per * j <= int(r["lane"]) < per * (j + 1)]
-        out.append((score(reduced, own), own))
+        out.append((score(reduced, own, cfg.speed_weight), own))
     return out
 
 
@@ -507,16 +530,17 @@ def _config_dict(cfg: FitConfig) -> dict[str, Any]:
 def _report(out: Path, cfg: FitConfig, s: dict[str, Any]) -> None:
     def row(name: str, m: dict[str, float] | None) -> str:
         if not m:
-            return f"| {name} | – | – | – | – | – |"
+            return f"| {name} | – | – | – | – | – | – |"
         return (f"| {name} | {m['score']:.3f} | {m['agreement_contacts']:.2f} (min {m['agreement_contacts_min']:.2f}) | "
-                f"{m['agreement_cpg']:.2f} | {m['contacts_match_cpg']:.2f} | {m['fall_fraction']:.2f} |")
+                f"{m['agreement_cpg']:.2f} | {m['contacts_match_cpg']:.2f} | {m.get('trot_speed_bl_s', math.nan):.2f} | "
+                f"{m['fall_fraction']:.2f} |")
     lines = [f"# gaitshift fit {cfg.body}", "",
              f"{s['trials']} trials (Optuna TPE, seed {cfg.seed}); grid ω_m {cfg.start:g}–{cfg.stop:g} by "
              f"{cfg.step:g}, up and down, {cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
              f"({cfg.slow_duration:g} s below 0.9). Held-out: {cfg.replicates} new replicates (seed "
              f"{cfg.holdout_seed}).", "",
-             "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | falls |",
-             "|---|---|---|---|---|---|",
+             "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | trot speed (BL/s) | falls |",
+             "|---|---|---|---|---|---|---|",
              row(f"best (trial {s['best_trial']}), training", s["train"]),
              row("best, held-out", s["holdout"]),
              row("packaged body, training", s["baseline_train"]),
