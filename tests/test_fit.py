@@ -72,6 +72,7 @@ def test_score_counts_falls_and_contacts():
     body[2].update(duty_factor_contacts_LF=0.6, duty_factor_contacts_RF=0.7)
     s = score(reduced, body)
     assert s["duty_outside"] == 0.5 and s["score"] == pytest.approx(0.5 + 0.25 * 0.5 - 0.25 * 0.5)
+    assert score(reduced, body, duty_weight=1.0)["score"] == pytest.approx(0.5 + 0.25 * 0.5 - 1.0 * 0.5)
     body[0]["gait"] = "fell"
     assert score(reduced, body)["fall_fraction"] == 0.25
     # the trot's speed: unscored by default; weighted, its shortfall from 1 body length/s counts

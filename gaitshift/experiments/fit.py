@@ -135,6 +135,8 @@ class FitConfig:
     holdout_seed: int = 1000
     """Seeds the held-out replicates the best candidate is judged on at the end."""
     feedback: str = "trunk"
+    duty_weight: float = 0.25
+    """Score weight of the fraction of named contact gaits with a foot outside the animal duty range."""
     speed_weight: float = 0.0
     """Score weight of the trot's shortfall from TROT_SPEED_BL body lengths / s (0: speed unscored)."""
     batch: int = 4
@@ -154,8 +156,10 @@ class FitConfig:
                 raise GaitshiftError(f"--{name.replace('_', '-')} must be a whole number >= 0, got {v!r}")
         if self.seed == self.holdout_seed:
             raise GaitshiftError("--holdout-seed must differ from --seed (held-out replicates are new starts)")
-        if not (math.isfinite(self.speed_weight) and self.speed_weight >= 0):
-            raise GaitshiftError(f"--speed-weight must be a finite number >= 0, got {self.speed_weight}")
+        for name in ("speed_weight", "duty_weight"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise GaitshiftError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
         for name in ("segment_duration", "slow_duration"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -325,9 +329,10 @@ def trot_speed(body: Sequence[dict[str, Any]]) -> float:
     return float(np.mean(v)) if v else 0.0
 
 
-def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], speed_weight: float = 0.0
-          ) -> dict[str, float]:
+def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], speed_weight: float = 0.0,
+          duty_weight: float = 0.25) -> dict[str, float]:
     """The fit's measures of one candidate's rows (all replicates; lane // 2 names a replicate).
+    ``duty_weight`` weighs the fraction of named contact gaits with a foot outside ANIMAL_DUTY;
     ``speed_weight`` > 0 also takes off that weight x the trot's shortfall from TROT_SPEED_BL (as
     a fraction of it)."""
     reps = sorted({int(r["lane"]) // 2 for r in body})
@@ -340,7 +345,7 @@ def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], spe
     duty = duty_outside(body)
     v_trot = trot_speed(body)
     slow = max(0.0, 1.0 - v_trot / TROT_SPEED_BL)
-    return {"score": float(np.mean(contact)) + 0.25 * frac - 0.25 * duty - bad - speed_weight * slow,
+    return {"score": float(np.mean(contact)) + 0.25 * frac - duty_weight * duty - bad - speed_weight * slow,
             "trot_speed_bl_s": v_trot,
             "agreement_contacts": float(np.mean(contact)), "agreement_contacts_min": float(np.min(contact)),
             "agreement_cpg": float(np.mean(cpg)), "contacts_match_cpg": frac, "duty_outside": duty,
@@ -376,7 +381,7 @@ def evaluate(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[
     out = []
     for j in range(len(candidates)):
         own = [dict(r, lane=int(r["lane"]) - per * j) for r in rows if per * j <= int(r["lane"]) < per * (j + 1)]
-        out.append((score(reduced, own, cfg.speed_weight), own))
+        out.append((score(reduced, own, cfg.speed_weight, cfg.duty_weight), own))
     return out
 
 
