@@ -22,11 +22,12 @@ Two ways to run them, with the same numbers bit for bit (tested):
 
 A batch of one is bit-identical to the plain single-MjData loop (``episode.simulate_reference``,
 tested), and a batch of n gives each simulation the numbers it gives alone (tested): nothing is
-shared between simulations but the model and the threads.
+shared between simulations but the threads and, unless each has its own (a fit's candidates,
+``Batch.set_models``), the model.
 
-numba caches the compiled period and callback beside this file and does not notice edits to the
-kernel they call (``controllers/kernel.py``): after editing that file, delete
-``__pycache__/*.nbi`` / ``*.nbc`` here.
+numba caches the compiled period and callback beside this file and does not notice edits to what
+they call or freeze (``controllers/kernel.py``, ``models/body.USERDATA_SLOTS``, the offsets and
+warning numbers here): after editing those, delete ``__pycache__/*.nbi`` / ``*.nbc`` here.
 """
 from __future__ import annotations
 
@@ -200,8 +201,10 @@ _DATA_OFFSETS = {"time": 160648, "warning": 160264, "qpos": 160688, "qvel": 1606
                  "xpos": 160848, "xmat": 160864, "subtree_com": 160992, "actuator_velocity": 161288,
                  "actuator_force": 161416}
 _MODEL_OFFSETS = {"nuserdata": 736}
-_D_TIME, _D_WARNING, _D_QPOS, _D_QVEL, _D_ACT, _D_WARM, _D_CTRL, _D_USERDATA, _D_SENSOR, _D_XPOS, \
-    _D_XMAT, _D_COM, _D_AV, _D_AF = (_DATA_OFFSETS[f] for f in mjlayout.DATA_FIELDS)
+_D_TIME, _D_WARNING, _D_QPOS, _D_QVEL = (_DATA_OFFSETS[f] for f in ("time", "warning", "qpos", "qvel"))
+_D_ACT, _D_WARM, _D_CTRL, _D_USERDATA = (_DATA_OFFSETS[f] for f in ("act", "qacc_warmstart", "ctrl", "userdata"))
+_D_SENSOR, _D_XPOS, _D_XMAT, _D_COM = (_DATA_OFFSETS[f] for f in ("sensordata", "xpos", "xmat", "subtree_com"))
+_D_AV, _D_AF = _DATA_OFFSETS["actuator_velocity"], _DATA_OFFSETS["actuator_force"]
 _M_NUSERDATA = _MODEL_OFFSETS["nuserdata"]
 _MARKER = 7.0713e-301  # an unlikely userdata value: "this MjData is a gaitshift batch member"
 _N_WARNING = int(mujoco.mjtWarning.mjNWARNING)
@@ -363,8 +366,9 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
               on_progress: Callable[[int, int], None] | None = None, stepping: str = "auto") -> list[Any]:
     """Simulate every (config, start state) pair together; one ``EpisodeResult`` each, in order.
 
-    All configs must use the same body (model file) and control period; durations, omega, seeds,
-    gains and controller settings may differ. ``states[i]`` None = a fresh start from the home
+    All configs must use the same body and control period; durations, omega, seeds, gains,
+    controller settings and model files may differ (the files must be one body with other
+    parameters: a fit's candidates). ``states[i]`` None = a fresh start from the home
     keyframe with seeded random phases. ``nthread`` 0 = every CPU. ``stepping``: "c" runs every
     control period in MuJoCo's control callback (no Python between periods), "python" calls the
     compiled period from Python between ``Batch.step`` calls (the same numbers, bit for bit),
@@ -396,7 +400,7 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
     probe = _probe(model, spec)
     if stepping != "python":
         why = c_stepping_unavailable()
-        if not why and model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
+        if not why and any(m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 for m in models):
             why = "the RK4 integrator runs the control callback four times a step"
         if why and stepping == "c":
             raise GaitshiftError(f"cannot step in C: {why}; use stepping='python'")
@@ -537,9 +541,9 @@ def _step_in_c(batch: Batch, model: mujoco.MjModel, nsub: int, T: int, status: n
                n_ctrl: np.ndarray, rest: tuple, rest2: tuple,
                on_progress: Callable[[int, int], None] | None) -> Callable[[int], mujoco.MjData]:
     """Every control period in the control callback, the batch stepped in chunks of
-    ``PROGRESS_EVERY`` periods (a chunk ends where the next simulation's episode ends, so a
-    finished one is never stepped past its end; one that falls is stepped to the chunk's end, its
-    end state kept by the callback). Returns each simulation's end state as an MjData."""
+    ``PROGRESS_EVERY`` periods (a chunk ends one substep after the next simulation's episode
+    ends, where its last period runs; one that falls is stepped to the chunk's end; either way the
+    callback keeps the state it ended in). Returns each simulation's end state as an MjData."""
     from . import episode as ep
     nsim = status.shape[0]
     cb = _callback()
@@ -683,7 +687,7 @@ def _probe(model: mujoco.MjModel, spec: Any) -> _Probe:
     body = Body(model, mujoco.MjData(model), spec, DEFAULT_GAINS[spec.kind])
     probe = _Probe(body.weight, list(body.hip_act), list(body.lift_act), list(body.hip_bodies),
                    list(body.leg_reach), _layout(model, spec))
-    if len(_PROBES) >= 16:
+    if len(_PROBES) >= 160:  # a fit round holds up to 64 candidates
         _PROBES.clear()
     _PROBES[id(model)] = (model, probe)
     return probe

@@ -410,7 +410,7 @@ def _load(config: EpisodeConfig) -> mujoco.MjModel:
     return _compiled_model(path, digest)
 
 
-@functools.lru_cache(maxsize=8)
+@functools.lru_cache(maxsize=160)  # a fit round holds up to 64 candidates' bodies
 def _compiled_model(path: str, digest: str) -> mujoco.MjModel:
     return load_model(path)
 

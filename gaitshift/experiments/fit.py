@@ -10,8 +10,10 @@ up/down pairs at once. The score is what the embodied issues judge a body by:
 
     score = mean over replicates of the agreement with the reduced model judged from the foot
             contacts + 0.25 x (fraction of stepping cells whose contact gait is the CPG gait)
-            - 0.25 x (fraction of named contact gaits with a foot outside the animal duty range)
+            - duty_weight (0.25) x (fraction of named contact gaits with a foot outside the
+              animal duty range)
             - (fraction of points that fell or diverged)
+            - speed_weight (0) x (the trot's shortfall from 1 body length/s, as a fraction)
 
 Optuna's TPE sampler proposes candidates (seeded) in rounds of ``batch``, swept together: their
 lanes step in the same batches, each candidate on its own MjModel and with the random streams it
@@ -28,6 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import fnmatch
+import hashlib
 import math
 import os
 from dataclasses import dataclass, field
@@ -366,7 +369,6 @@ def evaluate(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[
              ) -> list[tuple[dict[str, float], list[dict[str, Any]]]]:
     """Sweep the candidates together (resuming from ``store_dir``) and score each: (measures,
     rows) per candidate, its rows numbered as if it had run alone."""
-    import hashlib
     spec = EmbodiedRunnerSpec(model=cfg.body, segment_duration=cfg.segment_duration,
                               slow_duration=cfg.slow_duration, overrides={"feedback": cfg.feedback},
                               nthread=threads_for(executor, workers))
@@ -406,12 +408,13 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
     reduced = reference_rows(cfg)
     # the packaged body first (trial 0), so every study starts from the known point
     if not study.trials:
-        study.enqueue_trial({k.path: _default_value(cfg, k) for k in cfg.space}, skip_if_exists=True)
-    # a trial killed half-way stays RUNNING in the study: run its parameters again (its sweep
-    # resumes from its store) rather than leaving a hole
+        study.enqueue_trial({k.path: _default_value(cfg, k) for k in cfg.space}, user_attrs={"baseline": True},
+                            skip_if_exists=True)
+    # a trial killed half-way stays RUNNING in the study: run its parameters again, in the same
+    # order (its round's sweep resumes from its store), rather than leaving a hole
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
         study.tell(t.number, state=optuna.trial.TrialState.FAIL)
-        study.enqueue_trial(t.params)
+        study.enqueue_trial(t.params, user_attrs={"baseline": True} if t.user_attrs.get("baseline") else None)
     done = sum(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials)
     bar = tqdm(total=cfg.trials, initial=done, desc=f"fit {cfg.body}", unit="trial", disable=not progress)
 
@@ -422,7 +425,7 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
             values = [{k.path: sample(t, k) for k in cfg.space} for t in trials]
             folders = [_trial_folder(v) for v in values]
             cands = [make_candidate(cfg, v, out / "trials" / f) for v, f in zip(values, folders)]
-            round_store = out / "rounds" / _trial_folder({f: 0.0 for f in folders}) / "store"
+            round_store = out / "rounds" / _folder_of(folders) / "store"
             judged = evaluate(cfg, cands, reduced, round_store, cfg.seed,
                               executor=executor, workers=workers, scheduler=scheduler)
             for trial, (measures, _) in zip(trials, judged):
@@ -438,13 +441,15 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
 
 
 def _claim(out: Path, cfg: FitConfig) -> None:
-    """A fit folder holds one fit: resuming with another body, space, grid or seed is refused (only
-    ``trials`` may grow)."""
+    """A fit folder holds one fit: resuming with another body, space, grid, seed or score is
+    refused (``trials`` may grow and ``batch`` change: neither moves a candidate's numbers). A
+    folder from before the score's weights were settings reads as their defaults."""
     import json
     ident = json.dumps(dict(_config_dict(cfg), trials=None, batch=None), sort_keys=True, default=str)
     path = out / "fit_identity.json"
     if path.exists():
-        if path.read_text() != ident:
+        held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0}, **json.loads(path.read_text()))
+        if json.dumps(held, sort_keys=True, default=str) != ident:
             raise GaitshiftError(f"{out} holds a different fit (another body, knob, grid or seed); "
                                  "use a new --out, or the same settings to resume it")
     else:
@@ -477,9 +482,14 @@ def _first(m: mujoco.MjModel, obj: mujoco.mjtObj, n: int, pattern: str) -> int:
     return next(i for i in range(n) if fnmatch.fnmatch(mujoco.mj_id2name(m, obj, i) or "", pattern))
 
 
+def _folder_of(folders: Sequence[str]) -> str:
+    """A round's (or a held-out pair's) folder: named by its candidates, in order (the order
+    numbers their lanes)."""
+    return hashlib.sha1("/".join(folders).encode()).hexdigest()[:12]
+
+
 def _trial_folder(values: dict[str, float]) -> str:
-    """A trial's folder is named by its parameters (a re-run trial finds its own saved points)."""
-    import hashlib
+    """A trial's folder is named by its parameters (a re-run trial finds its own body)."""
     import json
     return hashlib.sha1(json.dumps(values, sort_keys=True).encode()).hexdigest()[:12]
 
@@ -500,13 +510,16 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
                    for t in complete]
     write_csv(out / "trials.csv", trials_rows)
     best = study.best_trial
-    baseline = next((t for t in complete if t.number == 0), None)
+    baseline = next((t for t in complete if t.user_attrs.get("baseline")), None)
     values = dict(best.params)
     cand = make_candidate(cfg, values, out / "best")
     base_cand = make_candidate(cfg, dict(baseline.params) if baseline else
                                {k.path: _default_value(cfg, k) for k in cfg.space}, out / "baseline")
+    # keyed by the two bodies: a resumed fit with another best judges it in a store of its own
+    pair = [Path(c.xml_path).read_bytes() for c in (cand, base_cand)]
+    holdout_store = out / "holdout" / _folder_of([hashlib.sha1(b).hexdigest() for b in pair]) / "store"
     (held, held_rows), (base_held, _) = evaluate(
-        cfg, [cand, base_cand], reduced, out / "best" / "holdout_store", cfg.holdout_seed,
+        cfg, [cand, base_cand], reduced, holdout_store, cfg.holdout_seed,
         executor=executor, workers=workers, scheduler=scheduler)
     write_csv(out / "best" / "holdout_sweep.csv", held_rows)
     best_config = episode.make_config(model=cfg.body, **cand.overrides)
