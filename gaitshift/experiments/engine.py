@@ -50,6 +50,7 @@ from ..reduced.oscillator import leg_load
 from ..errors import GaitshiftError
 from ..models.body import DEFAULT_GAINS, USERDATA_SLOTS, Body
 from . import mjlayout
+from .episode import BAD_STATE_WARNINGS
 from ..models.names import SPECS
 
 RUNNING, DONE, FELL, DIVERGED = 0, 1, 2, 3
@@ -208,8 +209,7 @@ _D_AV, _D_AF = _DATA_OFFSETS["actuator_velocity"], _DATA_OFFSETS["actuator_force
 _M_NUSERDATA = _MODEL_OFFSETS["nuserdata"]
 _MARKER = 7.0713e-301  # an unlikely userdata value: "this MjData is a gaitshift batch member"
 _N_WARNING = int(mujoco.mjtWarning.mjNWARNING)
-_BAD_STATE = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                                    mujoco.mjtWarning.mjWARN_BADQACC))
+_BAD_STATE = BAD_STATE_WARNINGS
 
 # the context: one int64 array per batch, sizes first, then the address of every array the
 # period reads or writes (``_context`` builds it, in this order)

@@ -42,6 +42,10 @@ FALL_HEIGHT_FRACTION = 0.6
 """A fall: the root body below this fraction of its standing height ..."""
 FALL_UPRIGHT_MIN = 0.5
 """... or its up axis tilted more than 60 degrees (z component below 0.5)."""
+BAD_STATE_WARNINGS = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                                            mujoco.mjtWarning.mjWARN_BADQACC))
+"""A divergence: any of MuJoCo's bad-state warnings (or a non-finite height), read every period;
+automatic reset is off (models.body.load_model), so the diverged state is what the episode ends in."""
 CONTACT_FRACTION = 0.05
 """A foot touches the ground (for gait-from-contacts and duty factors) when its load exceeds this
 fraction of its standing share M g / n: a small threshold that ignores numerical chatter."""
@@ -595,9 +599,7 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
     theta_a, load_a, cont_a = cpg._k_theta, cpg._k_loads, cpg._k_contact
     act_force, act_vel = data.actuator_force, data.actuator_velocity
     warn_badqacc = data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]
-    # MuJoCo's bad-state warnings (automatic reset is off: load_model), read every period
-    bad_state = [data.warning[int(w)] for w in (mujoco.mjtWarning.mjWARN_BADQPOS,
-                                                mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)]
+    bad_state = [data.warning[w] for w in BAD_STATE_WARNINGS]
     fall_h = FALL_HEIGHT_FRACTION * spec.standing_height
     fell, diverged, fall_time = False, False, None
     # Forward distance: CoM displacement projected on the current heading, accumulated per
