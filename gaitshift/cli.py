@@ -704,7 +704,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     settings = _run_settings(args)
     duration, slow = matched_durations(args.body, overrides, settings)
     cfg = CompareConfig(body=args.body, param=args.param, start=args.start, stop=args.stop, step=args.step,
-                        both_directions=args.both_directions, seed=args.seed,
+                        both_directions=args.both_directions, seeds=tuple(args.seed),
                         segment_duration=args.duration if args.duration is not None else duration,
                         slow_duration=args.slow_duration if args.slow_duration is not None else slow,
                         overrides=overrides, reduced_settings=settings)
@@ -838,6 +838,12 @@ def build_parser() -> argparse.ArgumentParser:
                            "time in body seconds, (t_transient + t_measure) / σ, at least "
                            + ("20 s)" if action.dest == "duration" else "40 s)"))
     _add_time_options(c)
+    for action in c._actions:  # compare: one sweep pair per seed
+        if action.dest == "seed":
+            action.nargs, action.default = "+", [0]
+            action.metavar = "SEED"
+            action.help = ("seeds of the random initial phases and perturbations, one sweep pair each (the first "
+                           "gives the figures; the report states issue 13's measures for every seed)")
     c.set_defaults(func=cmd_compare)
 
     f = sub.add_parser("fit", help="search body and controller parameters against the contact-judged measures")

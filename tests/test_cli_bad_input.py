@@ -117,6 +117,7 @@ CASES = [
     (COMPARE, "--set", st.one_of(UNKNOWN_NAME, st.sampled_from(
         ["omega=3", "duration=5", "seed=1", "control_period=0.003", "model_file=/nope.xml", "m=-1"]))),
     (COMPARE, "--seed", BAD_SEED),
+    (COMPARE, "--seed 3 1", st.sampled_from(["3", "1", "-2"])),  # seeds repeat, or one is bad
     (COMPARE, "--duration", st.one_of(NON_POSITIVE, NOT_NUMBER)),
     (COMPARE, "--param", TEXT),
     (COMPARE, "--to", st.sampled_from(["1e300", "1e5"])),

@@ -14,7 +14,7 @@ from gaitshift.reduced.simulate import RunSettings
 def comparison(tmp_path_factory):
     out = tmp_path_factory.mktemp("cmp")
     cfg = CompareConfig(body="quadruped", start=1.0, stop=2.0, step=1.0, segment_duration=3.0, slow_duration=3.0,
-                        recordings=1, recording_duration=2.0,
+                        recordings=1, recording_duration=2.0, seeds=(0, 4),
                         reduced_settings=RunSettings(t_transient=50.0, t_measure=50.0))
     summary = run_compare(out, cfg, executor="serial", progress=False, echo=lambda s: None)
     return out, summary
@@ -40,6 +40,27 @@ def test_report_numbers_are_recomputed_from_the_tables(comparison):
     assert all(f"]({name})" in report for name in diagrams)
     for name in ("gaits.png", "speed.png", "phases.png", "cot.png"):
         assert (out / name).stat().st_size > 5000
+
+
+def test_every_seed_has_its_tables_and_measures(comparison):
+    """--seed 0 4: the second seed's sweeps land in seed4/, its own random starts (other numbers),
+    and the report's measures table and summary.json's per-seed entries are recomputed from them."""
+    from gaitshift.analysis.compare import seed_summary
+    out, _ = comparison
+    stored = json.loads((out / "summary.json").read_text())["seeds"]
+    assert sorted(stored) == ["0", "4"]
+    for seed, where in (("0", out), ("4", out / "seed4")):
+        reduced = read_csv(where / "reduced" / "sweep.csv")
+        body = read_csv(where / "embodied" / "sweep.csv")
+        assert {int(r["seed"]) for r in body} != set() and len(body) == 4
+        again = seed_summary(reduced, body)
+        assert json.dumps(again, sort_keys=True, default=str) == json.dumps(stored[seed], sort_keys=True, default=str)
+    first = read_csv(out / "embodied" / "sweep.csv")
+    other = read_csv(out / "seed4" / "embodied" / "sweep.csv")
+    assert [r["seed"] for r in first] != [r["seed"] for r in other]  # each lane's seed derives from its sweep's
+    report = (out / "report.md").read_text()
+    assert "## Issue 13's measures" in report and "| seed 0 | seed 4 |" in report
+    assert all(m["measure"] in report for m in stored["4"]["measures"])
 
 
 def test_a_model_compared_with_itself_scores_one(comparison):

@@ -187,3 +187,22 @@ def test_transitions_hysteresis_and_agreement():
     assert tr.agreement(rows, rows, "w", "w") == 1.0
     other = [dict(r, gait="pronk") if r["w"] == 5.0 else r for r in rows]
     assert tr.agreement(rows, other, "w", "w") == pytest.approx(10 / 12)  # both directions at w = 5
+
+
+def test_swing_clearance_and_touchdowns_per_stride():
+    """Analytic: a foot in the air for the second half of each 1 s stride, its sole at
+    h sin(pi (t - k - 0.5) / 0.5) then, peaks at h in each swing; swings cut by the window's ends do
+    not count. A foot that never lifts has no clearance; a locked foot lands once a stride."""
+    t = np.arange(0.0, 10.0, 0.001)
+    phase = t % 1.0
+    air = phase >= 0.5
+    h = np.where(air, 0.03 * np.sin(np.pi * (phase - 0.5) / 0.5), 0.0)
+    contact = np.stack([~air, np.ones_like(air)], axis=1)
+    height = np.stack([h, np.zeros_like(h)], axis=1)
+    clear = metrics.swing_clearance(t, contact, height, (0.2, 9.2))
+    assert clear[0] == pytest.approx(0.03, abs=1e-6) and np.isnan(clear[1])
+    td = gait.touchdowns(t, contact[:, 0])
+    assert td.size == 9 and td[0] == pytest.approx(1.0)
+    per = metrics.touchdowns_per_stride([td, np.array([])], 1.0, (1.0, 9.0))
+    assert per[0] == pytest.approx(1.0) and per[1] == 0.0  # [1, 9): the touchdowns at 1 ... 8
+    assert np.all(np.isnan(metrics.touchdowns_per_stride([td], 0.0, (1.0, 9.0))))

@@ -138,3 +138,28 @@ def test_foot_loads_carry_the_weight(quad, biped):
         # and the level trunk reads g = 0
         assert all(abs(v) < 1e-3 for v in b.trunk_state())
         assert math.isclose(b.upright(), 1.0, abs_tol=1e-4)
+
+
+@pytest.mark.parametrize("kind", ["quadruped", "biped"])
+def test_sole_heights_match_mujocos_geom_frames(quad, biped, kind):
+    """Body.sole_heights (the engine's arithmetic, in Python) against the lowest point of each foot
+    geom computed from MuJoCo's own geom_xpos / geom_xmat, on a rolled, pitched and yawed pose with
+    every joint moved: sphere feet (quadruped) and tilted box feet (biped) to 1e-12 m."""
+    model, spec = (quad, QUADRUPED) if kind == "quadruped" else (biped, BIPED)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    q = np.array([0.97, 0.12, 0.17, 0.06])
+    data.qpos[3:7] = q / np.linalg.norm(q)
+    data.qpos[7:] += 0.04
+    mujoco.mj_forward(model, data)
+    body = Body(model, data, spec, TrunkGains(1.0, 1.0, 1.0))
+    for leg, h in zip(spec.leg_names, body.sole_heights()):
+        g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot")
+        rot = data.geom_xmat[g].reshape(3, 3)
+        size = model.geom_size[g]
+        half = size[0] if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE else float(np.abs(rot[2]) @ size)
+        assert h == pytest.approx(float(data.geom_xpos[g, 2]) - half, abs=1e-12)
+    # standing on the floor: every sole within the contact margin of z = 0
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_step(model, data, nstep=500)
+    assert np.all(np.abs(body.sole_heights()) < 5e-3)

@@ -98,6 +98,22 @@ def summarize(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega")
     }
 
 
+def seed_summary(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> dict[str, Any]:
+    """One seed's headline numbers and, for a quadruped, issue 13's measures (``fidelity.measures``)."""
+    from .fidelity import measures
+    contacts = by_contacts(body)
+    way = lambda rows, d: [r for r in rows if r["direction"] == d]  # noqa: E731
+    out: dict[str, Any] = {
+        "agreement_contacts": {d: agreement(way(reduced, d), way(contacts, d), param, param) for d in ("up", "down")},
+        "agreement_cpg": {d: agreement(way(reduced, d), way(body, d), param, param) for d in ("up", "down")},
+        "contacts_match_cpg": contacts_match_cpg(body),
+        "falls": sum(1 for r in body if str(r.get("fell")) in ("True", "true", "1")),
+    }
+    if body and str(body[0].get("model", "")).endswith("quadruped"):
+        out["measures"] = measures(reduced, body, param)
+    return out
+
+
 def _peak(rows: Sequence[Row], param: str, key: str) -> dict[str, Any]:
     best = max(rows, key=lambda r: _f(r.get(key)) if math.isfinite(_f(r.get(key))) else -math.inf)
     return {param: _f(best[param]), key: _f(best.get(key)), "gait": best["gait"], "direction": best["direction"]}

@@ -93,3 +93,35 @@ def stride_frequency_from_onsets(onsets: Sequence[np.ndarray]) -> float:
     """
     rates = [(len(o) - 1) / (o[-1] - o[0]) if len(o) >= 2 and o[-1] > o[0] else 0.0 for o in onsets]
     return float(np.mean(rates)) if rates else 0.0
+
+
+def swing_clearance(t: np.ndarray, in_contact: np.ndarray, height: np.ndarray,
+                    window: tuple[float, float]) -> np.ndarray:
+    """Per leg: the median over its swings of the highest its sole rose in each (m), from
+    (time, legs) contact flags and sole heights. A swing is a whole air run (liftoff to
+    touchdown) inside the window; a leg with none gets NaN (it never lifted, or never landed)."""
+    t = np.asarray(t, dtype=float)
+    c = np.asarray(in_contact, dtype=bool)
+    h = np.asarray(height, dtype=float)
+    inside = (t >= window[0]) & (t <= window[1])
+    out = np.full(c.shape[1], np.nan)
+    for j in range(c.shape[1]):
+        col = c[:, j]
+        edges = np.flatnonzero(np.diff(col.astype(np.int8))) + 1
+        peaks = [float(np.max(h[a:b, j])) for a, b in zip(edges[:-1], edges[1:])
+                 if not col[a] and inside[a] and inside[b - 1]]
+        if peaks:
+            out[j] = float(np.median(peaks))
+    return out
+
+
+def touchdowns_per_stride(touchdowns: Sequence[np.ndarray], stride_frequency: float,
+                          window: tuple[float, float]) -> np.ndarray:
+    """Per leg: touchdowns in the window [a, b) per stride of the reference (window span x stride
+    frequency strides; half-open, so a foot locked 1:1 counts exactly one per stride); NaN where
+    the window holds no stride. 1 = the foot lands once a stride."""
+    strides = (window[1] - window[0]) * stride_frequency
+    if strides < 0.5:
+        return np.full(len(touchdowns), np.nan)
+    return np.array([np.count_nonzero((np.asarray(o) >= window[0]) & (np.asarray(o) < window[1])) / strides
+                     for o in touchdowns])

@@ -17,7 +17,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..analysis.compare import by_contacts, summarize
+from ..analysis.compare import by_contacts, seed_summary, summarize
 from ..analysis.transitions import in_sweep_order
 from ..analysis.gait import display_name
 from ..errors import GaitshiftError
@@ -40,7 +40,10 @@ class CompareConfig:
     stop: float = 4.5
     step: float = 0.3
     both_directions: bool = True
-    seed: int = 0
+    seeds: tuple[int, ...] = (0,)
+    """Seeds of the random initial phases and perturbations, each a sweep pair of its own: the first
+    gives the figures, recordings and diagrams (folders reduced/, embodied/), each further one its
+    tables (seed<N>/reduced/, seed<N>/embodied/); the report states issue 13's measures for each."""
     perturbation: float = 1e-2
     segment_duration: float = 20.0
     slow_duration: float = 40.0
@@ -60,6 +63,13 @@ class CompareConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise GaitshiftError(f"{name} must be positive, got {v}")
+        if not self.seeds or len(set(self.seeds)) != len(self.seeds):
+            raise GaitshiftError(f"--seed needs one or more different seeds, got {' '.join(map(str, self.seeds))}")
+
+    @property
+    def seed(self) -> int:
+        """The first seed: the one of the figures, recordings and diagrams."""
+        return self.seeds[0]
 
 
 def matched_durations(body: str, overrides: dict[str, Any], settings: RunSettings) -> tuple[float, float]:
@@ -106,31 +116,36 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
                        what="the reduced sweep")
     bspec = EmbodiedRunnerSpec(cfg.body, cfg.segment_duration, cfg.slow_duration, overrides=dict(cfg.overrides),
                                nthread=threads_for(executor, workers))
-    check_embodied_cost(bspec, lanes, "omega", workers or os.cpu_count() or 1, allow_large,
+    check_embodied_cost(bspec, lanes * len(cfg.seeds), "omega", workers or os.cpu_count() or 1, allow_large,
                         what="the embodied sweep")
     check_creatable(out)
     out = ensure_dir(out)
-    common = {"values": values, "both_directions": cfg.both_directions, "seed": cfg.seed,
-              "perturbation": cfg.perturbation}
     rspec = ReducedRunnerSpec(model.name, base, cfg.reduced_settings)
-    rjob = SweepJob(rspec, "omega", cfg.seed, cfg.perturbation, store_path(out / "reduced"),
-                    {**common, "model": model.name, "settings": dataclasses.asdict(cfg.reduced_settings)})
-    reduced = run_sweep(rjob, lanes, executor="serial", progress=progress)
-    write_csv(out / "reduced" / "sweep.csv", reduced)
+    tables: dict[int, tuple[list[dict[str, Any]], list[dict[str, Any]]]] = {}
+    for seed in cfg.seeds:
+        where = out if seed == cfg.seed else out / f"seed{seed}"
+        common = {"values": values, "both_directions": cfg.both_directions, "seed": seed,
+                  "perturbation": cfg.perturbation}
+        rjob = SweepJob(rspec, "omega", seed, cfg.perturbation, store_path(where / "reduced"),
+                        {**common, "model": model.name, "settings": dataclasses.asdict(cfg.reduced_settings)})
+        reduced = run_sweep(rjob, lanes, executor="serial", progress=progress)
+        write_csv(where / "reduced" / "sweep.csv", reduced)
+        bjob = SweepJob(bspec, "omega", seed, cfg.perturbation, store_path(where / "embodied"),
+                        {**common, "spec": spec_identity(bspec)})
+        body = run_sweep(bjob, lanes, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
+        write_csv(where / "embodied" / "sweep.csv", body)
+        tables[seed] = (reduced, body)
 
-    bjob = SweepJob(bspec, "omega", cfg.seed, cfg.perturbation, store_path(out / "embodied"),
-                    {**common, "spec": spec_identity(bspec)})
-    body = run_sweep(bjob, lanes, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
-    write_csv(out / "embodied" / "sweep.csv", body)
-
+    reduced, body = tables[cfg.seed]
     summary = summarize(reduced, body)
+    by_seed = {str(seed): seed_summary(r, b) for seed, (r, b) in tables.items()}
     sigma = float(body[0]["sigma"]) if body else math.nan
     summary["recordings"] = _recordings(out, cfg, model, body, sigma) if cfg.recordings else []
     summary["diagrams"] = _diagrams(out, cfg, reduced) if cfg.recordings else []
     write_json(out / "summary.json", {"config": dataclasses.asdict(cfg), "sigma": sigma, "summary": summary,
-                                      "versions": versions()})
+                                      "seeds": by_seed, "versions": versions()})
     _figures(out, cfg, model.leg_names, reduced, body)
-    _report(out, cfg, sigma, summary)
+    _report(out, cfg, sigma, summary, by_seed)
     echo(f"agreement {summary['agreement']:.2f} over {len(reduced)} grid points; report {out / 'report.md'}")
     return summary
 
@@ -197,7 +212,22 @@ def _figures(out: Path, cfg: CompareConfig, legs: tuple[str, ...], reduced: list
                        f"embodied {cfg.body}: cost of transport by gait")
 
 
-def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any]) -> None:
+def _measures_table(by_seed: dict[str, dict[str, Any]]) -> list[str]:
+    """Issue 13's measures, one column per seed (✓ met, ✗ not, blank: reported only)."""
+    seeds = list(by_seed)
+    first = by_seed[seeds[0]]["measures"]
+    mark = {True: "✓ ", False: "✗ ", None: ""}
+    lines = ["| measure | wanted | " + " | ".join(f"seed {k}" for k in seeds) + " |",
+             "|---|---|" + "---|" * len(seeds)]
+    for i, m in enumerate(first):
+        cells = [by_seed[k]["measures"][i] for k in seeds]
+        lines.append(f"| {m['measure']} | {m['wanted']} | "
+                     + " | ".join(mark[c["met"]] + c["measured"] for c in cells) + " |")
+    return lines
+
+
+def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
+            by_seed: dict[str, dict[str, Any]]) -> None:
     def fmt(x: float) -> str:
         return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3g}"
     lines = [f"# Embodied vs reduced {cfg.body}", "",
@@ -209,7 +239,20 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any]) -> N
              f"{s['agreement_contacts_up']:.2f}); by its CPG phases: **{s['agreement']:.2f}** (up only: "
              f"{s['agreement_up']:.2f}). Contact gait = CPG gait in {s['contacts_match_cpg']['same']} of "
              f"{s['contacts_match_cpg']['cells']} stepping cells. Body falls: {s['falls']}.", "",
-             "![gaits](gaits.png)", "", "## Transitions (first ω_m of the new gait; 'other' stepped over)", "",
+             "![gaits](gaits.png)", ""]
+    if len(by_seed) > 1:
+        lines += ["Every seed (agreement by contacts up / down; by CPG phases up / down; contact gait = CPG gait):", ""]
+        lines += [f"- seed {k}: {v['agreement_contacts']['up']:.2f} / {v['agreement_contacts']['down']:.2f}; "
+                  f"{v['agreement_cpg']['up']:.2f} / {v['agreement_cpg']['down']:.2f}; "
+                  f"{v['contacts_match_cpg']['same']} of {v['contacts_match_cpg']['cells']}; falls {v['falls']}"
+                  for k, v in by_seed.items()]
+        lines += [""]
+    if all("measures" in v for v in by_seed.values()):
+        lines += ["## Issue 13's measures (the body judged by its foot contacts)", ""]
+        lines += _measures_table(by_seed)
+        lines += ["", "Tables of the further seeds: `seed<N>/reduced/sweep.csv`, `seed<N>/embodied/sweep.csv`."
+                  if len(by_seed) > 1 else "", ""]
+    lines += ["## Transitions (first ω_m of the new gait; 'other' stepped over)", "",
              "| model | lower | upper | ω up | ω down | hysteresis width |", "|---|---|---|---|---|---|"]
     labels = {"reduced": "reduced", "embodied": "body (CPG phases)", "embodied_contacts": "body (foot contacts)"}
     for name in ("reduced", "embodied", "embodied_contacts"):

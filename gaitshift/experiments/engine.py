@@ -48,12 +48,34 @@ from ..controllers import kernel as _k
 from ..controllers.cpg import CPGController
 from ..reduced.oscillator import leg_load
 from ..errors import GaitshiftError
-from ..models.body import DEFAULT_GAINS, USERDATA_SLOTS, Body
+from ..models.body import (DEFAULT_GAINS, FOOT_BOX, FOOT_CAPSULE, FOOT_CYLINDER, FOOT_ELLIPSOID,
+                           FOOT_GEOMETRY_LEN, USERDATA_SLOTS, Body)
 from . import mjlayout
 from .episode import BAD_STATE_WARNINGS
 from ..models.names import SPECS
 
 RUNNING, DONE, FELL, DIVERGED = 0, 1, 2, 3
+
+
+@njit(cache=True, nogil=True)
+def _sole(xpos, xmat, geo):
+    """``models.body.sole_height``, compiled: the same arithmetic in the same order."""
+    z = xpos[2] + xmat[6] * geo[1] + xmat[7] * geo[2] + xmat[8] * geo[3]
+    z0 = xmat[6] * geo[4] + xmat[7] * geo[7] + xmat[8] * geo[10]
+    z1 = xmat[6] * geo[5] + xmat[7] * geo[8] + xmat[8] * geo[11]
+    z2 = xmat[6] * geo[6] + xmat[7] * geo[9] + xmat[8] * geo[12]
+    kind, sx, sy, sz = geo[0], geo[13], geo[14], geo[15]
+    if kind == FOOT_CAPSULE:
+        half = sx + abs(z2) * sy
+    elif kind == FOOT_CYLINDER:
+        half = abs(z2) * sy + math.sqrt(max(0.0, 1.0 - z2 * z2)) * sx
+    elif kind == FOOT_BOX:
+        half = abs(z0) * sx + abs(z1) * sy + abs(z2) * sz
+    elif kind == FOOT_ELLIPSOID:
+        half = math.sqrt((z0 * sx) ** 2 + (z1 * sy) ** 2 + (z2 * sz) ** 2)
+    else:
+        half = sx
+    return z - half
 
 
 @njit(cache=True, nogil=True)
@@ -64,7 +86,7 @@ def _period_one(i, k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
                 gains, filt, fw, fc, fg, fv, fwd, cxy,
                 theta, hip, contact, loads, params, ax, ay, apsi, fore, ctrl, hip_act, lift_act,
                 t_rec, theta_rec, load_rec, foot_rec, cont_rec, af_rec, av_rec, ctrl_rec, scal_rec,
-                qpos_rec, qvel_rec, record, hip_body, reach, drop_buf):
+                qpos_rec, qvel_rec, record, hip_body, reach, drop_buf, foot_body, foot_geo, sole_rec):
     """Control period ``k`` of simulation ``i`` (see the module docstring): the same arithmetic,
     in the same order, as ``episode.simulate_reference``. The MjData fields (time ... av, ctrl) are
     simulation i's own; ``bad`` is its count of bad-state warnings. Returns whether it still runs."""
@@ -107,6 +129,7 @@ def _period_one(i, k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
     for j in range(n):
         theta_rec[i, k, j] = theta[i, j]
         foot_rec[i, k, j] = feet[j]
+        sole_rec[i, k, j] = _sole(xpos[foot_body[j]], xmat[foot_body[j]], foot_geo[j])
     hx, hy = xmat[root, 0], xmat[root, 3]
     nrm = math.sqrt(hx * hx + hy * hy)
     if nrm > 1e-9:
@@ -167,7 +190,7 @@ def _period(k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
             gains, filt, fw, fc, fg, fv, fwd, cxy,
             theta, hip, contact, loads, params, ax, ay, apsi, fore, ctrl, hip_act, lift_act,
             t_rec, theta_rec, load_rec, foot_rec, cont_rec, af_rec, av_rec, ctrl_rec, scal_rec,
-            qpos_rec, qvel_rec, record, hip_body, reach, drop_buf):
+            qpos_rec, qvel_rec, record, hip_body, reach, drop_buf, foot_body, foot_geo, sole_rec):
     """Control period ``k`` of every running simulation, over the batch's bound (nsim, ...)
     arrays (stepping from Python). Returns how many still run."""
     running = 0
@@ -180,7 +203,7 @@ def _period(k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
                 gains, filt, fw, fc, fg, fv, fwd, cxy,
                 theta, hip, contact, loads, params, ax, ay, apsi, fore, ctrl[i], hip_act, lift_act,
                 t_rec, theta_rec, load_rec, foot_rec, cont_rec, af_rec, av_rec, ctrl_rec, scal_rec,
-                qpos_rec, qvel_rec, record, hip_body, reach, drop_buf):
+                qpos_rec, qvel_rec, record, hip_body, reach, drop_buf, foot_body, foot_geo, sole_rec):
             running += 1
     return running
 
@@ -218,8 +241,9 @@ _BAD_STATE = BAD_STATE_WARNINGS
  _A_STEPS, _A_FLOATS, _A_STATUS, _A_NCTRL, _A_RAMP, _A_LIFT, _A_KDONE, _A_FALLT, _A_TRUNK, _A_FIRST,
  _A_USEFIRST, _A_FEET, _A_GAINS, _A_FILT, _A_FW, _A_FC, _A_FG, _A_FV, _A_FWD, _A_CXY, _A_THETA, _A_HIP,
  _A_CONTACT, _A_LOADS, _A_PARAMS, _A_AX, _A_AY, _A_APSI, _A_FORE, _A_HIPACT, _A_LIFTACT, _A_HIPBODY,
- _A_REACH, _A_DROP, _R_T, _R_THETA, _R_LOAD, _R_FOOT, _R_CONT, _R_AF, _R_AV, _R_CTRL, _R_SCAL, _R_QPOS,
- _R_QVEL, _S_TIME, _S_QPOS, _S_QVEL, _S_ACT, _S_CTRL, _S_WARM, _S_SENS, _S_WARN, _X_LEN) = range(71)
+ _A_REACH, _A_DROP, _A_FOOTBODY, _A_FOOTGEO, _R_T, _R_THETA, _R_LOAD, _R_FOOT, _R_CONT, _R_AF, _R_AV, _R_CTRL,
+ _R_SCAL, _R_QPOS, _R_QVEL, _R_SOLE, _S_TIME, _S_QPOS, _S_QVEL, _S_ACT, _S_CTRL, _S_WARM, _S_SENS, _S_WARN,
+ _X_LEN) = range(74)
 
 
 @intrinsic
@@ -321,7 +345,9 @@ def _control(m, d):
         carray(_voidptr(x[_R_QPOS]), (nsim, tr, nq), np.float64),
         carray(_voidptr(x[_R_QVEL]), (nsim, tr, nv), np.float64), x[_X_RECORD] != 0,
         carray(_voidptr(x[_A_HIPBODY]), n, np.int64), carray(_voidptr(x[_A_REACH]), n, np.float64),
-        carray(_voidptr(x[_A_DROP]), vn, np.float64))
+        carray(_voidptr(x[_A_DROP]), vn, np.float64), carray(_voidptr(x[_A_FOOTBODY]), n, np.int64),
+        carray(_voidptr(x[_A_FOOTGEO]), (n, FOOT_GEOMETRY_LEN), np.float64),
+        carray(_voidptr(x[_R_SOLE]), (nsim, T, n), np.float64))
     if status[i] != RUNNING:  # ended now: keep the state it ended in
         na = x[_X_NA]
         carray(_voidptr(x[_S_TIME]), nsim, np.float64)[i] = time
@@ -464,6 +490,7 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
         "ctrl": np.zeros((nsim, T, model.nu)), "scal": np.zeros((nsim, T, 4)),
         "qpos": np.zeros((nsim, T, model.nq) if rec else (nsim, 1, model.nq)),
         "qvel": np.zeros((nsim, T, model.nv) if rec else (nsim, 1, model.nv)),
+        "sole": np.zeros((nsim, T, n)),
     }
     status = np.zeros(nsim, dtype=np.int64)
     n_ctrl = np.array([s.n_ctrl for s in sims], dtype=np.int64)
@@ -486,7 +513,9 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
              records["t"], records["theta"], records["load"], records["foot"], records["cont"],
              records["af"], records["av"], records["ctrl"], records["scal"], records["qpos"],
              records["qvel"], rec, np.asarray(probe.hip_bodies, dtype=np.int64),
-             np.asarray(probe.leg_reach, dtype=float), np.zeros((nsim, n)))
+             np.asarray(probe.leg_reach, dtype=float), np.zeros((nsim, n)),
+             np.asarray(probe.foot_bodies, dtype=np.int64), np.asarray(probe.foot_geometry, dtype=float),
+             records["sole"])
     if stepping == "c":
         ends = _step_in_c(batch, model, nsub, T, status, n_ctrl, rest, rest2, on_progress)
     else:
@@ -506,7 +535,7 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
         out.append(ep._result(
             sim.config, spec, probe.weight, dt, data, cpg, filter_state,
             t_rec=records["t"][i], theta_rec=records["theta"][i], load_rec=records["load"][i],
-            foot_rec=records["foot"][i], cont_rec=records["cont"][i], af_rec=records["af"][i],
+            foot_rec=records["foot"][i], sole_rec=records["sole"][i], cont_rec=records["cont"][i], af_rec=records["af"][i],
             av_rec=records["av"][i], ctrl_rec=records["ctrl"][i], scal=records["scal"][i, :kd],
             qpos_rec=records["qpos"][i] if rec else None, qvel_rec=records["qvel"][i] if rec else None,
             k_done=kd, fell=status[i] == FELL, fall_time=None if status[i] != FELL else float(fall_time[i]),
@@ -586,7 +615,7 @@ def _context(model: mujoco.MjModel, nsub: int, T: int, rest: tuple, rest2: tuple
     (first_touch, use_first_touch, feet_buf, gains, filt, fw, fc, fg, fv, fwd, cxy, theta, hip, contact,
      loads, params, ax, ay, apsi, fore, _ctrl, hip_act, lift_act, t_rec, theta_rec, load_rec, foot_rec,
      cont_rec, af_rec, av_rec, ctrl_rec, scal_rec, qpos_rec, qvel_rec, record, hip_body, reach,
-     drop_buf) = rest2
+     drop_buf, foot_body, foot_geo, sole_rec) = rest2
     nsim, n = theta.shape
     snap = {"time": np.zeros(nsim), "qpos": np.zeros((nsim, model.nq)), "qvel": np.zeros((nsim, model.nv)),
             "act": np.zeros((nsim, model.na)), "ctrl": np.zeros((nsim, model.nu)),
@@ -603,9 +632,10 @@ def _context(model: mujoco.MjModel, nsub: int, T: int, rest: tuple, rest2: tuple
         (contact, np.bool_), (loads, np.float64), (params, np.float64), (ax, np.float64),
         (ay, np.float64), (apsi, np.float64), (fore, np.bool_), (hip_act, np.int64),
         (lift_act, np.int64), (hip_body, np.int64), (reach, np.float64), (drop_buf, np.float64),
+        (foot_body, np.int64), (foot_geo, np.float64),
         (t_rec, np.float64), (theta_rec, np.float64), (load_rec, np.float64), (foot_rec, np.float64),
         (cont_rec, np.bool_), (af_rec, np.float64), (av_rec, np.float64), (ctrl_rec, np.float64),
-        (scal_rec, np.float64), (qpos_rec, np.float64), (qvel_rec, np.float64),
+        (scal_rec, np.float64), (qpos_rec, np.float64), (qvel_rec, np.float64), (sole_rec, np.float64),
         (snap["time"], np.float64), (snap["qpos"], np.float64), (snap["qvel"], np.float64),
         (snap["act"], np.float64), (snap["ctrl"], np.float64), (snap["qacc_warmstart"], np.float64),
         (snap["sensordata"], np.float64), (snap["warning"], np.int64)]
@@ -672,6 +702,8 @@ class _Probe:
     lift_act: list[int]
     hip_bodies: list[int]
     leg_reach: list[float]
+    foot_bodies: list[int]
+    foot_geometry: list[tuple[float, ...]]
     ids: dict[str, Any]
 
 
@@ -686,7 +718,8 @@ def _probe(model: mujoco.MjModel, spec: Any) -> _Probe:
         return hit[1]
     body = Body(model, mujoco.MjData(model), spec, DEFAULT_GAINS[spec.kind])
     probe = _Probe(body.weight, list(body.hip_act), list(body.lift_act), list(body.hip_bodies),
-                   list(body.leg_reach), _layout(model, spec))
+                   list(body.leg_reach), list(body.foot_bodies), list(body.foot_geometry),
+                   _layout(model, spec))
     if len(_PROBES) >= 160:  # a fit round holds up to 64 candidates
         _PROBES.clear()
     _PROBES[id(model)] = (model, probe)

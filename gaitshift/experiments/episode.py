@@ -585,6 +585,7 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
     theta_rec = np.zeros((T, n))
     load_rec = np.zeros((T, n))
     foot_rec = np.zeros((T, n))
+    sole_rec = np.zeros((T, n))
     cont_rec = np.zeros((T, n), dtype=bool)
     af_rec = np.zeros((T, model.nu))
     av_rec = np.zeros((T, model.nu))
@@ -607,7 +608,7 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
     fwd, cx_prev, cy_prev = 0.0, body.com_x(), body.com_y()
     ramp_steps = int(round(config.start_ramp / dt)) if state is None else 0
     mj_step, mj_step1, mj_step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
-    snapshot, heading, step = body.snapshot, body.heading, cpg.step_bound
+    snapshot, heading, step, soles = body.snapshot, body.heading, cpg.step_bound, body.sole_heights
     drop_a = np.zeros(n)
     isfinite = math.isfinite
     mask = filtered_channels(config)
@@ -628,6 +629,7 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
         t_rec[k] = data.time
         theta_rec[k] = theta_a
         foot_rec[k] = touch
+        sole_rec[k] = soles()
         hx, hy = heading()
         fwd += (cx - cx_prev) * hx + (cy - cy_prev) * hy
         cx_prev, cy_prev = cx, cy
@@ -669,15 +671,15 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
         fg, fv = [g_x, g_y, psi], [0.0, 0.0, 0.0]
     scal = np.asarray(scal_l, dtype=float).reshape(-1, 4)
     return _result(config, spec, body.weight, dt, data, cpg, tuple(fg) + tuple(fv),
-                   t_rec=t_rec, theta_rec=theta_rec, load_rec=load_rec, foot_rec=foot_rec, cont_rec=cont_rec,
-                   af_rec=af_rec, av_rec=av_rec, ctrl_rec=ctrl_rec, scal=scal, qpos_rec=qpos_rec,
+                   t_rec=t_rec, theta_rec=theta_rec, load_rec=load_rec, foot_rec=foot_rec, sole_rec=sole_rec,
+                   cont_rec=cont_rec, af_rec=af_rec, av_rec=av_rec, ctrl_rec=ctrl_rec, scal=scal, qpos_rec=qpos_rec,
                    qvel_rec=qvel_rec, k_done=k_done, fell=fell, fall_time=fall_time,
                    diverged=diverged or bool(warn_badqacc.number))
 
 
 def _result(config: EpisodeConfig, spec: Any, weight: float, dt: float, data: mujoco.MjData, cpg: CPGController,
             filter_state: tuple[float, ...], *, t_rec: np.ndarray, theta_rec: np.ndarray, load_rec: np.ndarray,
-            foot_rec: np.ndarray, cont_rec: np.ndarray, af_rec: np.ndarray, av_rec: np.ndarray,
+            foot_rec: np.ndarray, sole_rec: np.ndarray, cont_rec: np.ndarray, af_rec: np.ndarray, av_rec: np.ndarray,
             ctrl_rec: np.ndarray, scal: np.ndarray, qpos_rec: np.ndarray | None, qvel_rec: np.ndarray | None,
             k_done: int, fell: bool, fall_time: float | None, diverged: bool) -> EpisodeResult:
     """The records of one finished episode -> its trajectory, end state and metrics (shared by the
@@ -693,7 +695,7 @@ def _result(config: EpisodeConfig, spec: Any, weight: float, dt: float, data: mu
     sl = slice(0, k_done)
     traj = {
         "time": t_rec[sl], "theta": theta_rec[sl], "sin_theta": np.sin(theta_rec[sl]),
-        "model_loads": load_rec[sl], "foot_loads": foot_rec[sl],
+        "model_loads": load_rec[sl], "foot_loads": foot_rec[sl], "sole_height": sole_rec[sl],
         "g_x": g_rec[sl, 0], "g_y": g_rec[sl, 1], "psi": g_rec[sl, 2],
         "contact": foot_rec[sl] > CONTACT_FRACTION * weight / n,
         "gated_contact": cont_rec[sl], "forward_distance": x_rec[sl],
@@ -768,6 +770,8 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
         "gait_cpg_detail": _gait_summary(g_cpg), "gait_contacts_detail": _gait_summary(g_con),
         "duty_factor_cpg": [_f(v_) for v_ in metrics_mod.duty_factor(tw, metrics_mod.in_stance(th), window)],
         "duty_factor_contacts": [_f(v_) for v_ in metrics_mod.duty_factor(tw, con, window)],
+        "touchdowns_per_stride": [_f(v_) for v_ in metrics_mod.touchdowns_per_stride(td, f_cpg, window)],
+        "swing_clearance_m": [_f(v_) for v_ in metrics_mod.swing_clearance(tw, con, traj["sole_height"][w], window)],
         "flight_fraction_cpg": _f(metrics_mod.flight_fraction(tw, metrics_mod.in_stance(th), window)),
         "flight_fraction_contacts": _f(metrics_mod.flight_fraction(tw, con, window)),
         "stride_frequency_hz": _f(f_cpg),

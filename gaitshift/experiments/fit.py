@@ -40,7 +40,9 @@ from typing import Any, Callable, Sequence
 import mujoco
 import numpy as np
 
+from ..analysis import fidelity
 from ..analysis.compare import by_contacts, contacts_match_cpg
+from ..analysis.fidelity import ANIMAL_DUTY, TROT_SPEED_BL, duty_outside  # noqa: F401 (fit's measures)
 from ..analysis.transitions import agreement
 from ..errors import GaitshiftError
 from ..models.body import load_model
@@ -301,34 +303,10 @@ def reference_rows(cfg: FitConfig) -> list[dict[str, Any]]:
     return continuation(runner, "omega", replicate_lanes(cfg.grid, 1), seed=cfg.seed, progress=False)
 
 
-ANIMAL_DUTY = {"walk": (0.5, 1.0), "trot": (0.35, 0.6), "bound": (0.0, 0.5), "pronk": (0.0, 0.5)}
-"""Contact duty factors of animals' gaits (issue 13: a walk keeps each foot down more than half
-the stride, a trot 0.35-0.6, a bound or a pronk less than half): a cell whose named contact gait
-has a foot outside its range is a gait in name only (a bound that shuffles with duty 0.7)."""
-
-
-def duty_outside(body: Sequence[dict[str, Any]]) -> float:
-    """Fraction of the cells with a named contact gait of ANIMAL_DUTY in which some foot's contact
-    duty factor lies outside that gait's range (0 where no cell has such a gait)."""
-    cells = [r for r in body if r.get("gait_contacts") in ANIMAL_DUTY and r["gait"] not in ("fell", "diverged")]
-    bad = 0
-    for r in cells:
-        lo, hi = ANIMAL_DUTY[r["gait_contacts"]]
-        duty = [float(v) for k, v in r.items() if k.startswith("duty_factor_contacts_") and v not in (None, "")]
-        bad += any(not (lo <= d <= hi) for d in duty)
-    return bad / len(cells) if cells else 0.0
-
-
-TROT_SPEED_BL = 1.0
-"""Issue 13's trot speed, body lengths per second (a dog trots at 2-4)."""
-
-
 def trot_speed(body: Sequence[dict[str, Any]]) -> float:
     """Mean forward speed (body lengths / s) over the cells whose contact gait is a trot; 0 where
     none is."""
-    v = [float(r["forward_speed_body_lengths_s"]) for r in body
-         if r.get("gait_contacts") == "trot" and r["gait"] not in ("fell", "diverged")
-         and r.get("forward_speed_body_lengths_s") not in (None, "") and math.isfinite(float(r["forward_speed_body_lengths_s"]))]
+    v = fidelity.trot_speeds(body)
     return float(np.mean(v)) if v else 0.0
 
 

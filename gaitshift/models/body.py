@@ -115,6 +115,10 @@ class Body:
         self._hip_xpos = [data.xpos[b] for b in self.hip_bodies]
         self.leg_reach = leg_reach(model, self.hip_bodies)
         """Per leg (m): hip height above the sole with every joint at zero (the unloaded leg)."""
+        self.foot_bodies, self.foot_geometry = foot_geometry(model, [int(model.sensor_objid[i]) for i in touch])
+        """Per leg: the foot geom's body, and its shape as ``sole_height`` reads it (``foot_geometry``)."""
+        self._foot_xpos = [data.xpos[b] for b in self.foot_bodies]
+        self._foot_xmat = [data.xmat[b] for b in self.foot_bodies]
 
     # --- attitude -----------------------------------------------------------------------------
     def roll(self) -> float:
@@ -160,6 +164,11 @@ class Body:
         return [r - float(x[2]) for r, x in zip(self.leg_reach, self._hip_xpos)]
 
     # --- feet ---------------------------------------------------------------------------------
+    def sole_heights(self) -> list[float]:
+        """Per leg (m): height of the foot's lowest point above world z = 0 (the packaged floor);
+        the foot's clearance while it is in the air."""
+        return [sole_height(x, r, g) for x, r, g in zip(self._foot_xpos, self._foot_xmat, self.foot_geometry)]
+
     def foot_loads(self) -> list[float]:
         """Normal force on each foot (N), leg order, from the touch sensors."""
         return self._touch.tolist()
@@ -204,6 +213,62 @@ def _geom_half_height(model: mujoco.MjModel, g: int, rot: np.ndarray) -> float:
     if t == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
         return float(np.sqrt(np.sum((rot[2] * size) ** 2)))
     return float(model.geom_rbound[g])  # meshes: the bounding sphere (an upper bound)
+
+
+FOOT_SPHERE, FOOT_CAPSULE, FOOT_CYLINDER, FOOT_BOX, FOOT_ELLIPSOID = 0.0, 1.0, 2.0, 3.0, 4.0
+"""Foot shapes ``sole_height`` knows; any other geom is read as its bounding sphere."""
+FOOT_GEOMETRY_LEN = 16
+"""(type, position in its body's frame (3), rotation in its body's frame (3 x 3, row-major), size (3))."""
+
+
+def foot_geometry(model: mujoco.MjModel, sites: list[int]) -> tuple[list[int], list[tuple[float, ...]]]:
+    """Per touch-sensor site: the body it sits on and its foot, the colliding geom of that body
+    lowest at qpos0, as (type, pos, local rotation, size) for ``sole_height``."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    kinds = {mujoco.mjtGeom.mjGEOM_SPHERE: FOOT_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE: FOOT_CAPSULE,
+             mujoco.mjtGeom.mjGEOM_CYLINDER: FOOT_CYLINDER, mujoco.mjtGeom.mjGEOM_BOX: FOOT_BOX,
+             mujoco.mjtGeom.mjGEOM_ELLIPSOID: FOOT_ELLIPSOID}
+    bodies, shapes = [], []
+    for site in sites:
+        b = int(model.site_bodyid[site])
+        geoms = [g for g in range(model.ngeom) if int(model.geom_bodyid[g]) == b
+                 and (model.geom_contype[g] or model.geom_conaffinity[g])]
+        if not geoms:
+            raise GaitshiftError(f"body {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)!r} carries a touch "
+                                 "sensor's site but no colliding geom: the foot must be a geom of the site's body")
+        g = min(geoms, key=lambda g: float(data.geom_xpos[g, 2])
+                - _geom_half_height(model, g, data.geom_xmat[g].reshape(3, 3)))
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, model.geom_quat[g])
+        kind = kinds.get(int(model.geom_type[g]))
+        size = model.geom_size[g] if kind is not None else (model.geom_rbound[g], 0.0, 0.0)
+        bodies.append(b)
+        shapes.append((FOOT_SPHERE if kind is None else kind, *map(float, model.geom_pos[g]),
+                       *map(float, rot), *map(float, size)))
+    return bodies, shapes
+
+
+def sole_height(xpos: np.ndarray, xmat: np.ndarray, geo: tuple[float, ...]) -> float:
+    """Lowest point (world z, m) of a foot geom on a body at (xpos, xmat), ``geo`` from
+    ``foot_geometry``: the arithmetic the compiled engine does (``engine._sole``), in its order."""
+    z = xpos[2] + xmat[6] * geo[1] + xmat[7] * geo[2] + xmat[8] * geo[3]
+    # the geom's world z axis row: (body rotation row 2) x (local rotation)
+    z0 = xmat[6] * geo[4] + xmat[7] * geo[7] + xmat[8] * geo[10]
+    z1 = xmat[6] * geo[5] + xmat[7] * geo[8] + xmat[8] * geo[11]
+    z2 = xmat[6] * geo[6] + xmat[7] * geo[9] + xmat[8] * geo[12]
+    kind, sx, sy, sz = geo[0], geo[13], geo[14], geo[15]
+    if kind == FOOT_CAPSULE:
+        half = sx + abs(z2) * sy
+    elif kind == FOOT_CYLINDER:
+        half = abs(z2) * sy + math.sqrt(max(0.0, 1.0 - z2 * z2)) * sx
+    elif kind == FOOT_BOX:
+        half = abs(z0) * sx + abs(z1) * sy + abs(z2) * sz
+    elif kind == FOOT_ELLIPSOID:
+        half = math.sqrt((z0 * sx) ** 2 + (z1 * sy) ** 2 + (z2 * sz) ** 2)
+    else:
+        half = sx
+    return float(z - half)
 
 
 def leg_reach(model: mujoco.MjModel, hip_bodies: list[int]) -> list[float]:

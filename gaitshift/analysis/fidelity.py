@@ -1,0 +1,172 @@
+"""Issue 13's measures of an embodied quadruped against its reduced model, from the two sweep tables.
+
+A body is judged by its footfalls: every measure here reads the gait from the real foot contacts
+(``gait_contacts``), with the CPG phases beside it where the issue asks for both. Each measure is a
+row {measure, wanted, measured, met}; ``met`` is None where the issue asks only for a report (the
+Froude numbers). Pure functions of the rows, as ``analysis.compare``.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+from .compare import Row, _f, by_contacts, contacts_match_cpg, transition_table
+from .transitions import agreement, in_sweep_order
+
+ANIMAL_DUTY = {"walk": (0.5, 1.0), "trot": (0.35, 0.6), "bound": (0.0, 0.5), "pronk": (0.0, 0.5)}
+"""Contact duty factors of animals' gaits (issue 13: a walk keeps each foot down more than half
+the stride, a trot 0.35-0.6, a bound or a pronk less than half): a cell whose named contact gait
+has a foot outside its range is a gait in name only (a bound that shuffles with duty 0.7)."""
+TOUCHDOWNS_MIN = 0.9
+"""Touchdowns per stride that count as "lands every stride": a foot locked 1:1 gives exactly 1 in the
+window (metrics.touchdowns_per_stride), one whose landing jitters across the window's end one
+fewer, 1 - 1/N for N strides (N is 10-30 on the compare grid)."""
+CLEARANCE_MIN = 0.01
+"""m: the sole's height at the top of a swing that counts as lifting clear (issue 13)."""
+BAND_MIN = 3
+"""Grid points a gait's band must span in each direction (issue 13, on the 0.2 grid)."""
+HYSTERESIS_MIN = 0.4
+"""omega_m: the smallest trot-bound and bound-pronk loop width issue 13 accepts (reduced: 0.8, 1.0)."""
+TRANSITION_TOLERANCE = 0.1
+"""Largest relative distance of a body's transition from the reduced one's."""
+AGREEMENT_MIN = 0.8
+TROT_SPEED_BL = 1.0
+"""Body lengths / s a trot should reach (a dog trots at 2-4)."""
+GAITS = ("stand", "walk", "trot", "bound", "pronk")
+ALEXANDER_FROUDE = {"walk→trot": "≈ 0.5", "trot→bound": "2-3"}
+
+
+def _legs(r: Row, prefix: str) -> list[float]:
+    return [_f(v) for k, v in r.items() if k.startswith(prefix)]
+
+
+def _alive(r: Row) -> bool:
+    return r["gait"] not in ("fell", "diverged")
+
+
+def stepping_cells(body: Sequence[Row]) -> list[Row]:
+    """Cells whose feet step: a contact gait other than stand, the body still up."""
+    return [r for r in body if _alive(r) and r.get("gait_contacts") not in (None, "", "stand")]
+
+
+def duty_outside(body: Sequence[Row]) -> float:
+    """Fraction of the cells with a named contact gait of ANIMAL_DUTY in which some foot's contact
+    duty factor lies outside that gait's range (0 where no cell has such a gait)."""
+    cells = [r for r in body if r.get("gait_contacts") in ANIMAL_DUTY and _alive(r)]
+    bad = 0
+    for r in cells:
+        lo, hi = ANIMAL_DUTY[r["gait_contacts"]]
+        bad += any(not (lo <= d <= hi) for d in _legs(r, "duty_factor_contacts_") if math.isfinite(d))
+    return bad / len(cells) if cells else 0.0
+
+
+def trot_speeds(body: Sequence[Row]) -> list[float]:
+    """Forward speeds (body lengths / s) of the cells whose contact gait is a trot."""
+    v = [_f(r.get("forward_speed_body_lengths_s")) for r in body if r.get("gait_contacts") == "trot" and _alive(r)]
+    return [x for x in v if math.isfinite(x)]
+
+
+def longest_band(rows: Sequence[Row], param: str, direction: str, gait: str) -> int:
+    """Most consecutive grid points of ``gait`` (row key ``gait``) in one sweep direction."""
+    best = run = 0
+    for r in in_sweep_order(rows, param, direction):
+        run = run + 1 if r["gait"] == gait else 0
+        best = max(best, run)
+    return best
+
+
+def _froude_at(contacts: Sequence[Row], param: str, lower: str, upper: str, which: str) -> tuple[float, float]:
+    """(omega, Froude) of the body going up at a lower -> upper transition: the first ``upper`` cell
+    (which = "upper") or the last ``lower`` cell before it (which = "lower")."""
+    rows = in_sweep_order(contacts, param, "up")
+    last_lower = None
+    for r in rows:
+        if r["gait"] == lower:
+            last_lower = r
+        elif r["gait"] == upper and last_lower is not None:
+            pick = r if which == "upper" else last_lower
+            return _f(pick[param]), _f(pick.get("froude"))
+    return math.nan, math.nan
+
+
+def _fmt(x: float, digits: int = 2) -> str:
+    return "—" if x is None or not math.isfinite(x) else f"{x:.{digits}f}"
+
+
+def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> list[dict[str, Any]]:
+    """Issue 13's points 1-5 for one seed's reduced and body sweeps (both directions)."""
+    contacts = by_contacts(body)
+    out: list[dict[str, Any]] = []
+
+    def add(measure: str, wanted: str, measured: str, met: bool | None) -> None:
+        out.append({"measure": measure, "wanted": wanted, "measured": measured, "met": met})
+
+    # 1. footfalls are gaits
+    m = contacts_match_cpg(body)
+    add("contact gait = CPG gait", "≥ 90 % of stepping cells",
+        f"{m['same']} of {m['cells']} ({_fmt(100 * m['fraction'], 0)} %)", m["cells"] > 0 and m["fraction"] >= 0.9)
+    step = stepping_cells(body)
+    lands = [r for r in step if _legs(r, "touchdowns_per_stride_")
+             and all(math.isfinite(v) and v >= TOUCHDOWNS_MIN for v in _legs(r, "touchdowns_per_stride_"))]
+    low = sorted({_f(r[param]) for r in step if r not in lands})
+    add("every foot lands every stride", f"touchdowns / stride ≥ {TOUCHDOWNS_MIN:g}, every leg, every stepping cell",
+        f"{len(lands)} of {len(step)} cells" + (f" (not at ω_m {', '.join(f'{w:g}' for w in low)})" if low else ""),
+        bool(step) and len(lands) == len(step))
+    clear = [min(_legs(r, "swing_clearance_m_"), default=math.nan) for r in step]
+    ok = [c for c in clear if math.isfinite(c) and c >= CLEARANCE_MIN]
+    finite = [c for c in clear if math.isfinite(c)]
+    add("swing clearance", f"≥ {100 * CLEARANCE_MIN:g} cm, every leg, every stepping cell",
+        f"{len(ok)} of {len(step)} cells; lowest foot's median peak {_fmt(100 * min(finite), 1) if finite else '—'} cm",
+        bool(step) and len(ok) == len(step))
+    d = duty_outside(body)
+    add("contact duty factors in animal ranges", "walk > 0.5, trot 0.35-0.6, bound and pronk < 0.5",
+        f"{_fmt(100 * (1 - d), 0)} % of named contact cells inside", d == 0.0)
+    # 2. every gait of the reduced model, in bands
+    bands = {g: (longest_band(contacts, param, "up", g), longest_band(contacts, param, "down", g)) for g in GAITS}
+    add("bands of ≥ 3 points, both directions", "stand, walk, trot, bound, pronk",
+        ", ".join(f"{g} {u}/{dn}" for g, (u, dn) in bands.items()),
+        all(min(b) >= BAND_MIN for b in bands.values()))
+    # 3. hysteresis like the reduced model's
+    red = {(t["lower"], t["upper"]): t for t in transition_table(reduced, param)}
+    bod = {(t["lower"], t["upper"]): t for t in transition_table(contacts, param)}
+    loops = [("trot", "bound"), ("bound", "pronk")]
+    widths = [_f(bod.get(k, {}).get("width")) for k in loops]
+    add("trot↔bound, bound↔pronk loops", f"each ≥ {HYSTERESIS_MIN:g} ω_m (reduced "
+        f"{' and '.join(_fmt(_f(red.get(k, {}).get('width')), 1) for k in loops)})",
+        " and ".join(_fmt(w, 1) for w in widths), all(math.isfinite(w) and w >= HYSTERESIS_MIN for w in widths))
+    devs, parts = [], []
+    for k in loops:
+        for way in ("up", "down"):
+            r0, b0 = _f(red.get(k, {}).get(way)), _f(bod.get(k, {}).get(way))
+            dev = (b0 - r0) / r0 if math.isfinite(r0) and math.isfinite(b0) and r0 else math.nan
+            devs.append(dev)
+            parts.append(f"{k[0]}→{k[1]} {way} {_fmt(b0, 1)} ({_fmt(r0, 1)}, {'—' if not math.isfinite(dev) else f'{100 * dev:+.0f} %'})")
+    add("transitions near the reduced ones", f"within {100 * TRANSITION_TOLERANCE:g} % (reduced in brackets)",
+        "; ".join(parts), all(math.isfinite(v) and abs(v) <= TRANSITION_TOLERANCE + 1e-9 for v in devs))
+    # 4. agreement, judged from contacts, each direction
+    ag = {w: agreement([r for r in reduced if r["direction"] == w], [r for r in contacts if r["direction"] == w],
+                       param, param) for w in ("up", "down")}
+    ag_cpg = {w: agreement([r for r in reduced if r["direction"] == w], [r for r in body if r["direction"] == w],
+                           param, param) for w in ("up", "down")}
+    add("agreement with the reduced model, by contacts", f"≥ {AGREEMENT_MIN:g} each direction",
+        f"up {_fmt(ag['up'])}, down {_fmt(ag['down'])} (CPG phases: up {_fmt(ag_cpg['up'])}, down {_fmt(ag_cpg['down'])})",
+        all(math.isfinite(v) and v >= AGREEMENT_MIN for v in ag.values()))
+    # 5. it moves like an animal of its size
+    named = [r for r in step if r.get("gait_contacts") not in ("other",)]
+    vmin = min((_f(r.get("forward_speed_m_s")) for r in named), default=math.nan)
+    add("forward in every stepping gait", "speed > 0 in every named stepping cell",
+        f"slowest {_fmt(vmin, 3)} m/s", math.isfinite(vmin) and vmin > 0)
+    tv = trot_speeds(body)
+    add("trot speed", f"≥ {TROT_SPEED_BL:g} body length / s",
+        f"{_fmt(min(tv))}-{_fmt(max(tv))} BL/s (mean {_fmt(sum(tv) / len(tv))})" if tv else "no trot",
+        bool(tv) and min(tv) >= TROT_SPEED_BL)
+    for (lower, upper), which, label in ((("walk", "trot"), "upper", "walk→trot"), (("trot", "bound"), "lower", "trot→bound")):
+        w, fr = _froude_at(contacts, param, lower, upper, which)
+        if not math.isfinite(w) and lower == "walk":  # no walk band: the first trot out of stand
+            w, fr = _froude_at(contacts, param, "stand", "trot", "upper")
+            label = "stand→trot (no walk)"
+        add(f"Froude number at {label}", f"Alexander {ALEXANDER_FROUDE.get(label, '≈ 0.5')}",
+            f"{_fmt(fr, 3)} (ω_m {_fmt(w, 1)})", None)
+    falls = sum(1 for r in body if str(r.get("fell")) in ("True", "true", "1"))
+    add("no falls", "0", str(falls), falls == 0)
+    return out

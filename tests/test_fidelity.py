@@ -1,0 +1,91 @@
+"""Issue 13's measures, from hand-made sweep rows whose answers are known."""
+from __future__ import annotations
+
+import pytest
+
+from gaitshift.analysis import fidelity
+
+LEGS = ("LF", "RF", "LH", "RH")
+
+
+def _body(direction, omega, gait, *, duty=0.5, td=1.0, clear=0.03, v=0.5, froude=0.1, fell=False):
+    r = {"direction": direction, "omega": omega, "gait": "fell" if fell else gait, "gait_cpg": gait,
+         "gait_contacts": gait, "forward_speed_m_s": v, "forward_speed_body_lengths_s": v / 0.7, "froude": froude,
+         "fell": fell}
+    for leg in LEGS:
+        r[f"duty_factor_contacts_{leg}"] = duty
+        r[f"touchdowns_per_stride_{leg}"] = td
+        r[f"swing_clearance_m_{leg}"] = clear
+    return r
+
+
+GRID = [0.2 * k for k in range(1, 26)]
+
+
+def _reduced_gait(w, direction):
+    # a reduced map with stand, walk, trot, bound, pronk bands of >= 3 points and two hysteresis
+    # loops, trot-bound 2.4 up / 1.8 down (0.6) and bound-pronk 4.6 / 3.6 (1.0)
+    if direction == "up":
+        edges = ((0.7, "stand"), (1.3, "walk"), (2.3, "trot"), (4.5, "bound"), (9, "pronk"))
+    else:
+        edges = ((0.7, "stand"), (1.3, "walk"), (1.9, "trot"), (3.7, "bound"), (9, "pronk"))
+    return next(g for top, g in edges if w < top)
+
+
+def _rows(gait_of, **kw):
+    return [_body(d, round(w, 6), gait_of(w, d), **kw) for d in ("up", "down") for w in (GRID if d == "up" else GRID[::-1])]
+
+
+def _reduced():
+    return [{"direction": r["direction"], "omega": r["omega"], "gait": r["gait"]} for r in _rows(_reduced_gait)]
+
+
+def _by_name(ms):
+    return {m["measure"]: m for m in ms}
+
+
+def test_a_body_that_is_its_reduced_model_meets_every_measure_but_speed():
+    """The same gait map, animal duty factors per gait, clear feet that land every stride: every
+    point met; the trot at 0.5 / 0.7 BL/s is not fast enough."""
+    def duty(g):
+        return {"walk": 0.6, "trot": 0.5}.get(g, 0.4)
+    body = [dict(r, **{f"duty_factor_contacts_{leg}": duty(r["gait"]) for leg in LEGS}) for r in _rows(_reduced_gait)]
+    ms = _by_name(fidelity.measures(_reduced(), body))
+    assert all(m["met"] for k, m in ms.items() if k != "trot speed" and m["met"] is not None)
+    assert ms["trot speed"]["met"] is False and "0.71-0.71" in ms["trot speed"]["measured"]
+    assert "trot 5/3" in ms["bands of ≥ 3 points, both directions"]["measured"]
+    assert ms["trot↔bound, bound↔pronk loops"]["measured"] == "0.6 and 1.0"
+    assert "Froude number at walk→trot" in ms
+
+
+def test_each_failure_is_named():
+    """A shuffling foot (clearance 5 mm), a missed landing, a duty outside the range, a fall, and a
+    pronk that comes 0.4 early going up (4.2 against 4.6, -8.7 %: still within 10 %)."""
+    def early(w, d):
+        return "pronk" if d == "up" and w > 4.1 else _reduced_gait(w, d)
+    body = _rows(early)
+    body[3]["swing_clearance_m_LH"] = 0.005
+    body[4]["touchdowns_per_stride_RF"] = 0.5
+    body[10]["duty_factor_contacts_LF"] = 0.7      # a trot cell
+    body[30] = dict(body[30], gait="fell", fell=True)
+    ms = _by_name(fidelity.measures(_reduced(), body))
+    assert ms["swing clearance"]["met"] is False and "0.5 cm" in ms["swing clearance"]["measured"]
+    assert ms["every foot lands every stride"]["met"] is False
+    assert f"not at ω_m {body[4]['omega']:g}" in ms["every foot lands every stride"]["measured"]
+    assert ms["contact duty factors in animal ranges"]["met"] is False
+    assert ms["no falls"]["measured"] == "1" and ms["no falls"]["met"] is False
+    tr = ms["transitions near the reduced ones"]
+    assert "bound→pronk up 4.2 (4.6, -9 %)" in tr["measured"] and tr["met"] is True
+
+
+@pytest.mark.parametrize("gait, duty, inside", [("trot", 0.34, False), ("trot", 0.6, True), ("walk", 0.5, True),
+                                                ("bound", 0.51, False), ("pronk", 0.3, True)])
+def test_duty_ranges(gait, duty, inside):
+    assert fidelity.duty_outside([_body("up", 1.0, gait, duty=duty)]) == (0.0 if inside else 1.0)
+
+
+def test_longest_band_counts_consecutive_points_in_sweep_order():
+    rows = [{"direction": "up", "omega": w, "gait": g}
+            for w, g in ((0.2, "trot"), (0.4, "trot"), (0.6, "other"), (0.8, "trot"), (1.0, "trot"), (1.2, "trot"))]
+    assert fidelity.longest_band(rows, "omega", "up", "trot") == 3
+    assert fidelity.longest_band(rows, "omega", "up", "walk") == 0
