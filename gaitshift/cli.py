@@ -723,7 +723,8 @@ def cmd_fit(args: argparse.Namespace) -> int:
                     stop=args.stop, step=args.step, segment_duration=args.duration,
                     slow_duration=args.slow_duration, replicates=args.replicates, seed=args.seed,
                     holdout_seed=args.holdout_seed, feedback=args.feedback, batch=args.batch,
-                    speed_weight=args.speed_weight, duty_weight=args.duty_weight)
+                    speed_weight=args.speed_weight, duty_weight=args.duty_weight,
+                    clearance_weight=args.clearance_weight)
     lanes = replicate_lanes(cfg.grid, cfg.replicates)
     per_trial = sum(cfg.slow_duration if w < 0.9 else cfg.segment_duration for l in lanes for w in l.values)
     total = per_trial * (cfg.trials + 2)  # the trials, then the best and the packaged body held out
@@ -862,6 +863,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--feedback", choices=FEEDBACK_CHOICES, default="trunk", help="feedback of every candidate")
     f.add_argument("--duty-weight", type=_number("--duty-weight", lo=0), default=0.25,
                    help="score weight of the named contact gaits with a foot outside the animal duty range")
+    f.add_argument("--clearance-weight", type=_number("--clearance-weight", lo=0), default=0.25,
+                   help="score weight of the stepping cells with a foot that lands less than once a stride "
+                        "or lifts less than 1 cm")
     f.add_argument("--speed-weight", type=_number("--speed-weight", lo=0), default=0.0,
                    help="score weight of the trot's shortfall from 1 body length/s (0: speed unscored)")
     f.add_argument("--batch", type=_number("--batch", lo=1, hi=64, integer=True), default=4,

@@ -64,7 +64,10 @@ def test_score_counts_falls_and_contacts():
     reduced = [{"direction": d, "omega": w, "gait": g} for d in ("up", "down") for w, g in ((1.0, "walk"), (2.0, "trot"))]
     body = [{"lane": 0 if d == "up" else 1, "direction": d, "omega": w, "gait": g, "gait_cpg": g, "gait_contacts": c}
             for d in ("up", "down") for w, g, c in ((1.0, "walk", "walk"), (2.0, "trot", "other"))]
+    for r in body:  # feet that land once a stride and clear 3 cm
+        r.update(touchdowns_per_stride_LF=1.0, swing_clearance_m_LF=0.03)
     s = score(reduced, body)
+    assert s["feet_short"] == 0.0
     assert s["agreement_contacts"] == 0.5 and s["agreement_cpg"] == 1.0 and s["contacts_match_cpg"] == 0.5
     assert s["score"] == pytest.approx(0.5 + 0.25 * 0.5) and s["duty_outside"] == 0.0
     # a walk whose feet are down less than half the stride is a walk in name only
@@ -73,6 +76,14 @@ def test_score_counts_falls_and_contacts():
     s = score(reduced, body)
     assert s["duty_outside"] == 0.5 and s["score"] == pytest.approx(0.5 + 0.25 * 0.5 - 0.25 * 0.5)
     assert score(reduced, body, duty_weight=1.0)["score"] == pytest.approx(0.5 + 0.25 * 0.5 - 1.0 * 0.5)
+    # a foot that shuffles (5 mm) in one of the four stepping cells, one that misses landings in another
+    body[1]["swing_clearance_m_LF"] = 0.005
+    assert score(reduced, body)["feet_short"] == 0.25
+    body[3]["touchdowns_per_stride_LF"] = 0.5
+    s2 = score(reduced, body)
+    assert s2["feet_short"] == 0.5 and s2["score"] == pytest.approx(s["score"] - 0.25 * 0.5)
+    assert score(reduced, body, clearance_weight=0.0)["score"] == pytest.approx(s["score"])
+    body[1]["swing_clearance_m_LF"] = body[3]["touchdowns_per_stride_LF"] = 1.0
     body[0]["gait"] = "fell"
     assert score(reduced, body)["fall_fraction"] == 0.25
     # the trot's speed: unscored by default; weighted, its shortfall from 1 body length/s counts

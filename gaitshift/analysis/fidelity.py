@@ -60,6 +60,18 @@ def duty_outside(body: Sequence[Row]) -> float:
     return bad / len(cells) if cells else 0.0
 
 
+def feet_short(body: Sequence[Row]) -> float:
+    """Fraction of the stepping cells in which some foot does not step clear: it lands less than
+    TOUCHDOWNS_MIN times a stride, or its swings peak below CLEARANCE_MIN (0 where none steps)."""
+    step = stepping_cells(body)
+    bad = 0
+    for r in step:
+        td, clear = _legs(r, "touchdowns_per_stride_"), _legs(r, "swing_clearance_m_")
+        bad += not (td and clear and all(math.isfinite(v) and v >= TOUCHDOWNS_MIN for v in td)
+                    and all(math.isfinite(v) and v >= CLEARANCE_MIN for v in clear))
+    return bad / len(step) if step else 0.0
+
+
 def trot_speeds(body: Sequence[Row]) -> list[float]:
     """Forward speeds (body lengths / s) of the cells whose contact gait is a trot."""
     v = [_f(r.get("forward_speed_body_lengths_s")) for r in body if r.get("gait_contacts") == "trot" and _alive(r)]

@@ -48,34 +48,12 @@ from ..controllers import kernel as _k
 from ..controllers.cpg import CPGController
 from ..reduced.oscillator import leg_load
 from ..errors import GaitshiftError
-from ..models.body import (DEFAULT_GAINS, FOOT_BOX, FOOT_CAPSULE, FOOT_CYLINDER, FOOT_ELLIPSOID,
-                           FOOT_GEOMETRY_LEN, USERDATA_SLOTS, Body)
+from ..models.body import DEFAULT_GAINS, FOOT_GEOMETRY_LEN, USERDATA_SLOTS, Body, sole_height
 from . import mjlayout
 from .episode import BAD_STATE_WARNINGS
 from ..models.names import SPECS
 
 RUNNING, DONE, FELL, DIVERGED = 0, 1, 2, 3
-
-
-@njit(cache=True, nogil=True)
-def _sole(xpos, xmat, geo):
-    """``models.body.sole_height``, compiled: the same arithmetic in the same order."""
-    z = xpos[2] + xmat[6] * geo[1] + xmat[7] * geo[2] + xmat[8] * geo[3]
-    z0 = xmat[6] * geo[4] + xmat[7] * geo[7] + xmat[8] * geo[10]
-    z1 = xmat[6] * geo[5] + xmat[7] * geo[8] + xmat[8] * geo[11]
-    z2 = xmat[6] * geo[6] + xmat[7] * geo[9] + xmat[8] * geo[12]
-    kind, sx, sy, sz = geo[0], geo[13], geo[14], geo[15]
-    if kind == FOOT_CAPSULE:
-        half = sx + abs(z2) * sy
-    elif kind == FOOT_CYLINDER:
-        half = abs(z2) * sy + math.sqrt(max(0.0, 1.0 - z2 * z2)) * sx
-    elif kind == FOOT_BOX:
-        half = abs(z0) * sx + abs(z1) * sy + abs(z2) * sz
-    elif kind == FOOT_ELLIPSOID:
-        half = math.sqrt((z0 * sx) ** 2 + (z1 * sy) ** 2 + (z2 * sz) ** 2)
-    else:
-        half = sx
-    return z - half
 
 
 @njit(cache=True, nogil=True)
@@ -129,7 +107,7 @@ def _period_one(i, k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
     for j in range(n):
         theta_rec[i, k, j] = theta[i, j]
         foot_rec[i, k, j] = feet[j]
-        sole_rec[i, k, j] = _sole(xpos[foot_body[j]], xmat[foot_body[j]], foot_geo[j])
+        sole_rec[i, k, j] = sole_height(xpos[foot_body[j]], xmat[foot_body[j]], foot_geo[j])
     hx, hy = xmat[root, 0], xmat[root, 3]
     nrm = math.sqrt(hx * hx + hy * hy)
     if nrm > 1e-9:

@@ -12,6 +12,8 @@ up/down pairs at once. The score is what the embodied issues judge a body by:
             contacts + 0.25 x (fraction of stepping cells whose contact gait is the CPG gait)
             - duty_weight (0.25) x (fraction of named contact gaits with a foot outside the
               animal duty range)
+            - clearance_weight (0.25) x (fraction of stepping cells with a foot that lands less than
+              once a stride or lifts less than 1 cm)
             - (fraction of points that fell or diverged)
             - speed_weight (0) x (the trot's shortfall from 1 body length/s, as a fraction)
 
@@ -143,6 +145,9 @@ class FitConfig:
     duty_weight: float = 0.25
     """Score weight of the fraction of named contact gaits with a foot outside the animal duty range."""
     speed_weight: float = 0.0
+    clearance_weight: float = 0.25
+    """Score weight of the fraction of stepping cells with a foot that does not step clear
+    (``fidelity.feet_short``: fewer than 0.9 touchdowns a stride, or swing peaks below 1 cm)."""
     """Score weight of the trot's shortfall from TROT_SPEED_BL body lengths / s (0: speed unscored)."""
     batch: int = 4
     """Candidates proposed and swept together: their lanes step in the same batches (each on its own
@@ -161,7 +166,7 @@ class FitConfig:
                 raise GaitshiftError(f"--{name.replace('_', '-')} must be a whole number >= 0, got {v!r}")
         if self.seed == self.holdout_seed:
             raise GaitshiftError("--holdout-seed must differ from --seed (held-out replicates are new starts)")
-        for name in ("speed_weight", "duty_weight"):
+        for name in ("speed_weight", "duty_weight", "clearance_weight"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise GaitshiftError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
@@ -311,9 +316,10 @@ def trot_speed(body: Sequence[dict[str, Any]]) -> float:
 
 
 def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], speed_weight: float = 0.0,
-          duty_weight: float = 0.25) -> dict[str, float]:
+          duty_weight: float = 0.25, clearance_weight: float = 0.25) -> dict[str, float]:
     """The fit's measures of one candidate's rows (all replicates; lane // 2 names a replicate).
     ``duty_weight`` weighs the fraction of named contact gaits with a foot outside ANIMAL_DUTY;
+    ``clearance_weight`` the fraction of stepping cells with a foot that does not step clear;
     ``speed_weight`` > 0 also takes off that weight x the trot's shortfall from TROT_SPEED_BL (as
     a fraction of it)."""
     reps = sorted({int(r["lane"]) // 2 for r in body})
@@ -324,13 +330,15 @@ def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], spe
     bad = sum(1 for r in body if r["gait"] in ("fell", "diverged")) / max(len(body), 1)
     frac = match["fraction"] if math.isfinite(match["fraction"]) else 0.0
     duty = duty_outside(body)
+    short = fidelity.feet_short(body)
     v_trot = trot_speed(body)
     slow = max(0.0, 1.0 - v_trot / TROT_SPEED_BL)
-    return {"score": float(np.mean(contact)) + 0.25 * frac - duty_weight * duty - bad - speed_weight * slow,
+    return {"score": float(np.mean(contact)) + 0.25 * frac - duty_weight * duty - clearance_weight * short
+            - bad - speed_weight * slow,
             "trot_speed_bl_s": v_trot,
             "agreement_contacts": float(np.mean(contact)), "agreement_contacts_min": float(np.min(contact)),
             "agreement_cpg": float(np.mean(cpg)), "contacts_match_cpg": frac, "duty_outside": duty,
-            "fall_fraction": bad}
+            "feet_short": short, "fall_fraction": bad}
 
 
 def candidate_lanes(cfg: FitConfig, candidates: Sequence[Candidate]) -> list[Lane]:
@@ -361,7 +369,7 @@ def evaluate(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[
     out = []
     for j in range(len(candidates)):
         own = [dict(r, lane=int(r["lane"]) - per * j) for r in rows if per * j <= int(r["lane"]) < per * (j + 1)]
-        out.append((score(reduced, own, cfg.speed_weight, cfg.duty_weight), own))
+        out.append((score(reduced, own, cfg.speed_weight, cfg.duty_weight, cfg.clearance_weight), own))
     return out
 
 
@@ -426,7 +434,9 @@ def _claim(out: Path, cfg: FitConfig) -> None:
     ident = json.dumps(dict(_config_dict(cfg), trials=None, batch=None), sort_keys=True, default=str)
     path = out / "fit_identity.json"
     if path.exists():
-        held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0}, **json.loads(path.read_text()))
+        # a folder from before clearance was measured scored it 0
+        held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "clearance_weight": 0.0},
+                    **json.loads(path.read_text()))
         if json.dumps(held, sort_keys=True, default=str) != ident:
             raise GaitshiftError(f"{out} holds a different fit (another body, knob, grid or seed); "
                                  "use a new --out, or the same settings to resume it")
@@ -526,17 +536,19 @@ def _config_dict(cfg: FitConfig) -> dict[str, Any]:
 def _report(out: Path, cfg: FitConfig, s: dict[str, Any]) -> None:
     def row(name: str, m: dict[str, float] | None) -> str:
         if not m:
-            return f"| {name} | – | – | – | – | – | – |"
+            return f"| {name} | – | – | – | – | – | – | – | – |"
         return (f"| {name} | {m['score']:.3f} | {m['agreement_contacts']:.2f} (min {m['agreement_contacts_min']:.2f}) | "
-                f"{m['agreement_cpg']:.2f} | {m['contacts_match_cpg']:.2f} | {m.get('trot_speed_bl_s', math.nan):.2f} | "
+                f"{m['agreement_cpg']:.2f} | {m['contacts_match_cpg']:.2f} | {m.get('duty_outside', math.nan):.2f} | "
+                f"{m.get('feet_short', math.nan):.2f} | {m.get('trot_speed_bl_s', math.nan):.2f} | "
                 f"{m['fall_fraction']:.2f} |")
     lines = [f"# gaitshift fit {cfg.body}", "",
              f"{s['trials']} trials (Optuna TPE, seed {cfg.seed}); grid ω_m {cfg.start:g}–{cfg.stop:g} by "
              f"{cfg.step:g}, up and down, {cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
              f"({cfg.slow_duration:g} s below 0.9). Held-out: {cfg.replicates} new replicates (seed "
              f"{cfg.holdout_seed}).", "",
-             "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | trot speed (BL/s) | falls |",
-             "|---|---|---|---|---|---|---|",
+             "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | "
+             "duty outside animal range | feet not stepping clear | trot speed (BL/s) | falls |",
+             "|---|---|---|---|---|---|---|---|---|",
              row(f"best (trial {s['best_trial']}), training", s["train"]),
              row("best, held-out", s["holdout"]),
              row("packaged body, training", s["baseline_train"]),

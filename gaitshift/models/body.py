@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from gaitshift.errors import GaitshiftError
 from gaitshift.models.names import BodySpec
@@ -119,6 +120,7 @@ class Body:
         """Per leg: the foot geom's body, and its shape as ``sole_height`` reads it (``foot_geometry``)."""
         self._foot_xpos = [data.xpos[b] for b in self.foot_bodies]
         self._foot_xmat = [data.xmat[b] for b in self.foot_bodies]
+        self._foot_geo = list(np.asarray(self.foot_geometry, dtype=float))
 
     # --- attitude -----------------------------------------------------------------------------
     def roll(self) -> float:
@@ -167,7 +169,7 @@ class Body:
     def sole_heights(self) -> list[float]:
         """Per leg (m): height of the foot's lowest point above world z = 0 (the packaged floor);
         the foot's clearance while it is in the air."""
-        return [sole_height(x, r, g) for x, r, g in zip(self._foot_xpos, self._foot_xmat, self.foot_geometry)]
+        return [float(sole_height(x, r, g)) for x, r, g in zip(self._foot_xpos, self._foot_xmat, self._foot_geo)]
 
     def foot_loads(self) -> list[float]:
         """Normal force on each foot (N), leg order, from the touch sensors."""
@@ -249,9 +251,11 @@ def foot_geometry(model: mujoco.MjModel, sites: list[int]) -> tuple[list[int], l
     return bodies, shapes
 
 
-def sole_height(xpos: np.ndarray, xmat: np.ndarray, geo: tuple[float, ...]) -> float:
-    """Lowest point (world z, m) of a foot geom on a body at (xpos, xmat), ``geo`` from
-    ``foot_geometry``: the arithmetic the compiled engine does (``engine._sole``), in its order."""
+@njit(cache=True, nogil=True)
+def sole_height(xpos, xmat, geo):
+    """Lowest point (world z, m) of a foot geom on a body at (xpos, xmat rows of MjData), ``geo``
+    a row of ``foot_geometry``. Compiled: the engine's control callback calls it too (numba's
+    cache of the callback does not notice an edit here: delete gaitshift's *.nbi/*.nbc after one)."""
     z = xpos[2] + xmat[6] * geo[1] + xmat[7] * geo[2] + xmat[8] * geo[3]
     # the geom's world z axis row: (body rotation row 2) x (local rotation)
     z0 = xmat[6] * geo[4] + xmat[7] * geo[7] + xmat[8] * geo[10]
@@ -268,7 +272,7 @@ def sole_height(xpos: np.ndarray, xmat: np.ndarray, geo: tuple[float, ...]) -> f
         half = math.sqrt((z0 * sx) ** 2 + (z1 * sy) ** 2 + (z2 * sz) ** 2)
     else:
         half = sx
-    return float(z - half)
+    return z - half
 
 
 def leg_reach(model: mujoco.MjModel, hip_bodies: list[int]) -> list[float]:
