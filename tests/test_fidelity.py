@@ -89,3 +89,14 @@ def test_longest_band_counts_consecutive_points_in_sweep_order():
             for w, g in ((0.2, "trot"), (0.4, "trot"), (0.6, "other"), (0.8, "trot"), (1.0, "trot"), (1.2, "trot"))]
     assert fidelity.longest_band(rows, "omega", "up", "trot") == 3
     assert fidelity.longest_band(rows, "omega", "up", "walk") == 0
+
+
+def test_a_cpg_that_steps_while_the_feet_stay_down_counts_against_the_feet():
+    """Issue 13's old body: the CPG trots, no foot leaves the ground (contact gait stand, no
+    touchdowns, no swing): the cell is a stepping cell whose feet neither land nor clear."""
+    body = [_body("up", 1.0, "trot"), _body("down", 1.0, "trot", td=0.0, clear=float("nan"))]
+    body[1]["gait_contacts"] = "stand"
+    assert len(fidelity.stepping_cells(body)) == 2
+    assert fidelity.feet_short(body) == 0.5
+    still = [dict(r, gait_cpg="stand", gait_contacts="stand") for r in body]
+    assert fidelity.stepping_cells(still) == [] and fidelity.feet_short(still) == 0.0

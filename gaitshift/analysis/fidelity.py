@@ -45,8 +45,10 @@ def _alive(r: Row) -> bool:
 
 
 def stepping_cells(body: Sequence[Row]) -> list[Row]:
-    """Cells whose feet step: a contact gait other than stand, the body still up."""
-    return [r for r in body if _alive(r) and r.get("gait_contacts") not in (None, "", "stand")]
+    """Cells where the body steps, by its CPG phases or by its feet (the body still up): a CPG that
+    steps while the feet stay down (contact gait "stand") is a foot that does not lift."""
+    still = (None, "", "stand")
+    return [r for r in body if _alive(r) and (r.get("gait_cpg") not in still or r.get("gait_contacts") not in still)]
 
 
 def duty_outside(body: Sequence[Row]) -> float:
