@@ -16,7 +16,8 @@ import numpy as np
 
 from ..errors import GaitshiftError
 
-SERIES = ("theta", "sin_theta", "model_loads", "foot_loads", "g_x", "g_y", "psi", "forward_speed", "omega_m")
+SERIES = ("theta", "sin_theta", "model_loads", "foot_loads", "sole_height", "g_x", "g_y", "psi", "forward_speed",
+          "omega_m")
 """Trajectory arrays logged as time series (per-leg arrays become one line per leg)."""
 
 

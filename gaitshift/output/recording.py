@@ -391,12 +391,15 @@ def phase_stance(theta: np.ndarray) -> np.ndarray:
 
 # -- blueprint ----------------------------------------------------------------------------------
 def group_series(names: Sequence[str]) -> dict[str, list[str]]:
-    """Default plot groups by name: phases (theta, phase), loads (load, N), trunk (the rest)."""
-    groups: dict[str, list[str]] = {"phases": [], "loads": [], "trunk": []}
+    """Default plot groups by name: phases (theta, phase), loads (load, N), foot heights (sole),
+    trunk (the rest)."""
+    groups: dict[str, list[str]] = {"phases": [], "loads": [], "foot heights": [], "trunk": []}
     for name in names:
         low = name.lower()
         if "theta" in low or "phase" in low:
             groups["phases"].append(name)
+        elif "sole" in low:
+            groups["foot heights"].append(name)
         elif "load" in low or re.fullmatch(r"n(_.*)?", low):
             groups["loads"].append(name)
         else:
