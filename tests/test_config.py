@@ -11,8 +11,8 @@ from gaitshift.cli import main
 from gaitshift.controllers.cpg import ControllerParams
 from gaitshift.errors import GaitshiftError
 from gaitshift.experiments.episode import FIELD_TYPES, EpisodeConfig, make_config, parse_settings, per_body
-from gaitshift.models.body import DEFAULT_GAINS
-from gaitshift.models.names import SPECS
+from gaitshift.models.body import DEFAULT_GAINS, load_model
+from gaitshift.models.names import SPECS, model_path
 
 BODY_FIELDS = ("sigma", "gain_roll", "gain_pitch", "gain_twist", "hip_amplitude", "lift_height", "fore_push",
                "hip_mode", "lift_omega_ref")
@@ -51,10 +51,12 @@ def test_controller_takes_every_setting_from_the_config():
     cfg = make_config(model="quadruped", omega=2.0, sigma=5.0, hip_amplitude=0.07, lift_height=0.03, fore_push=0.01,
                       hip_mode="phase", amp_omega_ref=9.0, lift_omega_ref=8.0, m=1.5, feedback="tegotae",
                       stance_push=0.2, swing_clear=0.3)
-    p = cfg.controller_params()
+    model = load_model(model_path("quadruped"))
+    p = cfg.controller_params(model, [4, 5, 6, 7])
     assert (p.omega_m, p.sigma, p.m, p.feedback, p.hip_amplitude, p.lift_height, p.fore_push, p.hip_mode,
             p.amp_omega_ref, p.lift_omega_ref, p.stance_push, p.swing_clear) == \
         (2.0, 5.0, 1.5, "tegotae", 0.07, 0.03, 0.01, "phase", 9.0, 8.0, 0.2, 0.3)
+    assert p.lift_coupling == ()  # no feed-forward by default
     with pytest.raises(TypeError):  # no competing defaults to fall back on
         ControllerParams(omega_m=1.5)
 

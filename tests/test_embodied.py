@@ -18,6 +18,7 @@ from gaitshift.controllers.cpg import CPGController
 from gaitshift.errors import GaitshiftError
 from gaitshift.experiments.episode import (EpisodeConfig, control_substeps, run_episode,
                                            run_segment, save)
+from gaitshift.models.body import load_model
 from gaitshift.models.names import QUADRUPED, SPECS, model_path
 from gaitshift.reduced.quadruped import QuadrupedParams, loads as reduced_loads
 
@@ -68,7 +69,8 @@ def _inputs(t):
 
 def _params(**settings):
     """Controller parameters as an episode builds them (the config holds their defaults)."""
-    return EpisodeConfig(**settings).controller_params()
+    cfg = EpisodeConfig(**settings)
+    return cfg.controller_params(load_model(model_path(cfg.model)), [4, 5, 6, 7][:SPECS[cfg.model].n_legs])
 
 
 def _controller(sigma, theta0):
@@ -356,17 +358,18 @@ def test_missing_or_malformed_model_file(tmp_path):
         run_episode(EpisodeConfig(model_file=str(empty), duration=0.1))
 
 
-@pytest.mark.parametrize("feedback, hip_mode, push, clear", [
-    ("trunk", "gated", 0.0, 0.0), ("tegotae", "gated", 0.0, 0.0), ("trunk", "phase", 0.0, 0.0),
-    ("trunk", "hop_gated", 0.0, 0.0), ("trunk", "gated", 0.3, 0.0), ("trunk", "gated", 0.0, 0.4),
-    ("trunk", "gated", 0.2, 0.1)])
-def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clear):
+@pytest.mark.parametrize("feedback, hip_mode, push, clear, feedforward", [
+    ("trunk", "gated", 0.0, 0.0, 0.0), ("tegotae", "gated", 0.0, 0.0, 0.0), ("trunk", "phase", 0.0, 0.0, 0.0),
+    ("trunk", "hop_gated", 0.0, 0.0, 0.0), ("trunk", "gated", 0.3, 0.0, 0.0), ("trunk", "gated", 0.0, 0.4, 0.0),
+    ("trunk", "gated", 0.2, 0.1, 0.0), ("trunk", "gated", 0.2, 0.1, 0.7)])
+def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clear, feedforward):
     """The numba kernel and the plain-Python update give the same phases, hip targets, contact
     flags and ctrl over 300 random control periods (1e-12: same operations, same order), with and
-    without the stance push and the swing-clearance term."""
+    without the stance push, the swing-clearance term and the lift feed-forward."""
     rng = np.random.default_rng(5)
-    p = dataclasses.replace(_params(omega=2.0, feedback=feedback, hip_mode=hip_mode),
+    p = dataclasses.replace(_params(omega=2.0, feedback=feedback, hip_mode=hip_mode, lift_feedforward=feedforward),
                             stance_push=push, swing_clear=clear)
+    assert bool(p.lift_coupling) == (feedforward > 0)
     theta0 = list(rng.uniform(0, 2 * np.pi, 4))
     ref = CPGController(QUADRUPED, p, theta0, weight=104.0)
     fast = CPGController(QUADRUPED, p, theta0, weight=104.0)

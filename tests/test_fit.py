@@ -107,7 +107,8 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     config = episode.make_config(**stored)
     assert config.model_file == str(out / "best" / "body.xml")
     # the gains are the body's own calibration, not fitted
-    gains = calibrate_gains(load_model(config.model_file), SPECS["quadruped"], config.lift_height)
+    gains = calibrate_gains(load_model(config.model_file), SPECS["quadruped"], config.lift_height,
+                            lift_feedforward=config.lift_feedforward)
     assert (config.gain_roll, config.gain_pitch, config.gain_twist) == (gains.k_roll, gains.k_pitch, gains.k_twist)
     result = episode.run_episode(dataclasses.replace(config, omega=2.0, duration=2.0))
     assert result.metrics["gait_cpg"] is not None

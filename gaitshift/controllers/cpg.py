@@ -89,6 +89,10 @@ class ControllerParams:
     """Swing-foot clearance term: in swing the lift target adds swing_clear times how far the hip
     has dropped below its reach (the leg's length to the sole), so a foot does not land early
     because the trunk corner above it sags; 0: off."""
+    lift_coupling: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = ()
+    """The lift feed-forward: per suspension tendon (c, b), already scaled by the episode's
+    ``lift_feedforward``; each lift target gets b_i (c . targets) added (``models.body.
+    suspension_rows``). () = none. Derived from the body, not a user setting."""
     back_limit: float = 1.5
     fwd_limit: float = 0.5
     swing_rate: float = 3.0
@@ -105,6 +109,13 @@ class ControllerParams:
     @property
     def omega(self) -> float:
         return self.sigma * self.omega_m
+
+
+def coupled_targets(targets: list[float], coupling) -> list[float]:
+    """Lift targets with the feed-forward of ``ControllerParams.lift_coupling`` added:
+    target_i + sum over tendons of b_i (c . targets) (the compiled kernel's arithmetic)."""
+    u = [sum(ci * q for ci, q in zip(c, targets)) for c, _ in coupling]
+    return [q + sum(b[i] * ut for (_, b), ut in zip(coupling, u)) for i, q in enumerate(targets)]
 
 
 class CPGController:
@@ -154,6 +165,9 @@ class CPGController:
         self._push = params.fore_push
         self._lift = params.lift_height * lift_factor(params.lift_omega_ref, om)
         self._stance_push, self._swing_clear = params.stance_push, params.swing_clear
+        if len(params.lift_coupling) > _k.FF_TENDONS or any(len(c) != n or len(b) != n for c, b in params.lift_coupling):
+            raise GaitshiftError(f"lift_coupling needs at most {_k.FF_TENDONS} (c, b) rows of {n} legs")
+        self._coupling = params.lift_coupling
 
     def model_loads(self, g_x: float, g_y: float, psi: float, foot_loads: list[float]) -> list[float]:
         """N_i from the trunk state (Eq. (1)/(3)-(4)) or from the foot loads (tegotae)."""
@@ -198,6 +212,11 @@ class CPGController:
         p[_k.P_LO], p[_k.P_HI], p[_k.P_AMP] = self._lo, self._hi, self._amp
         p[_k.P_GATED], p[_k.P_PUSH], p[_k.P_LIFT] = self._mode_code, self._push, self._lift
         p[_k.P_STANCE_PUSH], p[_k.P_SWING_CLEAR] = self._stance_push, self._swing_clear
+        p[_k.P_FEEDFORWARD] = float(bool(self._coupling))
+        for t, (c, b) in enumerate(self._coupling):
+            row = _k.P_FF_ROWS + 2 * _k.FF_LEGS * t
+            p[row:row + self.n] = c
+            p[row + _k.FF_LEGS:row + _k.FF_LEGS + self.n] = b
         self._k_p = p
         self._k_arrays = (np.asarray(self._ax, float), np.asarray(self._ay, float),
                           np.asarray(self._apsi, float), np.asarray(self._fore, dtype=np.bool_))
@@ -279,3 +298,6 @@ class CPGController:
                 ctrl[lift_act[i]] = lift * self._stance_push * s
             else:
                 ctrl[lift_act[i]] = 0.0
+        if self._coupling:
+            for a, q in zip(lift_act, coupled_targets([float(ctrl[a]) for a in lift_act], self._coupling)):
+                ctrl[a] = q

@@ -15,8 +15,12 @@ from gaitshift.reduced.oscillator import leg_load, phase_rate
 
 # layout of the constant parameter vector passed to the kernel
 P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, P_RATE, \
-    P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT, P_STANCE_PUSH, P_SWING_CLEAR = range(17)
-N_PARAMS = 17
+    P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT, P_STANCE_PUSH, P_SWING_CLEAR, P_FEEDFORWARD = range(18)
+# the lift feed-forward (controllers.cpg.ControllerParams.lift_coupling): up to FF_TENDONS tendons,
+# each a row of FF_LEGS coefficients c then a row of FF_LEGS weights b; 0 where unused
+FF_TENDONS, FF_LEGS = 4, 4
+P_FF_ROWS = 18
+N_PARAMS = P_FF_ROWS + 2 * FF_TENDONS * FF_LEGS
 # P_GATED holds the hip mode's code: HIP_PHASE, HIP_GATED or HIP_HOP_GATED (cpg.HIP_MODES)
 HIP_PHASE, HIP_GATED, HIP_HOP_GATED = 0.0, 1.0, 2.0
 
@@ -100,3 +104,15 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
             ctrl[lift_act[i]] = lift * p[P_STANCE_PUSH] * s
         else:
             ctrl[lift_act[i]] = 0.0
+    if p[P_FEEDFORWARD] > 0.5:
+        # cancel each suspension tendon's spring on the commanded lifts: target_i += b_i (c . target)
+        u0 = u1 = u2 = u3 = 0.0
+        for j in range(n):
+            q = ctrl[lift_act[j]]
+            u0 += p[P_FF_ROWS + j] * q
+            u1 += p[P_FF_ROWS + 2 * FF_LEGS + j] * q
+            u2 += p[P_FF_ROWS + 4 * FF_LEGS + j] * q
+            u3 += p[P_FF_ROWS + 6 * FF_LEGS + j] * q
+        for i in range(n):
+            ctrl[lift_act[i]] += (p[P_FF_ROWS + FF_LEGS + i] * u0 + p[P_FF_ROWS + 3 * FF_LEGS + i] * u1
+                                  + p[P_FF_ROWS + 5 * FF_LEGS + i] * u2 + p[P_FF_ROWS + 7 * FF_LEGS + i] * u3)

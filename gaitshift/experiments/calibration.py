@@ -22,33 +22,41 @@ CALIBRATION_LIFT = 0.2
 
 
 def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float],
-                    lift_height: float = 0.05, settle_s: float = 3.0) -> tuple[float, float, float]:
-    """(roll, pitch, twist) after holding lift targets ``lifts`` * H from the home pose."""
+                    lift_height: float = 0.05, settle_s: float = 3.0,
+                    lift_feedforward: float = 0.0) -> tuple[float, float, float]:
+    """(roll, pitch, twist) after holding lift targets ``lifts`` * H from the home pose, through
+    the controller's lift feed-forward of ``lift_feedforward`` (the map a gait's targets go through)."""
+    from ..controllers.cpg import coupled_targets
+    from .episode import lift_coupling
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home"))
     body = Body(model, data, spec, TrunkGains(1.0, 1.0, 1.0))
-    for i, a in enumerate(lifts):
-        data.ctrl[body.lift_act[i]] = a * lift_height
+    targets = coupled_targets([a * lift_height for a in lifts], lift_coupling(model, body.lift_act, lift_feedforward))
+    for i, q in enumerate(targets):
+        data.ctrl[body.lift_act[i]] = q
     mujoco.mj_step(model, data, nstep=int(round(settle_s / model.opt.timestep)))
     return body.roll(), body.pitch(), body.twist()
 
 
-def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, lift_height: float = 0.05) -> TrunkGains:
-    """Gains that make the body's static response to small lift patterns equal the springs' g = F/k."""
+def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, lift_height: float = 0.05,
+                    lift_feedforward: float = 0.0) -> TrunkGains:
+    """Gains that make the body's static response to small lift patterns equal the springs' g = F/k
+    (the patterns commanded through the lift feed-forward the episode will use)."""
     from gaitshift.reduced.biped import BipedParams
     from gaitshift.reduced.quadruped import QuadrupedParams
 
     a = CALIBRATION_LIFT
     if spec.kind == "quadruped":
         p = QuadrupedParams()
-        roll = static_attitude(model, spec, [a, 0, a, 0], lift_height)[0]     # left legs up
-        pitch = static_attitude(model, spec, [a, a, 0, 0], lift_height)[1]    # fore legs up
-        twist = static_attitude(model, spec, [a, 0, 0, a], lift_height)[2]    # LF + RH up
+        ff = lift_feedforward
+        roll = static_attitude(model, spec, [a, 0, a, 0], lift_height, lift_feedforward=ff)[0]   # left legs up
+        pitch = static_attitude(model, spec, [a, a, 0, 0], lift_height, lift_feedforward=ff)[1]  # fore legs up
+        twist = static_attitude(model, spec, [a, 0, 0, a], lift_height, lift_feedforward=ff)[2]  # LF + RH up
         # reduced static deflections: g_x = 2a/k_x, g_y = -2a/k_y, psi = -2a/k_psi
         return TrunkGains(k_roll=(2 * a / p.k_x) / roll, k_pitch=(-2 * a / p.k_y) / pitch,
                           k_twist=(-2 * a / p.k_psi) / twist)
     p = BipedParams()
-    roll = static_attitude(model, spec, [a, 0], lift_height)[0]               # left leg up
+    roll = static_attitude(model, spec, [a, 0], lift_height, lift_feedforward=lift_feedforward)[0]  # left leg up
     return TrunkGains(k_roll=(a / p.k_x) / roll, k_pitch=0.0, k_twist=0.0)
 
 

@@ -447,7 +447,7 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
             hip0 = None
         else:
             theta0, hip0 = list(s.theta), list(s.hip)
-        cpg = CPGController(spec, c.controller_params(), theta0, probe.weight, hip0)
+        cpg = CPGController(spec, c.controller_params(models[i], probe.lift_act), theta0, probe.weight, hip0)
         cpg.bind(ctrl[i], sensordata[i, ids["touch_adr"]:ids["touch_adr"] + n], probe.hip_act, probe.lift_act)
         sims.append(_Sim(c, int(round(c.duration / dt)), cpg,
                          int(round(c.start_ramp / dt)) if s is None else 0))

@@ -35,7 +35,7 @@ from gaitshift.errors import GaitshiftError
 from gaitshift.output.files import atomic_path, ensure_dir, versions, write_json
 from gaitshift.reduced.biped import BipedParams
 from gaitshift.reduced.quadruped import QuadrupedParams
-from gaitshift.models.body import DEFAULT_GAINS, Body, TrunkGains, load_model
+from gaitshift.models.body import DEFAULT_GAINS, Body, TrunkGains, load_model, suspension_rows
 from gaitshift.models.names import SPECS, model_path
 
 FALL_HEIGHT_FRACTION = 0.6
@@ -160,6 +160,13 @@ class EpisodeConfig:
     times how far the hip sits below its reach, so a foot does not land early because the trunk
     corner above it sags. Quadruped 0.19 (fit): larger values (0.5-1) let the trunk fall onto the
     lifted corners (7 of 24 sweep points fell at 1); biped 0."""
+    lift_feedforward: float = 0.0
+    """Fraction (0-1) of the suspension tendons' spring force on the commanded lifts that the lift
+    targets cancel (``models.body.suspension_rows``): a bound's lift pattern stretches the pitch
+    tendon, which pushes the swing pair back down and pulls the stance pair up (docs/embodied.md
+    section 12.6); 0: off, the packaged bodies. The static calibration moves with it, so the
+    gains must be recalibrated for a nonzero value (``calibrate_gains(..., lift_feedforward=)``;
+    ``fit`` does)."""
     start_ramp: float = 1.0
     """s over which the foot lift ramps from 0 to H on a fresh start (not on a continuation):
     seeded random phases can put every foot into swing at t = 0, and a biped dropped that way
@@ -225,12 +232,22 @@ class EpisodeConfig:
     def omega_rad_s(self) -> float:
         return self.sigma * self.omega
 
-    def controller_params(self) -> ControllerParams:
+    def controller_params(self, model: mujoco.MjModel, lift_act: list[int]) -> ControllerParams:
+        """The controller's constants for this config on ``model`` (whose lift servos are
+        ``lift_act``): the lift feed-forward is read from the body's own tendons."""
         return ControllerParams(omega_m=self.omega, sigma=self.sigma, m=self.m, feedback=self.feedback,
                                 hip_amplitude=self.hip_amplitude, lift_height=self.lift_height,
                                 fore_push=self.fore_push, hip_mode=self.hip_mode,
                                 amp_omega_ref=self.amp_omega_ref, lift_omega_ref=self.lift_omega_ref,
-                                stance_push=self.stance_push, swing_clear=self.swing_clear)
+                                stance_push=self.stance_push, swing_clear=self.swing_clear,
+                                lift_coupling=lift_coupling(model, lift_act, self.lift_feedforward))
+
+
+def lift_coupling(model: mujoco.MjModel, lift_act: list[int], fraction: float) -> tuple:
+    """``ControllerParams.lift_coupling`` for a feed-forward of ``fraction`` (0: none)."""
+    if fraction == 0.0:
+        return ()
+    return tuple((c, tuple(fraction * v for v in b)) for c, b in suspension_rows(model, lift_act))
 
 
 MAX_SEED = 2**63 - 1
@@ -265,7 +282,7 @@ RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "lift_height": (0.0, True, math.inf, True), "amp_omega_ref": (0.0, True, math.inf, True),
     "lift_omega_ref": (0.0, True, math.inf, True), "start_ramp": (0.0, True, math.inf, True),
     "stance_push": (0.0, True, 1.0, True), "swing_clear": (0.0, True, math.inf, True),
-    "transient": (0.0, True, 1.0, False),
+    "lift_feedforward": (0.0, True, 1.0, True), "transient": (0.0, True, 1.0, False),
 }
 UNBOUNDED = ("duration",)
 """Numbers exempt from MAX_SETTING (an episode's length has its own size limits)."""
@@ -574,7 +591,7 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
     # Loop invariant: the kinematics and sensors in data match qpos/qvel (mj_step1 done), so the
     # controller reads the current state, not the one a physics step earlier.
     mujoco.mj_step1(model, data)
-    ctrl_p = config.controller_params()
+    ctrl_p = config.controller_params(model, body.lift_act)
     cpg = CPGController(spec, ctrl_p, theta0, body.weight, hip0)
 
     # Records, one row per control update (the state *before* the update): preallocated arrays

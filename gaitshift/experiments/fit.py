@@ -279,7 +279,8 @@ def make_candidate(cfg: FitConfig, values: dict[str, float], folder: Path) -> Ca
     write_text(xml_path, body_xml(cfg, values))
     config_fields = {k.parts[1]: float(values[k.path]) for k in cfg.space if k.parts[0] == "config"}
     base = episode.make_config(model=cfg.body, feedback=cfg.feedback, **config_fields)
-    gains = calibrate_gains(load_model(str(xml_path)), SPECS[cfg.body], base.lift_height)
+    gains = calibrate_gains(load_model(str(xml_path)), SPECS[cfg.body], base.lift_height,
+                            lift_feedforward=base.lift_feedforward)
     overrides = dict(config_fields, model_file=str(xml_path), feedback=cfg.feedback,
                      gain_roll=gains.k_roll, gain_pitch=gains.k_pitch, gain_twist=gains.k_twist)
     episode.make_config(**overrides, model=cfg.body)  # every value valid before any simulation

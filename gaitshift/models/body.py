@@ -217,6 +217,42 @@ def _geom_half_height(model: mujoco.MjModel, g: int, rot: np.ndarray) -> float:
     return float(model.geom_rbound[g])  # meshes: the bounding sphere (an upper bound)
 
 
+MAX_SUSPENSION_TENDONS = 4
+"""Suspension tendons the lift feed-forward handles (``suspension_rows``): the quadruped's roll,
+pitch, twist and heave modes."""
+
+
+def suspension_rows(model: mujoco.MjModel, lift_act: list[int]) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+    """Per fixed tendon over the legs' lift joints with a stiffness k: (c, k c / kp), c its
+    coefficient per leg (leg order) and kp each leg's lift servo gain. A commanded lift pattern
+    q stretches the tendon by c.q and its spring pushes leg i back by k c_i (c.q); adding
+    (k c_i / kp) (c.q) to that leg's target cancels it where the servo holds the target, and leaves
+    the tendon's stiffness against any other motion of the legs (the trunk's pitch on its stance
+    legs) as it was."""
+    joints = []
+    for a in lift_act:
+        if int(model.actuator_trntype[a]) != mujoco.mjtTrn.mjTRN_JOINT or float(model.actuator_gear[a, 0]) != 1.0 \
+                or not math.isclose(float(model.actuator_biasprm[a, 1]), -float(model.actuator_gainprm[a, 0])):
+            raise GaitshiftError(f"actuator {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a)!r} is not a "
+                                 "position servo on its joint (gear 1): the lift feed-forward needs one")
+        joints.append(int(model.actuator_trnid[a, 0]))
+    rows = []
+    for t in range(model.ntendon):
+        k = float(model.tendon_stiffness[t])
+        adr, num = int(model.tendon_adr[t]), int(model.tendon_num[t])
+        wraps = [(int(model.wrap_type[w]), int(model.wrap_objid[w]), float(model.wrap_prm[w])) for w in range(adr, adr + num)]
+        if k <= 0.0 or not wraps or any(w[0] != mujoco.mjtWrap.mjWRAP_JOINT or w[1] not in joints for w in wraps):
+            continue
+        c = [0.0] * len(joints)
+        for _, j, coef in wraps:
+            c[joints.index(j)] += coef
+        rows.append((tuple(c), tuple(k * ci / float(model.actuator_gainprm[a, 0]) for ci, a in zip(c, lift_act))))
+    if len(rows) > MAX_SUSPENSION_TENDONS:
+        raise GaitshiftError(f"{len(rows)} stiff tendons couple the lift joints; the lift feed-forward handles "
+                             f"{MAX_SUSPENSION_TENDONS}")
+    return rows
+
+
 FOOT_SPHERE, FOOT_CAPSULE, FOOT_CYLINDER, FOOT_BOX, FOOT_ELLIPSOID = 0.0, 1.0, 2.0, 3.0, 4.0
 """Foot shapes ``sole_height`` knows; any other geom is read as its bounding sphere."""
 FOOT_GEOMETRY_LEN = 16
