@@ -163,3 +163,39 @@ def test_sole_heights_match_mujocos_geom_frames(quad, biped, kind):
     mujoco.mj_resetDataKeyframe(model, data, 0)
     mujoco.mj_step(model, data, nstep=500)
     assert np.all(np.abs(body.sole_heights()) < 5e-3)
+
+
+def test_lift_feedforward_holds_the_commanded_pattern_against_the_suspension():
+    """A bound's lift pattern (fore pair up 2 cm) stretches the pitch tendon (k 587), whose spring
+    pushes the lifted legs back and pulls the others up. With the body held in the air and no
+    gravity (only the servos and the tendons act on the lifts), the servo settles where kp e equals
+    the tendon's force: (kp I + k c c^T) q = kp t, each leg 0.57 cm off its target here. With the full feed-forward the targets carry
+    b (c . q) and the legs hold the pattern (to 1e-4 m)."""
+    from gaitshift.controllers.cpg import coupled_targets
+    from gaitshift.experiments.episode import lift_coupling
+    from gaitshift.models.body import suspension_rows
+
+    model = load_model(model_path("quadruped"))
+    model.opt.gravity[:] = 0.0
+
+    def held(fraction):
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        data.qpos[2] += 1.0  # in the air: no foot touches
+        body = Body(model, data, QUADRUPED, TrunkGains(1.0, 1.0, 1.0))
+        targets = [0.02, 0.02, 0.0, 0.0]
+        for a, q in zip(body.lift_act, coupled_targets(targets, lift_coupling(model, body.lift_act, fraction))):
+            data.ctrl[a] = q
+        mujoco.mj_step(model, data, nstep=2500)
+        qpos = [float(data.qpos[model.jnt_qposadr[model.actuator_trnid[a, 0]]]) for a in body.lift_act]
+        return np.array(qpos) - np.array(targets)
+
+    rows = suspension_rows(model, [4, 5, 6, 7])
+    assert [c for c, _ in rows] == [(1.0, -1.0, 1.0, -1.0), (1.0, 1.0, -1.0, -1.0)]  # roll, pitch: the stiff ones
+    # (kp I + sum k c c^T) q = kp t; t = 0.01 (heave) + 0.01 (pitch pattern), and the pitch pattern
+    # is an eigenvector of the tendons' stiffness (4 k_pitch; the roll pattern is orthogonal to it)
+    r = 4 * 587.0 / 1794.0
+    expected = 0.01 * r / (1 + r)
+    plain, fed = held(0.0), held(1.0)
+    np.testing.assert_allclose(np.abs(plain), expected, rtol=0.05)
+    assert np.max(np.abs(fed)) < 1e-4
