@@ -260,6 +260,7 @@ MAX_PHASE_PER_UPDATE = 1.5
 NOT_APPLICABLE: dict[str, dict[str, tuple[tuple[Any, ...], str]]] = {
     "biped": {"gain_pitch": ((0.0,), "Eq. (3)-(4) have no g_y"), "gain_twist": ((0.0,), "Eq. (3)-(4) have no psi"),
               "fore_push": ((0.0,), "it has no fore legs"),
+              "lift_feedforward": ((0.0,), "no suspension tendon couples its lifts"),
               "trunk_filter": (("off", "roll"), "it has no pitch or twist channel")},
 }
 """Settings that mean nothing for a body, with the values they may hold: a user who sets one is
