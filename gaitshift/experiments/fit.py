@@ -99,12 +99,15 @@ SPACES: dict[str, tuple[Knob, ...]] = {
         Knob("config:stance_push", 0.15, 0.5),
         Knob("config:swing_clear", 0.05, 0.25),
         Knob("joint:twist:stiffness", 220.0, 500.0, log=True),
-        Knob("tendon:susp_pitch:stiffness", 300.0, 800.0, log=True),
+        # the lift feed-forward frees the bound's feet from this tendon (docs/embodied.md 12.6), so
+        # a stiffer tendon may keep the pitch stiffness without holding the feet down
+        Knob("tendon:susp_pitch:stiffness", 300.0, 2000.0, log=True),
         Knob("tendon:susp_pitch:damping", 2.0, 8.0, log=True),
         Knob("tendon:susp_roll:stiffness", 120.0, 320.0, log=True),
         Knob("tendon:susp_roll:damping", 25.0, 100.0, log=True),
         Knob("actuators:*_lift:kp", 1400.0, 2400.0, log=True),
         Knob("actuators:*_hip:kp", 90.0, 180.0, log=True),
+        Knob("config:lift_feedforward", 0.0, 0.3),
     ),
     # sigma stays 4: the pelvis roll spring is sized from it, k = (2 sigma)^2 I (biped.xml)
     "biped": (
