@@ -72,6 +72,17 @@ def contacts_match_cpg(body: Sequence[Row]) -> dict[str, Any]:
     return {"cells": len(stepping), "same": same, "fraction": same / len(stepping) if stepping else math.nan}
 
 
+def falls(rows: Sequence[Row]) -> int:
+    """Rows whose body fell."""
+    return sum(1 for r in rows if str(r.get("fell")) in ("True", "true", "1"))
+
+
+def agreement_by_direction(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> dict[str, float]:
+    """Agreement of the two tables in each sweep direction, {"up": ..., "down": ...}."""
+    way = lambda rows, d: [r for r in rows if r["direction"] == d]  # noqa: E731
+    return {d: agreement(way(reduced, d), way(body, d), param, param) for d in ("up", "down")}
+
+
 def summarize(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> dict[str, Any]:
     """Everything the comparison report states, from the two tables. Agreement is given twice: with
     the body's gait from its CPG phases (the controller's intent) and from its foot contacts (what a
@@ -94,20 +105,18 @@ def summarize(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega")
         "peak_v": {"reduced": _peak(reduced, param, "v"),
                    "embodied": _peak(body, param, "forward_speed_body_lengths_s")},
         "cot_minima": cot_minima(body),
-        "falls": sum(1 for r in body if str(r.get("fell")) in ("True", "true", "1")),
+        "falls": falls(body),
     }
 
 
 def seed_summary(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> dict[str, Any]:
     """One seed's headline numbers and, for a quadruped, issue 13's measures (``fidelity.measures``)."""
     from .fidelity import measures
-    contacts = by_contacts(body)
-    way = lambda rows, d: [r for r in rows if r["direction"] == d]  # noqa: E731
     out: dict[str, Any] = {
-        "agreement_contacts": {d: agreement(way(reduced, d), way(contacts, d), param, param) for d in ("up", "down")},
-        "agreement_cpg": {d: agreement(way(reduced, d), way(body, d), param, param) for d in ("up", "down")},
+        "agreement_contacts": agreement_by_direction(reduced, by_contacts(body), param),
+        "agreement_cpg": agreement_by_direction(reduced, body, param),
         "contacts_match_cpg": contacts_match_cpg(body),
-        "falls": sum(1 for r in body if str(r.get("fell")) in ("True", "true", "1")),
+        "falls": falls(body),
     }
     if body and str(body[0].get("model", "")).endswith("quadruped"):
         out["measures"] = measures(reduced, body, param)

@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 from typing import Any, Sequence
 
-from .compare import Row, _f, by_contacts, contacts_match_cpg, transition_table
-from .transitions import agreement, in_sweep_order
+from .compare import Row, _f, agreement_by_direction, by_contacts, contacts_match_cpg, falls, transition_table
+from .transitions import in_sweep_order
 
 ANIMAL_DUTY = {"walk": (0.5, 1.0), "trot": (0.35, 0.6), "bound": (0.0, 0.5), "pronk": (0.0, 0.5)}
 """Contact duty factors of animals' gaits (issue 13: a walk keeps each foot down more than half
@@ -51,6 +51,18 @@ def stepping_cells(body: Sequence[Row]) -> list[Row]:
     return [r for r in body if _alive(r) and (r.get("gait_cpg") not in still or r.get("gait_contacts") not in still)]
 
 
+def _lands(r: Row) -> bool:
+    """Every foot of the cell lands at least TOUCHDOWNS_MIN times a stride."""
+    td = _legs(r, "touchdowns_per_stride_")
+    return bool(td) and all(math.isfinite(v) and v >= TOUCHDOWNS_MIN for v in td)
+
+
+def _clears(r: Row) -> bool:
+    """Every foot of the cell peaks at least CLEARANCE_MIN above the floor in its swings."""
+    clear = _legs(r, "swing_clearance_m_")
+    return bool(clear) and all(math.isfinite(v) and v >= CLEARANCE_MIN for v in clear)
+
+
 def duty_outside(body: Sequence[Row]) -> float:
     """Fraction of the cells with a named contact gait of ANIMAL_DUTY in which some foot's contact
     duty factor lies outside that gait's range (0 where no cell has such a gait)."""
@@ -66,12 +78,7 @@ def feet_short(body: Sequence[Row]) -> float:
     """Fraction of the stepping cells in which some foot does not step clear: it lands less than
     TOUCHDOWNS_MIN times a stride, or its swings peak below CLEARANCE_MIN (0 where none steps)."""
     step = stepping_cells(body)
-    bad = 0
-    for r in step:
-        td, clear = _legs(r, "touchdowns_per_stride_"), _legs(r, "swing_clearance_m_")
-        bad += not (td and clear and all(math.isfinite(v) and v >= TOUCHDOWNS_MIN for v in td)
-                    and all(math.isfinite(v) and v >= CLEARANCE_MIN for v in clear))
-    return bad / len(step) if step else 0.0
+    return sum(not (_lands(r) and _clears(r)) for r in step) / len(step) if step else 0.0
 
 
 def trot_speeds(body: Sequence[Row]) -> list[float]:
@@ -120,18 +127,16 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     add("contact gait = CPG gait", "≥ 90 % of stepping cells",
         f"{m['same']} of {m['cells']} ({_fmt(100 * m['fraction'], 0)} %)", m["cells"] > 0 and m["fraction"] >= 0.9)
     step = stepping_cells(body)
-    lands = [r for r in step if _legs(r, "touchdowns_per_stride_")
-             and all(math.isfinite(v) and v >= TOUCHDOWNS_MIN for v in _legs(r, "touchdowns_per_stride_"))]
-    low = sorted({_f(r[param]) for r in step if r not in lands})
+    lands = sum(_lands(r) for r in step)
+    low = sorted({_f(r[param]) for r in step if not _lands(r)})
     add("every foot lands every stride", f"touchdowns / stride ≥ {TOUCHDOWNS_MIN:g}, every leg, every stepping cell",
-        f"{len(lands)} of {len(step)} cells" + (f" (not at ω_m {', '.join(f'{w:g}' for w in low)})" if low else ""),
-        bool(step) and len(lands) == len(step))
-    clear = [min(_legs(r, "swing_clearance_m_"), default=math.nan) for r in step]
-    ok = [c for c in clear if math.isfinite(c) and c >= CLEARANCE_MIN]
-    finite = [c for c in clear if math.isfinite(c)]
+        f"{lands} of {len(step)} cells" + (f" (not at ω_m {', '.join(f'{w:g}' for w in low)})" if low else ""),
+        bool(step) and lands == len(step))
+    ok = sum(_clears(r) for r in step)
+    finite = [c for r in step for c in _legs(r, "swing_clearance_m_") if math.isfinite(c)]
     add("swing clearance", f"≥ {100 * CLEARANCE_MIN:g} cm, every leg, every stepping cell",
-        f"{len(ok)} of {len(step)} cells; lowest foot's median peak {_fmt(100 * min(finite), 1) if finite else '—'} cm",
-        bool(step) and len(ok) == len(step))
+        f"{ok} of {len(step)} cells; lowest foot's median peak {_fmt(100 * min(finite), 1) if finite else '—'} cm",
+        bool(step) and ok == len(step))
     d = duty_outside(body)
     add("contact duty factors in animal ranges", "walk > 0.5, trot 0.35-0.6, bound and pronk < 0.5",
         f"{_fmt(100 * (1 - d), 0)} % of named contact cells inside", d == 0.0)
@@ -158,10 +163,7 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     add("transitions near the reduced ones", f"within {100 * TRANSITION_TOLERANCE:g} % (reduced in brackets)",
         "; ".join(parts), all(math.isfinite(v) and abs(v) <= TRANSITION_TOLERANCE + 1e-9 for v in devs))
     # 4. agreement, judged from contacts, each direction
-    ag = {w: agreement([r for r in reduced if r["direction"] == w], [r for r in contacts if r["direction"] == w],
-                       param, param) for w in ("up", "down")}
-    ag_cpg = {w: agreement([r for r in reduced if r["direction"] == w], [r for r in body if r["direction"] == w],
-                           param, param) for w in ("up", "down")}
+    ag, ag_cpg = agreement_by_direction(reduced, contacts, param), agreement_by_direction(reduced, body, param)
     add("agreement with the reduced model, by contacts", f"≥ {AGREEMENT_MIN:g} each direction",
         f"up {_fmt(ag['up'])}, down {_fmt(ag['down'])} (CPG phases: up {_fmt(ag_cpg['up'])}, down {_fmt(ag_cpg['down'])})",
         all(math.isfinite(v) and v >= AGREEMENT_MIN for v in ag.values()))
@@ -181,6 +183,6 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
             label = "stand→trot (no walk)"
         add(f"Froude number at {label}", f"Alexander {ALEXANDER_FROUDE.get(label, '≈ 0.5')}",
             f"{_fmt(fr, 3)} (ω_m {_fmt(w, 1)})", None)
-    falls = sum(1 for r in body if str(r.get("fell")) in ("True", "true", "1"))
-    add("no falls", "0", str(falls), falls == 0)
+    n_falls = falls(body)
+    add("no falls", "0", str(n_falls), n_falls == 0)
     return out

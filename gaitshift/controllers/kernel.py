@@ -19,7 +19,7 @@ P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, 
 # the lift feed-forward (controllers.cpg.ControllerParams.lift_coupling): up to FF_TENDONS tendons,
 # each a row of FF_LEGS coefficients c then a row of FF_LEGS weights b; 0 where unused
 FF_TENDONS, FF_LEGS = 4, 4
-P_FF_ROWS = 18
+P_FF_ROWS = P_FEEDFORWARD + 1
 N_PARAMS = P_FF_ROWS + 2 * FF_TENDONS * FF_LEGS
 # P_GATED holds the hip mode's code: HIP_PHASE, HIP_GATED or HIP_HOP_GATED (cpg.HIP_MODES)
 HIP_PHASE, HIP_GATED, HIP_HOP_GATED = 0.0, 1.0, 2.0

@@ -44,7 +44,6 @@ import numpy as np
 
 from ..analysis import fidelity
 from ..analysis.compare import by_contacts, contacts_match_cpg
-from ..analysis.fidelity import ANIMAL_DUTY, TROT_SPEED_BL, duty_outside  # noqa: F401 (fit's measures)
 from ..analysis.transitions import agreement
 from ..errors import GaitshiftError
 from ..models.body import load_model
@@ -148,10 +147,10 @@ class FitConfig:
     duty_weight: float = 0.25
     """Score weight of the fraction of named contact gaits with a foot outside the animal duty range."""
     speed_weight: float = 0.0
+    """Score weight of the trot's shortfall from fidelity.TROT_SPEED_BL body lengths / s (0: speed unscored)."""
     clearance_weight: float = 0.25
     """Score weight of the fraction of stepping cells with a foot that does not step clear
     (``fidelity.feet_short``: fewer than 0.9 touchdowns a stride, or swing peaks below 1 cm)."""
-    """Score weight of the trot's shortfall from TROT_SPEED_BL body lengths / s (0: speed unscored)."""
     batch: int = 4
     """Candidates proposed and swept together: their lanes step in the same batches (each on its own
     MjModel), each with the numbers it gives alone."""
@@ -322,9 +321,9 @@ def trot_speed(body: Sequence[dict[str, Any]]) -> float:
 def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], speed_weight: float = 0.0,
           duty_weight: float = 0.25, clearance_weight: float = 0.25) -> dict[str, float]:
     """The fit's measures of one candidate's rows (all replicates; lane // 2 names a replicate).
-    ``duty_weight`` weighs the fraction of named contact gaits with a foot outside ANIMAL_DUTY;
+    ``duty_weight`` weighs the fraction of named contact gaits with a foot outside fidelity.ANIMAL_DUTY;
     ``clearance_weight`` the fraction of stepping cells with a foot that does not step clear;
-    ``speed_weight`` > 0 also takes off that weight x the trot's shortfall from TROT_SPEED_BL (as
+    ``speed_weight`` > 0 also takes off that weight x the trot's shortfall from fidelity.TROT_SPEED_BL (as
     a fraction of it)."""
     reps = sorted({int(r["lane"]) // 2 for r in body})
     per = [[r for r in body if int(r["lane"]) // 2 == k] for k in reps]
@@ -333,10 +332,10 @@ def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], spe
     match = contacts_match_cpg(body)
     bad = sum(1 for r in body if r["gait"] in ("fell", "diverged")) / max(len(body), 1)
     frac = match["fraction"] if math.isfinite(match["fraction"]) else 0.0
-    duty = duty_outside(body)
+    duty = fidelity.duty_outside(body)
     short = fidelity.feet_short(body)
     v_trot = trot_speed(body)
-    slow = max(0.0, 1.0 - v_trot / TROT_SPEED_BL)
+    slow = max(0.0, 1.0 - v_trot / fidelity.TROT_SPEED_BL)
     return {"score": float(np.mean(contact)) + 0.25 * frac - duty_weight * duty - clearance_weight * short
             - bad - speed_weight * slow,
             "trot_speed_bl_s": v_trot,
