@@ -724,10 +724,12 @@ def cmd_fit(args: argparse.Namespace) -> int:
                     slow_duration=args.slow_duration, replicates=args.replicates, seed=args.seed,
                     holdout_seed=args.holdout_seed, feedback=args.feedback, batch=args.batch,
                     speed_weight=args.speed_weight, duty_weight=args.duty_weight,
-                    clearance_weight=args.clearance_weight)
+                    clearance_weight=args.clearance_weight, validate_top=args.validate_top,
+                    validation_seed=args.validation_seed)
     lanes = replicate_lanes(cfg.grid, cfg.replicates)
     per_trial = sum(cfg.slow_duration if w < 0.9 else cfg.segment_duration for l in lanes for w in l.values)
-    total = per_trial * (cfg.trials + 2)  # the trials, then the best and the packaged body held out
+    # the trials, the validation of the best few, then the best and the packaged body held out
+    total = per_trial * (cfg.trials + (cfg.validate_top if cfg.validate_top > 1 else 0) + 2)
     check_body(cfg)
     check_size(f"the fit: {cfg.trials} trials x {per_trial:,.0f} s of body time", total, "fit_sim_s",
                args.allow_large, unit=" s", eta_s=total / EMBODIED_REALTIME / max(1, args.workers or 1))
@@ -860,6 +862,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="independent up/down sweeps per candidate")
     f.add_argument("--holdout-seed", type=_number("--holdout-seed", lo=0, hi=MAX_SEED, integer=True), default=1000,
                    help="seed of the held-out replicates the best candidate is judged on")
+    f.add_argument("--validate-top", type=_number("--validate-top", lo=1, integer=True), default=4,
+                   help="judge the best K trials by training score again on new replicates and report the best "
+                        "there (1: the training best)")
+    f.add_argument("--validation-seed", type=_number("--validation-seed", lo=0, hi=MAX_SEED, integer=True),
+                   default=2000, help="seed of the validation replicates")
     f.add_argument("--feedback", choices=FEEDBACK_CHOICES, default="trunk", help="feedback of every candidate")
     f.add_argument("--duty-weight", type=_number("--duty-weight", lo=0), default=0.25,
                    help="score weight of the named contact gaits with a foot outside the animal duty range")

@@ -181,6 +181,28 @@ def test_trot_range_shows_diagonal_pairing():
     assert all(v >= 0.01 for v in m["swing_clearance_m"])
 
 
+def test_standstill_threshold_follows_the_stance_push():
+    """At the standstill every leg is in stance, where the lift map extends a leg by stance_push x H
+    sin(theta) against H sin(theta) in swing, so the body's springs are forced stance_push times as
+    hard as Eq. (2)'s, and its standstill should lose stability where the linearisation with that
+    stance forcing does (docs/embodied.md 12.7): above 0.458 at stance_push 0.24 and above 0.373
+    at 0.6 (the plain model: 0.312). Between the two, at omega_m 0.415 (>= 0.04 from each), the body
+    stands with the first and steps with the second (40 s, seed 0; the CPG phases decide)."""
+    from gaitshift.reduced import stability
+    from gaitshift.reduced.models import get_model
+    model = get_model("quadruped")
+    p = model.make_params(omega=0.1)
+    lo, hi = (stability.standstill_threshold(model, p, stance_forcing=c) for c in (0.6, 0.24))
+    omega = 0.415
+    assert lo + 0.04 <= omega <= hi - 0.04
+    gaits = {}
+    for push in (0.24, 0.6):
+        m = run_episode(EpisodeConfig(omega=omega, duration=40.0, seed=0, stance_push=push)).metrics
+        assert not m["fell"]
+        gaits[push] = m["gait_cpg"]
+    assert gaits[0.24] == "stand" and gaits[0.6] != "stand", gaits
+
+
 def test_absurd_gains_fall_is_detected_and_reported(tmp_path):
     """A 5 rad hip sweep and 0.5 m lift (servos saturate at their ranges) topples the body: the
     episode ends early with fell = True, no exception, and the outputs still save."""

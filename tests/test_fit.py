@@ -113,6 +113,14 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     result = episode.run_episode(dataclasses.replace(config, omega=2.0, duration=2.0))
     assert result.metrics["gait_cpg"] is not None
     assert set(summary["holdout"]) >= {"score", "agreement_contacts", "fall_fraction"}
+    # the reported best is the validation's best of the (here both) best training trials, judged on
+    # their own new replicates (a store of their own)
+    val = summary["validation"]
+    assert sorted(v["trial"] for v in val) == [0, 1]
+    assert summary["best_trial"] == max(val, key=lambda v: (v["score"], v["train_score"]))["trial"]
+    ids = [json.loads(p.read_text()) for p in (out / "validation").glob("*/store/identity.json")]
+    assert [i["seed"] for i in ids] == [cfg.validation_seed]
+    assert "validation replicates" in (out / "report.md").read_text()
     # resuming with more trials runs only the new one; another grid in the same folder is refused
     run_fit(out, dataclasses.replace(cfg, trials=3), progress=False, echo=lambda s: None)
     assert len(read_csv(out / "trials.csv")) == 3
@@ -124,6 +132,8 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     (["--trials", "0"], "--trials"),
     (["--model-file", "/no/such/body.xml"], "cannot load MJCF"),
     (["--holdout-seed", "0"], "--holdout-seed must differ"),
+    (["--validation-seed", "1000"], "--validation-seed must differ"),
+    (["--validate-top", "0"], "--validate-top"),
     (["--trials", "5000"], "--allow-large"),
     (["--step", "0"], "--step"),
 ])

@@ -25,14 +25,15 @@ def test_standstill_has_zero_speed_and_frequency():
         assert abs(metrics["v"]) < 1e-9 and abs(metrics["stride_frequency"]) < 1e-9
 
 
-def _antiphase_threshold(m: float, k: float) -> float:
+def _antiphase_threshold(m: float, k: float, a: float = 1.0) -> float:
     """Derived by hand (README, "Biped standstill"): with c = 2 omega / m and s = -(m/2) sqrt(1 - c^2),
-    the antiphase block [[s, 2c, 0], [0, 0, 1], [c, -k, -gamma]] has characteristic polynomial
-    (lam - s)(lam^2 + gamma lam + k) - 2 c^2, whose constant term -s k - 2 c^2 vanishes at
-    c^2 = u, u^2 + q u - q = 0, q = (m k / 4)^2. The Hurwitz condition a2 a1 > a0 always holds, so this
-    real crossing is the only loss of stability; it does not depend on gamma."""
+    the antiphase block [[s, 2c, 0], [0, 0, 1], [a c, -k, -gamma]] (a: the stance forcing, 1 in Eq. (5))
+    has characteristic polynomial (lam - s)(lam^2 + gamma lam + k) - 2 a c^2, whose constant term
+    -s k - 2 a c^2 vanishes at c^2 = u, a^2 u^2 + q u - q = 0, q = (m k / 4)^2. The Hurwitz condition
+    a2 a1 - a0 = gamma k - s gamma^2 + s^2 gamma + 2 a c^2 > 0 always holds (s < 0), so this real
+    crossing is the only loss of stability; it does not depend on gamma."""
     q = (m * k / 4.0) ** 2
-    u = (-q + np.sqrt(q * q + 4 * q)) / 2.0
+    u = (-q + np.sqrt(q * q + 4 * a * a * q)) / (2.0 * a * a)
     return m / 2.0 * np.sqrt(u)
 
 
@@ -43,6 +44,29 @@ def test_biped_threshold_matches_the_hand_derivation(m, k, gamma):
     thr = stability.standstill_threshold(model, p)
     assert thr == pytest.approx(_antiphase_threshold(m, k), abs=1e-7)
     assert thr < m / 2  # the source's claim (stable iff omega < m/2) is wrong for every m, k
+
+
+@pytest.mark.parametrize("a", [0.24, 0.5, 0.8])
+def test_weaker_stance_forcing_moves_the_biped_threshold_as_derived(a):
+    """A stance leg that drives the spring a times as hard as Eq. (5) (a body's stance push)."""
+    model = get_model("biped")
+    p = model.make_params(omega=0.1)
+    thr = stability.standstill_threshold(model, p, stance_forcing=a)
+    assert thr == pytest.approx(_antiphase_threshold(p.m, p.k_x, a), abs=1e-7)
+    assert stability.standstill_threshold(model, p) < thr < p.m / 2
+
+
+def test_quadruped_threshold_rises_as_the_stance_forcing_weakens():
+    """Eq. (1)-(2): c = 1 is the plain model (Q6's 0.312); the threshold rises monotonically towards
+    the fold at m/4 = 0.5, which it reaches with no stance forcing (the springs never move)."""
+    model = get_model("quadruped")
+    p = model.make_params(omega=0.1)
+    plain = stability.standstill_threshold(model, p)
+    assert stability.standstill_threshold(model, p, stance_forcing=1.0) == plain
+    assert plain == pytest.approx(0.312, abs=5e-4)
+    thr = [stability.standstill_threshold(model, p, stance_forcing=c) for c in (1.0, 0.8, 0.5, 0.24, 0.1)]
+    assert all(b > a for a, b in zip(thr, thr[1:]))
+    assert stability.standstill_threshold(model, p, stance_forcing=0.0) == pytest.approx(p.m / 4)
 
 
 def test_biped_in_phase_eigenvalue_is_the_sources_lambda1():

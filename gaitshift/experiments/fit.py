@@ -143,6 +143,12 @@ class FitConfig:
     """Seeds the sampler and the training replicates."""
     holdout_seed: int = 1000
     """Seeds the held-out replicates the best candidate is judged on at the end."""
+    validate_top: int = 4
+    """The best ``validate_top`` training trials are judged again on ``replicates`` new replicates
+    (``validation_seed``) and the best there is the fit's best: picking the top of many trials on a
+    few replicates also picks their luck (docs/embodied.md 12.7: a training best of 0.69 held out
+    at 0.61). 1: the training best."""
+    validation_seed: int = 2000
     feedback: str = "trunk"
     duty_weight: float = 0.25
     """Score weight of the fraction of named contact gaits with a foot outside the animal duty range."""
@@ -158,16 +164,19 @@ class FitConfig:
     def __post_init__(self) -> None:
         if self.body not in SPACES:
             raise GaitshiftError(f"unknown body {self.body!r}; valid: {', '.join(SPACES)}")
-        for name in ("trials", "replicates", "batch"):
+        for name in ("trials", "replicates", "batch", "validate_top"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise GaitshiftError(f"--{name} must be a whole number >= 1, got {v!r}")
-        for name in ("seed", "holdout_seed"):
+        for name in ("seed", "holdout_seed", "validation_seed"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise GaitshiftError(f"--{name.replace('_', '-')} must be a whole number >= 0, got {v!r}")
         if self.seed == self.holdout_seed:
             raise GaitshiftError("--holdout-seed must differ from --seed (held-out replicates are new starts)")
+        if self.validation_seed in (self.seed, self.holdout_seed):
+            raise GaitshiftError("--validation-seed must differ from --seed and --holdout-seed (its replicates "
+                                 "are new starts)")
         for name in ("speed_weight", "duty_weight", "clearance_weight"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -434,12 +443,14 @@ def _claim(out: Path, cfg: FitConfig) -> None:
     refused (``trials`` may grow and ``batch`` change: neither moves a candidate's numbers). A
     folder from before the score's weights were settings reads as their defaults."""
     import json
-    ident = json.dumps(dict(_config_dict(cfg), trials=None, batch=None), sort_keys=True, default=str)
+    # trials, batch and the validation choose among the trials, they move no trial's numbers
+    ident = json.dumps(dict(_config_dict(cfg), trials=None, batch=None, validate_top=None, validation_seed=None),
+                       sort_keys=True, default=str)
     path = out / "fit_identity.json"
     if path.exists():
         # a folder from before clearance was measured scored it 0
-        held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "clearance_weight": 0.0},
-                    **json.loads(path.read_text()))
+        held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "clearance_weight": 0.0,
+                     "validate_top": None, "validation_seed": None}, **json.loads(path.read_text()))
         if json.dumps(held, sort_keys=True, default=str) != ident:
             raise GaitshiftError(f"{out} holds a different fit (another body, knob, grid or seed); "
                                  "use a new --out, or the same settings to resume it")
@@ -500,7 +511,8 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
     trials_rows = [{"trial": t.number, **{k: t.params[k] for k in sorted(t.params)}, **t.user_attrs}
                    for t in complete]
     write_csv(out / "trials.csv", trials_rows)
-    best = study.best_trial
+    best, validation = _validated_best(out, cfg, complete, reduced, executor=executor, workers=workers,
+                                       scheduler=scheduler)
     baseline = next((t for t in complete if t.user_attrs.get("baseline")), None)
     values = dict(best.params)
     cand = make_candidate(cfg, values, out / "best")
@@ -516,18 +528,35 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
     best_config = episode.make_config(model=cfg.body, **cand.overrides)
     write_json(out / "best" / "config.json", {"config": dataclasses.asdict(best_config), "versions": versions(),
                                               "seed": cfg.seed, "fit": {"trial": best.number, "values": values}})
-    summary = {"best_trial": best.number, "train": dict(best.user_attrs), "holdout": held,
+    summary = {"best_trial": best.number, "train": dict(best.user_attrs), "validation": validation, "holdout": held,
                "baseline_train": dict(baseline.user_attrs) if baseline else None, "baseline_holdout": base_held,
                "values": values, "gains": {k: cand.overrides[k] for k in ("gain_roll", "gain_pitch", "gain_twist")},
                "trials": len(complete)}
     write_json(out / "fit.json", {"config": _config_dict(cfg), "versions": versions(), "seed": cfg.seed,
                                   "summary": summary})
     _report(out, cfg, summary)
-    echo(f"fit {cfg.body}: {len(complete)} trials; best #{best.number} score {best.value:.3f} "
+    echo(f"fit {cfg.body}: {len(complete)} trials; best #{best.number} (of the {max(1, len(validation))} best by "
+         f"training, the best on the validation replicates) score {best.value:.3f} "
          f"(contact agreement {best.user_attrs.get('agreement_contacts', math.nan):.2f}); held-out: score "
          f"{held['score']:.3f}, contact agreement {held['agreement_contacts']:.2f} (packaged body "
          f"{base_held['agreement_contacts']:.2f}); body {out / 'best' / 'body.xml'}")
     return summary
+
+
+def _validated_best(out: Path, cfg: FitConfig, complete: Sequence[Any], reduced: Sequence[dict[str, Any]], *,
+                    executor: str, workers: int | None, scheduler: str | None) -> tuple[Any, list[dict[str, Any]]]:
+    """The trial the fit reports: of the ``validate_top`` best by training score, the best on the
+    validation replicates (ties: the better training score); and each one's validation measures."""
+    ranked = sorted(complete, key=lambda t: (-t.value, t.number))[:cfg.validate_top]
+    if len(ranked) < 2:
+        return ranked[0], []
+    cands = [make_candidate(cfg, dict(t.params), out / "validation" / _trial_folder(dict(t.params))) for t in ranked]
+    store = out / "validation" / _folder_of([_trial_folder(dict(t.params)) for t in ranked]) / "store"
+    judged = evaluate(cfg, cands, reduced, store, cfg.validation_seed, executor=executor, workers=workers,
+                      scheduler=scheduler)
+    rows = [{"trial": t.number, "train_score": t.value, **m} for t, (m, _) in zip(ranked, judged)]
+    pick = max(range(len(ranked)), key=lambda i: (rows[i]["score"], -i))
+    return ranked[pick], rows
 
 
 def _config_dict(cfg: FitConfig) -> dict[str, Any]:
@@ -555,8 +584,17 @@ def _report(out: Path, cfg: FitConfig, s: dict[str, Any]) -> None:
              row(f"best (trial {s['best_trial']}), training", s["train"]),
              row("best, held-out", s["holdout"]),
              row("packaged body, training", s["baseline_train"]),
-             row("packaged body, held-out", s["baseline_holdout"]), "",
-             "## Best values", "", "| knob | value |", "|---|---|"]
+             row("packaged body, held-out", s["baseline_holdout"]), ""]
+    if s.get("validation"):
+        lines += [f"The best is, of the {len(s['validation'])} best trials by training score, the best on "
+                  f"{cfg.replicates} validation replicates (seed {cfg.validation_seed}):", "",
+                  "| trial | training score | validation score | agreement (contacts) | duty outside | feet short |",
+                  "|---|---|---|---|---|---|"]
+        lines += [f"| {v['trial']}{' (best)' if v['trial'] == s['best_trial'] else ''} | {v['train_score']:.3f} | "
+                  f"{v['score']:.3f} | {v['agreement_contacts']:.2f} (min {v['agreement_contacts_min']:.2f}) | "
+                  f"{v['duty_outside']:.2f} | {v['feet_short']:.2f} |" for v in s["validation"]]
+        lines += [""]
+    lines += ["## Best values", "", "| knob | value |", "|---|---|"]
     lines += [f"| `{k}` | {v:.4g} |" for k, v in sorted(s["values"].items())]
     lines += [f"| calibrated `{k}` | {v:.4g} |" for k, v in s["gains"].items()]
     lines += ["", "`best/body.xml` and `best/config.json` hold the body and its episode config.", ""]

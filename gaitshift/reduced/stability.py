@@ -8,6 +8,13 @@ coefficients sum to zero.
 
 The Jacobian is taken by central differences of the model's numpy right-hand side (not from any
 formula), its eigenvalues by numpy, and the threshold by bisection on the largest real part.
+
+``stance_forcing`` c scales how strongly a leg in stance drives the springs: the reduced models force
+them with sin(theta) over the whole cycle (c = 1), while a body's theta -> joint-target map may
+extend a stance leg by only a fraction of the lift it gives in swing (the quadruped's ``stance_push``,
+docs/embodied.md section 12.7). Every leg is in stance at the standstill, so there the forcing's
+theta-derivative, the only theta-dependence of the spring rows, is scaled by c: exact for the
+linearisation, whatever the map does in swing.
 """
 from __future__ import annotations
 
@@ -44,8 +51,9 @@ def standstill_state(model: ReducedModel, params: Any) -> np.ndarray:
     return state
 
 
-def standstill_eigenvalues(model: ReducedModel, params: Any) -> np.ndarray:
-    """Eigenvalues of the Jacobian at the standstill, sorted by decreasing real part."""
+def standstill_eigenvalues(model: ReducedModel, params: Any, stance_forcing: float = 1.0) -> np.ndarray:
+    """Eigenvalues of the Jacobian at the standstill, sorted by decreasing real part (``stance_forcing``:
+    the module docstring)."""
     x = standstill_state(model, params)
     residual = float(np.max(np.abs(model.rhs(x, params))))
     # relative to the terms that cancel there (omega and N0 cos theta*): exact up to rounding
@@ -53,7 +61,10 @@ def standstill_eigenvalues(model: ReducedModel, params: Any) -> np.ndarray:
     if not residual <= 1e-12 * scale:
         raise GaitshiftError(f"the standstill is not a fixed point to rounding for these parameters "
                              f"(|f| = {residual:g} at scale {scale:g}); use parameters of order 1")
-    eig = np.linalg.eigvals(numerical_jacobian(lambda s: model.rhs(s, params), x))
+    jac = numerical_jacobian(lambda s: model.rhs(s, params), x)
+    n_legs = len(model.leg_names)
+    jac[n_legs:, :n_legs] *= stance_forcing
+    eig = np.linalg.eigvals(jac)
     return eig[np.argsort(-eig.real, kind="stable")]
 
 
@@ -70,12 +81,14 @@ def source_eigenvalues(params: Any) -> np.ndarray:
     return np.array([lam1, -params.gamma_x / 2.0 + 1j * root, -params.gamma_x / 2.0 - 1j * root])
 
 
-def standstill_threshold(model: ReducedModel, params: Any, tol: float = 1e-10) -> float:
-    """Smallest omega at which the standstill's largest eigenvalue real part reaches zero."""
+def standstill_threshold(model: ReducedModel, params: Any, tol: float = 1e-10, stance_forcing: float = 1.0) -> float:
+    """Smallest omega at which the standstill's largest eigenvalue real part reaches zero (the
+    resting load m / n_legs, where the standstill ceases to exist, if it stays stable up to there)."""
     n0 = params.m / len(model.leg_names)
 
     def growth(omega: float) -> float:
-        return float(standstill_eigenvalues(model, dataclasses.replace(params, omega=omega))[0].real)
+        return float(standstill_eigenvalues(model, dataclasses.replace(params, omega=omega),
+                                            stance_forcing)[0].real)
 
     lo, hi = 1e-9 * n0, n0 * (1.0 - 1e-12)
     if growth(lo) >= 0:
