@@ -35,9 +35,10 @@ def test_a_built_config_is_complete_and_typed(body):
 
 def test_body_defaults_are_the_bodies_own():
     q, b = EpisodeConfig(model="quadruped"), EpisodeConfig(model="biped")
-    assert (q.sigma, q.hip_mode, q.fore_push, q.lift_omega_ref) == (8.96, "gated", 0.023, 0.0)
+    assert (q.sigma, q.hip_mode, q.fore_push, q.lift_omega_ref) == (9.05, "gated", 0.025, 0.0)
     assert (b.sigma, b.hip_mode, b.fore_push, b.lift_omega_ref) == (4.0, "hop_gated", 0.0, 9.12)
-    assert (q.trunk_filter, b.trunk_filter, q.stance_push, b.stance_push) == ("roll+twist", "off", 0.24, 0.0)
+    assert (q.trunk_filter, b.trunk_filter, q.stance_push, b.stance_push) == ("roll+twist", "off", 0.173, 0.0)
+    assert (q.lift_feedforward, b.lift_feedforward) == (0.065, 0.0)
     for cfg in (q, b):
         d = DEFAULT_GAINS[cfg.model]
         assert (cfg.gain_roll, cfg.gain_pitch, cfg.gain_twist) == (d.k_roll, d.k_pitch, d.k_twist)
@@ -56,7 +57,13 @@ def test_controller_takes_every_setting_from_the_config():
     assert (p.omega_m, p.sigma, p.m, p.feedback, p.hip_amplitude, p.lift_height, p.fore_push, p.hip_mode,
             p.amp_omega_ref, p.lift_omega_ref, p.stance_push, p.swing_clear) == \
         (2.0, 5.0, 1.5, "tegotae", 0.07, 0.03, 0.01, "phase", 9.0, 8.0, 0.2, 0.3)
-    assert p.lift_coupling == ()  # no feed-forward by default
+    # the body's default feed-forward: its fraction of each stiff suspension tendon's rows
+    from gaitshift.models.body import suspension_rows
+    rows = suspension_rows(model, [4, 5, 6, 7])
+    assert len(p.lift_coupling) == len(rows) == 2
+    for (c, b), (c0, b0) in zip(p.lift_coupling, rows):
+        assert c == c0 and b == tuple(cfg.lift_feedforward * v for v in b0)
+    assert make_config(cfg, lift_feedforward=0.0).controller_params(model, [4, 5, 6, 7]).lift_coupling == ()
     with pytest.raises(TypeError):  # no competing defaults to fall back on
         ControllerParams(omega_m=1.5)
 

@@ -30,7 +30,8 @@ def test_knobs_reach_the_compiled_model():
     hips = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{leg}_hip") for leg in SPECS["quadruped"].leg_names]
     np.testing.assert_array_equal(m.actuator_gainprm[lifts, 0], 3210.0)
     np.testing.assert_array_equal(m.actuator_biasprm[lifts, 1], -3210.0)  # a position servo: bias -kp q
-    assert np.all(m.actuator_gainprm[hips, 0] == 146.0)  # the pattern touched the lifts only
+    packaged = load_model(model_path("quadruped"))
+    assert np.all(m.actuator_gainprm[hips, 0] == packaged.actuator_gainprm[hips, 0])  # the pattern touched the lifts only
 
 
 @pytest.mark.parametrize("knob,match", [
@@ -102,7 +103,7 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     assert len(read_csv(out / "trials.csv")) == 2
     # trial 0 is the packaged body: its knobs hold the packaged values
     first = read_csv(out / "trials.csv")[0]
-    assert float(first["tendon:susp_roll:stiffness"]) == pytest.approx(181.0)
+    assert float(first["tendon:susp_roll:stiffness"]) == pytest.approx(139.0)
     stored = json.loads((out / "best" / "config.json").read_text())["config"]
     config = episode.make_config(**stored)
     assert config.model_file == str(out / "best" / "body.xml")

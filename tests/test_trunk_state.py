@@ -99,7 +99,8 @@ def test_static_lift_signs_quadruped(quad, pattern, unloaded):
 def test_calibration_reproduces_default_gains(quad, biped):
     """The stored gains are what calibrate_gains gives on the packaged bodies (to rounding)."""
     for model, spec in ((quad, QUADRUPED), (biped, BIPED)):
-        g = calibrate_gains(model, spec, EpisodeConfig(model=spec.kind).lift_height)
+        c = EpisodeConfig(model=spec.kind)
+        g = calibrate_gains(model, spec, c.lift_height, lift_feedforward=c.lift_feedforward)
         d = DEFAULT_GAINS[spec.kind]
         assert g.k_roll == pytest.approx(d.k_roll, abs=0.01)
         if spec.kind == "quadruped":
@@ -166,10 +167,10 @@ def test_sole_heights_match_mujocos_geom_frames(quad, biped, kind):
 
 
 def test_lift_feedforward_holds_the_commanded_pattern_against_the_suspension():
-    """A bound's lift pattern (fore pair up 2 cm) stretches the pitch tendon (k 587), whose spring
+    """A bound's lift pattern (fore pair up 2 cm) stretches the pitch tendon (k 748), whose spring
     pushes the lifted legs back and pulls the others up. With the body held in the air and no
     gravity (only the servos and the tendons act on the lifts), the servo settles where kp e equals
-    the tendon's force: (kp I + k c c^T) q = kp t, each leg 0.57 cm off its target here. With the full feed-forward the targets carry
+    the tendon's force: (kp I + k c c^T) q = kp t, each leg 0.64 cm off its target here. With the full feed-forward the targets carry
     b (c . q) and the legs hold the pattern (to 1e-4 m)."""
     from gaitshift.controllers.cpg import coupled_targets
     from gaitshift.experiments.episode import lift_coupling
@@ -194,7 +195,8 @@ def test_lift_feedforward_holds_the_commanded_pattern_against_the_suspension():
     assert [c for c, _ in rows] == [(1.0, -1.0, 1.0, -1.0), (1.0, 1.0, -1.0, -1.0)]  # roll, pitch: the stiff ones
     # (kp I + sum k c c^T) q = kp t; t = 0.01 (heave) + 0.01 (pitch pattern), and the pitch pattern
     # is an eigenvector of the tendons' stiffness (4 k_pitch; the roll pattern is orthogonal to it)
-    r = 4 * 587.0 / 1794.0
+    pitch = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "susp_pitch")
+    r = 4 * float(model.tendon_stiffness[pitch]) / float(model.actuator_gainprm[4, 0])  # the lift servos' kp
     expected = 0.01 * r / (1 + r)
     plain, fed = held(0.0), held(1.0)
     np.testing.assert_allclose(np.abs(plain), expected, rtol=0.05)

@@ -6,26 +6,29 @@
   Sizes and masses (SI units):
     trunk      two halves "fore" and "hind", each a 0.35 x 0.26 x 0.08 m box of 4.0 kg
     twist      hinge "twist" about +x between the halves, 0.13 m BELOW the trunk centre line
-               (stiffness 254 N m/rad, damping 1 N m s/rad); q > 0 puts the LF and RH corners down.
+               (stiffness 249 N m/rad, damping 1 N m s/rad); q > 0 puts the LF and RH corners down.
                Below the trunk so the twist damping is the hinge's and not the feet slipping
                (embodied-notes section 2). Stiff: in diagonal support each half stands on one foot,
                and the old 10 N m/rad let the lifted corners fold down onto their feet (no trot foot
-               left the ground below omega_m 1.25); 150-340 frees them (fit: 254). psi then has no lag of its
+               left the ground below omega_m 1.25); 150-340 frees them (fit: 249). psi then has no lag of its
                own, so the controller low-passes it (trunk_filter roll+twist).
     hips       at x = +-0.30 m, y = +-0.16 m from the trunk centre
     legs       0.25 m from hip to foot centre, foot sphere r = 0.025 m; 0.65 kg per leg
                (thigh 0.20 kg, shank + foot 0.45 kg)
     hip        hinge about -y ("<leg>_hip", q > 0 swings the foot forward), position servo
-               kp 146 N m/rad (fit: 105-180 in the best candidates), kv 4 N m s/rad, range +-0.6 rad
+               kp 143 N m/rad (fit: 105-180 in the best candidates), kv 4 N m s/rad, range +-0.6 rad
     lift       slide along +z ("<leg>_lift", q > 0 lifts the foot, q < 0 extends the leg in stance),
-               position servo kp 1794 N/m (fit; 8000 lost the bound), kv 20 N s/m,
+               position servo kp 1702 N/m (fit; 8000 lost the bound), kv 20 N s/m,
                range -0.06 .. 0.14 m (room for the stance push and the swing-clearance term)
     suspension fixed tendons couple the four lift joints in each trunk mode's pattern (an
                interconnected suspension) so each mode gets its own stiffness and damping:
-               roll (+ - + -) k 181 N/m c 25.7 N s/m, pitch (+ + - -) k 587 N/m c 3.84 N s/m,
+               roll (+ - + -) k 139 N/m c 28.3 N s/m, pitch (+ + - -) k 748 N/m c 4.77 N s/m,
                twist (+ - - +) c 8 N s/m, heave (+ + + +) c 20 N s/m. Pitch is the stiffest (the
                reduced k_y = 16 is 4x k_x): a soft pitch let the bound decay into a pronk; 2000 N/m
                kept the CPG bound but resisted the lift command itself, so no fore foot lifted.
+               The controller's lift feed-forward (lift_feedforward 0.065) cancels 6.5 % of the roll
+               and pitch tendons' force on the commanded lifts. These values are the best of a fit
+               around that feed-forward, rounded (docs/embodied.md section 12.7).
                Per-leg dampers alone would give every mode zeta proportional to omega_n.
   Standing height: trunk centre 0.275 m with the feet just touching; it sags 1.2 cm under load
   (the home keyframe holds the settled pose).
@@ -55,11 +58,11 @@
       </default>
       <default class="hip">
         <joint type="hinge" axis="0 -1 0" range="-0.6 0.6" damping="0.1" armature="0.01"/>
-        <position kp="146" kv="4" ctrlrange="-0.6 0.6"/>
+        <position kp="143" kv="4" ctrlrange="-0.6 0.6"/>
       </default>
       <default class="lift">
         <joint type="slide" axis="0 0 1" range="-0.06 0.14" damping="0" armature="0.01"/>
-        <position kp="1794" kv="20" ctrlrange="-0.06 0.14"/>
+        <position kp="1702" kv="20" ctrlrange="-0.06 0.14"/>
       </default>
       <default class="thigh">
         <geom type="capsule" size=".02" fromto="0 0 0 0 0 -.10" mass="0.20" material="leg"/>
@@ -106,7 +109,7 @@
       </body>
       <body name="hind" pos="-.35 0 0">
         <!-- the hinge sits at the junction of the halves (x = +0.175 in the hind frame), 0.13 m below -->
-        <joint name="twist" type="hinge" axis="1 0 0" pos=".175 0 -.13" range="-0.5 0.5" stiffness="254" damping="1" armature="0.01"/>
+        <joint name="twist" type="hinge" axis="1 0 0" pos=".175 0 -.13" range="-0.5 0.5" stiffness="249" damping="1" armature="0.01"/>
         <geom name="hind_trunk" class="trunk"/>
         <site name="hind_imu" pos="0 0 0" size=".01"/>
         <body name="LH_thigh" pos="-.125 .16 0">
@@ -135,11 +138,11 @@
 
   <tendon>
     <!-- interconnected suspension: one tendon per trunk mode, length = sum(coef * lift) -->
-    <fixed name="susp_roll" stiffness="181" damping="25.7" springlength="0">
+    <fixed name="susp_roll" stiffness="139" damping="28.3" springlength="0">
       <joint joint="LF_lift" coef="1"/><joint joint="RF_lift" coef="-1"/>
       <joint joint="LH_lift" coef="1"/><joint joint="RH_lift" coef="-1"/>
     </fixed>
-    <fixed name="susp_pitch" stiffness="587" damping="3.84" springlength="0">
+    <fixed name="susp_pitch" stiffness="748" damping="4.77" springlength="0">
       <joint joint="LF_lift" coef="1"/><joint joint="RF_lift" coef="1"/>
       <joint joint="LH_lift" coef="-1"/><joint joint="RH_lift" coef="-1"/>
     </fixed>
