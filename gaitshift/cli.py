@@ -729,7 +729,8 @@ def cmd_fit(args: argparse.Namespace) -> int:
     lanes = replicate_lanes(cfg.grid, cfg.replicates)
     per_trial = sum(cfg.slow_duration if w < 0.9 else cfg.segment_duration for l in lanes for w in l.values)
     # the trials, the validation of the best few, then the best and the packaged body held out
-    total = per_trial * (cfg.trials + (cfg.validate_top if cfg.validate_top > 1 else 0) + 2)
+    validated = min(cfg.validate_top, cfg.trials)
+    total = per_trial * (cfg.trials + (validated if validated > 1 else 0) + 2)
     check_body(cfg)
     check_size(f"the fit: {cfg.trials} trials x {per_trial:,.0f} s of body time", total, "fit_sim_s",
                args.allow_large, unit=" s", eta_s=total / EMBODIED_REALTIME / max(1, args.workers or 1))
@@ -862,7 +863,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="independent up/down sweeps per candidate")
     f.add_argument("--holdout-seed", type=_number("--holdout-seed", lo=0, hi=MAX_SEED, integer=True), default=1000,
                    help="seed of the held-out replicates the best candidate is judged on")
-    f.add_argument("--validate-top", type=_number("--validate-top", lo=1, integer=True), default=4,
+    f.add_argument("--validate-top", type=_number("--validate-top", lo=1, integer=True), default=8,
                    help="judge the best K trials by training score again on new replicates and report the best "
                         "there (1: the training best)")
     f.add_argument("--validation-seed", type=_number("--validation-seed", lo=0, hi=MAX_SEED, integer=True),

@@ -62,9 +62,9 @@ def test_modes_reports_the_body_beside_the_springs(capsys):
     out = json.loads(capsys.readouterr().out)
     modes = {m["mode"]: m for m in out["modes"]}
     assert set(modes) == {"roll", "pitch", "twist"}
-    # the roll mode sits at the lateral spring's sqrt k = 2 within 10 % (the fitted body: 2.05),
-    # damped (zeta 0.50; the reduced lag itself comes from the trunk filter on roll and twist);
-    # pitch, the reduced model's stiffest spring (k_y = 16), is the body's stiffer mode too (3.20).
+    # the roll mode sits at the lateral spring's sqrt k = 2 within 10 % (the fitted body: 1.92),
+    # damped (zeta 0.58; the reduced lag itself comes from the trunk filter on roll and twist);
+    # pitch, the reduced model's stiffest spring (k_y = 16), is the body's stiffer mode too (3.40).
     assert modes["roll"]["omega_n_model"] == pytest.approx(2.0, rel=0.1)
     assert 0.3 < modes["roll"]["zeta"] < 1.0
     assert modes["roll"]["fit_residual"] < 0.2

@@ -51,7 +51,7 @@ def test_body_defaults_are_the_bodies_own():
 def test_controller_takes_every_setting_from_the_config():
     cfg = make_config(model="quadruped", omega=2.0, sigma=5.0, hip_amplitude=0.07, lift_height=0.03, fore_push=0.01,
                       hip_mode="phase", amp_omega_ref=9.0, lift_omega_ref=8.0, m=1.5, feedback="tegotae",
-                      stance_push=0.2, swing_clear=0.3)
+                      stance_push=0.2, swing_clear=0.3, lift_feedforward=0.2)
     model = load_model(model_path("quadruped"))
     p = cfg.controller_params(model, [4, 5, 6, 7])
     assert (p.omega_m, p.sigma, p.m, p.feedback, p.hip_amplitude, p.lift_height, p.fore_push, p.hip_mode,

@@ -51,7 +51,7 @@ def test_every_element_named_and_cameras_present(kind):
 def test_stands_still_at_zero_omega(kind):
     """omega = 0 for 5 s: no fall, and over the last 2 s the body moves < 1 mm and its speed
     is < 1 mm/s (a settled load-feedback fixed point; the first ~0.5 s is the start ramp)."""
-    r = run_episode(EpisodeConfig(model=kind, omega=0.0, duration=5.0, seed=3))
+    r = run_episode(EpisodeConfig(model=kind, omega=0.0, duration=5.0, seed=0))
     m, tr = r.metrics, r.trajectory
     assert not m["fell"] and not m["diverged"]
     last = tr["time"] >= tr["time"][-1] - 2.0
@@ -59,9 +59,36 @@ def test_stands_still_at_zero_omega(kind):
     assert np.max(np.linalg.norm(xyz - xyz[-1], axis=1)) < 1e-3
     assert np.max(np.abs(tr["qvel"][-1])) < 1e-3
     assert m["gait_cpg"] == "stand"
-    # measured: the quadruped 2.2 cm below its spec's standing height (2.9 cm without its stance push,
-    # which extends the standing legs by 0.173 H), the biped at it
-    assert abs(tr["qpos"][-1, 2] - SPECS[kind].standing_height) < 0.025
+    assert np.all(tr["contact"][-1])  # every foot down (test_three_legged_stand: not every seed)
+    # measured: the quadruped 1.2 cm above its spec's standing height (its stance push extends the
+    # standing legs by 0.173 H), the biped at it
+    assert abs(tr["qpos"][-1, 2] - SPECS[kind].standing_height) < 0.02
+
+
+def test_three_legged_stand_at_zero_omega_is_the_reduced_models_too():
+    """At omega = 0 a leg whose phase sits at pi/2 (sin 1, lift H) while the others stand at 3 pi/2 is
+    a stable equilibrium of Eq. (1)-(2): the springs settle at g = F/k = (1/2, -1/8, -1/2) for LF
+    up, so N_LF = 1/2 - 1/2 - 1/8 - 1/2 = -5/8 < 0, which makes pi/2 attracting (d(theta)/dt =
+    -N cos theta). The body has it too: from some seeded starts one leg's phase settles there with
+    its measured N < 0 (seed 3: RF). Its trunk then rocks onto the shortened leg like a table with
+    one short leg, and the diagonal foot is the one in the air."""
+    from gaitshift.reduced.quadruped import QuadrupedParams, loads, rhs
+    p = QuadrupedParams(omega=0.0)
+    x = np.zeros(10)
+    x[:4] = [np.pi / 2 + 0.05, 1.5 * np.pi + 0.05, 1.5 * np.pi - 0.03, 1.5 * np.pi]
+    sol = solve_ivp(lambda t, s: rhs(s, p), (0.0, 200.0), x, rtol=1e-10, atol=1e-12)
+    end = sol.y[:, -1]
+    np.testing.assert_allclose(np.sin(end[:4]), [1, -1, -1, -1], atol=1e-6)
+    np.testing.assert_allclose(end[4:10:2], [0.5, -0.125, -0.5], atol=1e-6)
+    assert loads(end, p)[0] == pytest.approx(-0.625, abs=1e-6)
+    r = run_episode(EpisodeConfig(model="quadruped", omega=0.0, duration=5.0, seed=3))
+    tr = r.trajectory
+    assert not r.metrics["fell"]
+    up = np.flatnonzero(tr["sin_theta"][-1] > 0.999)
+    np.testing.assert_allclose(np.delete(tr["sin_theta"][-1], up), -1.0, atol=1e-3)
+    assert up.tolist() == [1] and tr["model_loads"][-1, 1] < 0  # RF held up, its load negative
+    diagonal = 2  # LH, RF's diagonal partner: the foot off the floor (sole > 3 cm), RF's down
+    assert tr["sole_height"][-1, diagonal] > 0.03 and not tr["contact"][-1, diagonal] and tr["contact"][-1, 1]
 
 
 # --- controller vs the reduced equation -----------------------------------------------------
@@ -190,7 +217,8 @@ def test_standstill_threshold_follows_the_stance_push():
     linearisation with that stance forcing does (docs/embodied.md 12.7): up to the fold at
     m/4 = 0.5 with no push, above 0.373 at 0.6 (the plain model: 0.312). At omega_m 0.40 (>= 0.027
     from each) the body stands with no push and steps with 0.6 (40 s, seed 0; the CPG phases
-    decide; measured, the body's thresholds lie 0.03-0.05 below the linearisation's)."""
+    decide). Measured (seeds 0, 1), the body's thresholds lie below the linearisation's, the more so
+    the larger the push: 0.42-0.46 with no push, 0.30-0.32 at 0.6."""
     from gaitshift.reduced import stability
     from gaitshift.reduced.models import get_model
     model = get_model("quadruped")

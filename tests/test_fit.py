@@ -31,7 +31,8 @@ def test_knobs_reach_the_compiled_model():
     np.testing.assert_array_equal(m.actuator_gainprm[lifts, 0], 3210.0)
     np.testing.assert_array_equal(m.actuator_biasprm[lifts, 1], -3210.0)  # a position servo: bias -kp q
     packaged = load_model(model_path("quadruped"))
-    assert np.all(m.actuator_gainprm[hips, 0] == packaged.actuator_gainprm[hips, 0])  # the pattern touched the lifts only
+    # the pattern touched the lifts only
+    assert np.all(m.actuator_gainprm[hips, 0] == packaged.actuator_gainprm[hips, 0])
 
 
 @pytest.mark.parametrize("knob,match", [
@@ -108,7 +109,7 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     config = episode.make_config(**stored)
     assert config.model_file == str(out / "best" / "body.xml")
     # the gains are the body's own calibration, not fitted
-    gains = calibrate_gains(load_model(config.model_file), SPECS["quadruped"], config.lift_height,
+    gains = calibrate_gains(load_model(config.model_file), SPECS["quadruped"], lift_height=config.lift_height,
                             lift_feedforward=config.lift_feedforward)
     assert (config.gain_roll, config.gain_pitch, config.gain_twist) == (gains.k_roll, gains.k_pitch, gains.k_twist)
     result = episode.run_episode(dataclasses.replace(config, omega=2.0, duration=2.0))
@@ -125,6 +126,16 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     # resuming with more trials runs only the new one; another grid in the same folder is refused
     run_fit(out, dataclasses.replace(cfg, trials=3), progress=False, echo=lambda s: None)
     assert len(read_csv(out / "trials.csv")) == 3
+    # the validation may change on resume: other replicates, their own store; 1 = the training best
+    lines: list[str] = []
+    again = run_fit(out, dataclasses.replace(cfg, trials=3, validation_seed=2001), progress=False, echo=lines.append)
+    assert sorted(v["trial"] for v in again["validation"]) == [0, 1, 2] and "validation replicates" in lines[0]
+    ids = [json.loads(p.read_text())["seed"] for p in (out / "validation").glob("*/store/identity.json")]
+    assert set(ids) == {cfg.validation_seed, 2001}
+    plain = run_fit(out, dataclasses.replace(cfg, trials=3, validate_top=1), progress=False, echo=lines.append)
+    scores = {int(r["trial"]): float(r["score"]) for r in read_csv(out / "trials.csv")}
+    assert plain["validation"] == [] and plain["best_trial"] == max(scores, key=lambda k: (scores[k], -k))
+    assert "validation" not in lines[-1]
     with pytest.raises(GaitshiftError, match="different fit"):
         run_fit(out, dataclasses.replace(cfg, step=0.5), progress=False, echo=lambda s: None)
 

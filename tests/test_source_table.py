@@ -4,6 +4,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from gaitshift.errors import GaitshiftError
 from gaitshift.reduced import stability
 from gaitshift.reduced.models import get_model
 from gaitshift.reduced.simulate import run_single
@@ -62,11 +63,12 @@ def test_quadruped_threshold_rises_as_the_stance_forcing_weakens():
     model = get_model("quadruped")
     p = model.make_params(omega=0.1)
     plain = stability.standstill_threshold(model, p)
-    assert stability.standstill_threshold(model, p, stance_forcing=1.0) == plain
     assert plain == pytest.approx(0.312, abs=5e-4)
     thr = [stability.standstill_threshold(model, p, stance_forcing=c) for c in (1.0, 0.8, 0.5, 0.24, 0.1)]
     assert all(b > a for a, b in zip(thr, thr[1:]))
     assert stability.standstill_threshold(model, p, stance_forcing=0.0) == pytest.approx(p.m / 4)
+    with pytest.raises(GaitshiftError, match="stance_forcing"):
+        stability.standstill_threshold(model, p, stance_forcing=-0.1)
 
 
 def test_biped_in_phase_eigenvalue_is_the_sources_lambda1():

@@ -78,8 +78,9 @@ def _loads(g, spec_a):
 def test_static_lift_signs_quadruped(quad, pattern, unloaded):
     """A static lift pattern unloads the lifted legs in N_i = m/4 + A g, as the reduced springs do."""
     a = 0.4  # 2.5 cm: twice the calibration lift, all feet still down
-    h = EpisodeConfig(model="quadruped").lift_height  # the gains are calibrated at this H
-    roll, pitch, twist = static_attitude(quad, QUADRUPED, [a * p for p in pattern], lift_height=h)
+    c = EpisodeConfig(model="quadruped")  # the gains are calibrated at this H and feed-forward
+    roll, pitch, twist = static_attitude(quad, QUADRUPED, [a * p for p in pattern], lift_height=c.lift_height,
+                                         lift_feedforward=c.lift_feedforward)
     k = DEFAULT_GAINS["quadruped"]
     g = (k.k_roll * roll, k.k_pitch * pitch, k.k_twist * twist)
     n = _loads(g, (A_X, A_Y, A_PSI))
@@ -100,7 +101,7 @@ def test_calibration_reproduces_default_gains(quad, biped):
     """The stored gains are what calibrate_gains gives on the packaged bodies (to rounding)."""
     for model, spec in ((quad, QUADRUPED), (biped, BIPED)):
         c = EpisodeConfig(model=spec.kind)
-        g = calibrate_gains(model, spec, c.lift_height, lift_feedforward=c.lift_feedforward)
+        g = calibrate_gains(model, spec, lift_height=c.lift_height, lift_feedforward=c.lift_feedforward)
         d = DEFAULT_GAINS[spec.kind]
         assert g.k_roll == pytest.approx(d.k_roll, abs=0.01)
         if spec.kind == "quadruped":
@@ -170,8 +171,8 @@ def test_lift_feedforward_holds_the_commanded_pattern_against_the_suspension():
     """A bound's lift pattern (fore pair up 2 cm) stretches the pitch tendon (k 748), whose spring
     pushes the lifted legs back and pulls the others up. With the body held in the air and no
     gravity (only the servos and the tendons act on the lifts), the servo settles where kp e equals
-    the tendon's force: (kp I + k c c^T) q = kp t, each leg 0.64 cm off its target here. With the full feed-forward the targets carry
-    b (c . q) and the legs hold the pattern (to 1e-4 m)."""
+    the tendon's force: (kp I + k c c^T) q = kp t, each leg 0.64 cm off its target here. With the
+    full feed-forward the targets carry b (c . q) and the legs hold the pattern (to 1e-4 m)."""
     from gaitshift.controllers.cpg import coupled_targets
     from gaitshift.experiments.episode import lift_coupling
     from gaitshift.models.body import suspension_rows

@@ -1,7 +1,7 @@
 """Stills from an episode video, for the README: one frame, or a labelled grid of frames.
 
     python tools/stills.py runs/episode/episode.mp4 --at 15 --out docs/episode_still.png
-    python tools/stills.py runs/ramp/ramp.mp4 --at "52:ω_m 1.6 up: trot" --at "..." \
+    python tools/stills.py runs/ramp/ramp.mp4 --at "39.3:ω_m 1.6 up: trot" --at "..." \
         --title "gaitshift run quadruped --omega-ramp 0.4:4.8:0.4 --duration 240 (seed 0)" \
         --out docs/ramp_quadruped_stills.png
 
@@ -17,10 +17,12 @@ import os
 import sys
 from pathlib import Path
 
+import numpy as np
 
-def frames_at(video: str, times: list[float]) -> list:
+
+def frames_at(video: str, times: list[float]) -> list[np.ndarray]:
     """The frames nearest to each time (s), through imageio's ffmpeg reader (imageio-ffmpeg)."""
-    import imageio
+    import imageio.v2 as imageio
     reader = imageio.get_reader(video, "ffmpeg")
     try:
         fps = float(reader.get_meta_data().get("fps") or 30.0)
@@ -36,10 +38,11 @@ def frames_at(video: str, times: list[float]) -> list:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("video")
-    p.add_argument("--at", action="append", required=True, metavar="SECONDS[:LABEL]")
-    p.add_argument("--title", default="")
-    p.add_argument("--out", required=True)
+    p.add_argument("video", help="an episode's MP4 (gaitshift run ... --video)")
+    p.add_argument("--at", action="append", required=True, metavar="SECONDS[:LABEL]",
+                   help="a frame's time in the video, optionally labelled; repeat for a grid")
+    p.add_argument("--title", default="", help="a title above the grid")
+    p.add_argument("--out", required=True, help="the PNG to write")
     a = p.parse_args(argv)
     times, labels = [], []
     for spec in a.at:
@@ -51,11 +54,13 @@ def main(argv: list[str] | None = None) -> int:
         labels.append(label)
     if not os.path.isfile(a.video):
         p.error(f"{a.video} does not exist; give an episode's MP4")
+    if not a.out.lower().endswith(".png"):
+        p.error(f"--out {a.out}: the stills are a PNG; give a name ending in .png")
     frames = frames_at(a.video, times)
     out = Path(a.out)
     tmp = out.with_name(out.name + ".tmp.png")
     if len(frames) == 1 and not labels[0] and not a.title:
-        import imageio
+        import imageio.v2 as imageio
         imageio.imwrite(tmp, frames[0])
     else:
         import matplotlib

@@ -21,9 +21,9 @@ CALIBRATION_LIFT = 0.2
 """Fraction of the lift height H used for calibration: small enough that all feet stay down."""
 
 
-def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float],
-                    lift_height: float = 0.05, settle_s: float = 3.0,
-                    lift_feedforward: float = 0.0) -> tuple[float, float, float]:
+def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float], *,
+                    lift_height: float, lift_feedforward: float,
+                    settle_s: float = 3.0) -> tuple[float, float, float]:
     """(roll, pitch, twist) after holding lift targets ``lifts`` * H from the home pose, through
     the controller's lift feed-forward of ``lift_feedforward`` (the map a gait's targets go through)."""
     from ..controllers.cpg import coupled_targets
@@ -38,10 +38,11 @@ def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float],
     return body.roll(), body.pitch(), body.twist()
 
 
-def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, lift_height: float = 0.05,
-                    lift_feedforward: float = 0.0) -> TrunkGains:
+def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, *, lift_height: float,
+                    lift_feedforward: float) -> TrunkGains:
     """Gains that make the body's static response to small lift patterns equal the springs' g = F/k
-    (the patterns commanded through the lift feed-forward the episode will use)."""
+    (the patterns commanded through the lift feed-forward the episode will use). Both settings are
+    the episode's (``EpisodeConfig``): no default here could match every body."""
     from gaitshift.reduced.biped import BipedParams
     from gaitshift.reduced.quadruped import QuadrupedParams
 
@@ -49,14 +50,14 @@ def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, lift_height: float = 
     if spec.kind == "quadruped":
         p = QuadrupedParams()
         ff = lift_feedforward
-        roll = static_attitude(model, spec, [a, 0, a, 0], lift_height, lift_feedforward=ff)[0]   # left legs up
-        pitch = static_attitude(model, spec, [a, a, 0, 0], lift_height, lift_feedforward=ff)[1]  # fore legs up
-        twist = static_attitude(model, spec, [a, 0, 0, a], lift_height, lift_feedforward=ff)[2]  # LF + RH up
+        roll = static_attitude(model, spec, [a, 0, a, 0], lift_height=lift_height, lift_feedforward=ff)[0]   # left legs up
+        pitch = static_attitude(model, spec, [a, a, 0, 0], lift_height=lift_height, lift_feedforward=ff)[1]  # fore legs up
+        twist = static_attitude(model, spec, [a, 0, 0, a], lift_height=lift_height, lift_feedforward=ff)[2]  # LF + RH up
         # reduced static deflections: g_x = 2a/k_x, g_y = -2a/k_y, psi = -2a/k_psi
         return TrunkGains(k_roll=(2 * a / p.k_x) / roll, k_pitch=(-2 * a / p.k_y) / pitch,
                           k_twist=(-2 * a / p.k_psi) / twist)
     p = BipedParams()
-    roll = static_attitude(model, spec, [a, 0], lift_height, lift_feedforward=lift_feedforward)[0]  # left leg up
+    roll = static_attitude(model, spec, [a, 0], lift_height=lift_height, lift_feedforward=lift_feedforward)[0]  # left leg up
     return TrunkGains(k_roll=(a / p.k_x) / roll, k_pitch=0.0, k_twist=0.0)
 
 

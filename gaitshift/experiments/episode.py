@@ -110,8 +110,8 @@ class EpisodeConfig:
     read-out gains (``gaitshift fit`` recalibrates them); the default gains are the packaged body's."""
     sigma: float = per_body(quadruped=9.05, biped=4.0)
     """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 9.05 (fit, docs/embodied.md section
-    12.7; the fits' best candidates lay at 8.5-9.8): strides from 1.1 Hz (trot at omega_m 1) to 7 Hz. Biped 4: it steps slower (0.8-1.6 Hz
-    strides over its walk range); faster stepping tipped it over sideways (docs/embodied.md)."""
+    12.7; the fits' best candidates lay at 8.5-9.8): strides from 1.1 Hz (trot at omega_m 1) to 7 Hz.
+    Biped 4: it steps slower (0.8-1.6 Hz strides over its walk range); faster stepping tipped it over sideways (docs/embodied.md)."""
     gain_roll: float = per_body(**_gains("k_roll"))
     """Trunk read-out gains (per rad, at the full lift H): the body's calibrated DEFAULT_GAINS
     (models/body.py)."""
@@ -169,7 +169,7 @@ class EpisodeConfig:
     tendon, which pushes the swing pair back down and pulls the stance pair up (docs/embodied.md
     section 12.6); 0: off. Quadruped 0.065 (fit, section 12.7: a little frees the slow bound's feet);
     biped 0: no tendon couples its lifts. The static calibration moves with it, so the
-    gains must be recalibrated for a nonzero value (``calibrate_gains(..., lift_feedforward=)``;
+    gains must be recalibrated for any other value, 0 included (``calibrate_gains(..., lift_feedforward=)``;
     ``fit`` does)."""
     start_ramp: float = 1.0
     """s over which the foot lift ramps from 0 to H on a fresh start (not on a continuation):

@@ -24,8 +24,10 @@ draws alone, so a candidate scores the same in any round. The study lives in ``O
 ``OUT/rounds/HASH/store``, so rerunning the same command after an interruption resumes: finished
 trials are kept, and a half-run round's trials are proposed again in the same order and pick up
 their saved points. At the
-end the best candidate is evaluated again on held-out replicates (another seed) beside the packaged
-body, and written as ``OUT/best/body.xml`` plus ``OUT/best/config.json`` (the EpisodeConfig, in the
+end the ``validate_top`` best trials by training score are judged again on validation replicates
+(``validation_seed``) and the best there is the fit's best (the top of many trials on a few
+replicates also picks their luck); it is evaluated once more on held-out replicates (a third seed)
+beside the packaged body, and written as ``OUT/best/body.xml`` plus ``OUT/best/config.json`` (the EpisodeConfig, in the
 same form as a run's config.json) for ``run --model-file``/``--config``, ``sweep`` and ``compare``.
 """
 from __future__ import annotations
@@ -143,11 +145,12 @@ class FitConfig:
     """Seeds the sampler and the training replicates."""
     holdout_seed: int = 1000
     """Seeds the held-out replicates the best candidate is judged on at the end."""
-    validate_top: int = 4
+    validate_top: int = 8
     """The best ``validate_top`` training trials are judged again on ``replicates`` new replicates
     (``validation_seed``) and the best there is the fit's best: picking the top of many trials on a
     few replicates also picks their luck (docs/embodied.md 12.7: a training best of 0.69 held out
-    at 0.61). 1: the training best."""
+    at 0.61, while the body packaged since then was 5th by training and 1st of 8 on validation).
+    1: the training best."""
     validation_seed: int = 2000
     feedback: str = "trunk"
     duty_weight: float = 0.25
@@ -167,7 +170,7 @@ class FitConfig:
         for name in ("trials", "replicates", "batch", "validate_top"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise GaitshiftError(f"--{name} must be a whole number >= 1, got {v!r}")
+                raise GaitshiftError(f"--{name.replace('_', '-')} must be a whole number >= 1, got {v!r}")
         for name in ("seed", "holdout_seed", "validation_seed"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
@@ -290,7 +293,7 @@ def make_candidate(cfg: FitConfig, values: dict[str, float], folder: Path) -> Ca
     write_text(xml_path, body_xml(cfg, values))
     config_fields = {k.parts[1]: float(values[k.path]) for k in cfg.space if k.parts[0] == "config"}
     base = episode.make_config(model=cfg.body, feedback=cfg.feedback, **config_fields)
-    gains = calibrate_gains(load_model(str(xml_path)), SPECS[cfg.body], base.lift_height,
+    gains = calibrate_gains(load_model(str(xml_path)), SPECS[cfg.body], lift_height=base.lift_height,
                             lift_feedforward=base.lift_feedforward)
     overrides = dict(config_fields, model_file=str(xml_path), feedback=cfg.feedback,
                      gain_roll=gains.k_roll, gain_pitch=gains.k_pitch, gain_twist=gains.k_twist)
@@ -392,7 +395,8 @@ def evaluate(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[
 def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial", workers: int | None = None,
             scheduler: str | None = None, progress: bool = True,
             echo: Callable[[str], None] = print) -> dict[str, Any]:
-    """Run (or resume) the study, then judge the best candidate on held-out replicates."""
+    """Run (or resume) the study, then pick the best of the best few on validation replicates and
+    judge it on held-out replicates."""
     import optuna
     from tqdm import tqdm
 
@@ -440,8 +444,9 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
 
 def _claim(out: Path, cfg: FitConfig) -> None:
     """A fit folder holds one fit: resuming with another body, space, grid, seed or score is
-    refused (``trials`` may grow and ``batch`` change: neither moves a candidate's numbers). A
-    folder from before the score's weights were settings reads as their defaults."""
+    refused (``trials`` may grow, and ``batch``, ``validate_top`` and ``validation_seed`` change:
+    none moves a trial's numbers). A folder from before the score's weights were settings reads as
+    their defaults."""
     import json
     # trials, batch and the validation choose among the trials, they move no trial's numbers
     ident = json.dumps(dict(_config_dict(cfg), trials=None, batch=None, validate_top=None, validation_seed=None),
@@ -535,8 +540,10 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
     write_json(out / "fit.json", {"config": _config_dict(cfg), "versions": versions(), "seed": cfg.seed,
                                   "summary": summary})
     _report(out, cfg, summary)
-    echo(f"fit {cfg.body}: {len(complete)} trials; best #{best.number} (of the {max(1, len(validation))} best by "
-         f"training, the best on the validation replicates) score {best.value:.3f} "
+    picked = next((v for v in validation if v["trial"] == best.number), None)
+    how = (f" (the best of the {len(validation)} best by training on the validation replicates: score "
+           f"{picked['score']:.3f}, contact agreement {picked['agreement_contacts']:.2f})" if picked else "")
+    echo(f"fit {cfg.body}: {len(complete)} trials; best #{best.number}{how}; training score {best.value:.3f} "
          f"(contact agreement {best.user_attrs.get('agreement_contacts', math.nan):.2f}); held-out: score "
          f"{held['score']:.3f}, contact agreement {held['agreement_contacts']:.2f} (packaged body "
          f"{base_held['agreement_contacts']:.2f}); body {out / 'best' / 'body.xml'}")
@@ -548,10 +555,15 @@ def _validated_best(out: Path, cfg: FitConfig, complete: Sequence[Any], reduced:
     """The trial the fit reports: of the ``validate_top`` best by training score, the best on the
     validation replicates (ties: the better training score); and each one's validation measures."""
     ranked = sorted(complete, key=lambda t: (-t.value, t.number))[:cfg.validate_top]
+    if not ranked:
+        raise GaitshiftError(f"no trial of the fit in {out} completed; run it again (it resumes) or look at "
+                             "its trials for the error")
     if len(ranked) < 2:
         return ranked[0], []
-    cands = [make_candidate(cfg, dict(t.params), out / "validation" / _trial_folder(dict(t.params))) for t in ranked]
-    store = out / "validation" / _folder_of([_trial_folder(dict(t.params)) for t in ranked]) / "store"
+    folders = [_trial_folder(dict(t.params)) for t in ranked]
+    cands = [make_candidate(cfg, dict(t.params), out / "validation" / f) for t, f in zip(ranked, folders)]
+    # keyed by the seed too: a resumed fit may judge the same trials on other replicates
+    store = out / "validation" / _folder_of([f"seed{cfg.validation_seed}", *folders]) / "store"
     judged = evaluate(cfg, cands, reduced, store, cfg.validation_seed, executor=executor, workers=workers,
                       scheduler=scheduler)
     rows = [{"trial": t.number, "train_score": t.value, **m} for t, (m, _) in zip(ranked, judged)]

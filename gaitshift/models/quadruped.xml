@@ -30,8 +30,10 @@
                and pitch tendons' force on the commanded lifts. These values are the best of a fit
                around that feed-forward, rounded (docs/embodied.md section 12.7).
                Per-leg dampers alone would give every mode zeta proportional to omega_n.
-  Standing height: trunk centre 0.275 m with the feet just touching; it sags 1.2 cm under load
-  (the home keyframe holds the settled pose).
+  Standing height: trunk centre 0.275 m with the feet just touching; it sags 1.3 cm under load
+  (the home keyframe holds the pose settled under the lift kp of before section 12.7, 1794 N/m;
+  with 1702 the body settles 0.7 mm lower within the start ramp, and every number since was
+  measured from this key).
   Contacts: robot geoms collide only with the floor (contype 2 / conaffinity 1).
 -->
 <mujoco model="gaitshift_quadruped">

@@ -54,6 +54,8 @@ def standstill_state(model: ReducedModel, params: Any) -> np.ndarray:
 def standstill_eigenvalues(model: ReducedModel, params: Any, stance_forcing: float = 1.0) -> np.ndarray:
     """Eigenvalues of the Jacobian at the standstill, sorted by decreasing real part (``stance_forcing``:
     the module docstring)."""
+    if not (math.isfinite(stance_forcing) and stance_forcing >= 0):
+        raise GaitshiftError(f"stance_forcing must be a finite number >= 0 (1: the plain model), got {stance_forcing}")
     x = standstill_state(model, params)
     residual = float(np.max(np.abs(model.rhs(x, params))))
     # relative to the terms that cancel there (omega and N0 cos theta*): exact up to rounding
