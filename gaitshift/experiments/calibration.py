@@ -47,17 +47,20 @@ def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, *, lift_height: float
     from gaitshift.reduced.quadruped import QuadrupedParams
 
     a = CALIBRATION_LIFT
+
+    def attitude(lifts: list[float]) -> tuple[float, float, float]:
+        return static_attitude(model, spec, lifts, lift_height=lift_height, lift_feedforward=lift_feedforward)
+
     if spec.kind == "quadruped":
         p = QuadrupedParams()
-        ff = lift_feedforward
-        roll = static_attitude(model, spec, [a, 0, a, 0], lift_height=lift_height, lift_feedforward=ff)[0]   # left legs up
-        pitch = static_attitude(model, spec, [a, a, 0, 0], lift_height=lift_height, lift_feedforward=ff)[1]  # fore legs up
-        twist = static_attitude(model, spec, [a, 0, 0, a], lift_height=lift_height, lift_feedforward=ff)[2]  # LF + RH up
+        roll = attitude([a, 0, a, 0])[0]    # left legs up
+        pitch = attitude([a, a, 0, 0])[1]   # fore legs up
+        twist = attitude([a, 0, 0, a])[2]   # LF + RH up
         # reduced static deflections: g_x = 2a/k_x, g_y = -2a/k_y, psi = -2a/k_psi
         return TrunkGains(k_roll=(2 * a / p.k_x) / roll, k_pitch=(-2 * a / p.k_y) / pitch,
                           k_twist=(-2 * a / p.k_psi) / twist)
     p = BipedParams()
-    roll = static_attitude(model, spec, [a, 0], lift_height=lift_height, lift_feedforward=lift_feedforward)[0]  # left leg up
+    roll = attitude([a, 0])[0]  # left leg up
     return TrunkGains(k_roll=(a / p.k_x) / roll, k_pitch=0.0, k_twist=0.0)
 
 

@@ -111,7 +111,8 @@ class EpisodeConfig:
     sigma: float = per_body(quadruped=9.05, biped=4.0)
     """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 9.05 (fit, docs/embodied.md section
     12.7; the fits' best candidates lay at 8.5-9.8): strides from 1.1 Hz (trot at omega_m 1) to 7 Hz.
-    Biped 4: it steps slower (0.8-1.6 Hz strides over its walk range); faster stepping tipped it over sideways (docs/embodied.md)."""
+    Biped 4: it steps slower (0.8-1.6 Hz strides over its walk range); faster stepping tipped it
+    over sideways (docs/embodied.md)."""
     gain_roll: float = per_body(**_gains("k_roll"))
     """Trunk read-out gains (per rad, at the full lift H): the body's calibrated DEFAULT_GAINS
     (models/body.py)."""

@@ -561,7 +561,8 @@ def _validated_best(out: Path, cfg: FitConfig, complete: Sequence[Any], reduced:
     if len(ranked) < 2:
         return ranked[0], []
     folders = [_trial_folder(dict(t.params)) for t in ranked]
-    cands = [make_candidate(cfg, dict(t.params), out / "validation" / f) for t, f in zip(ranked, folders)]
+    # each trial's own folder: the same body and gains as in training, not a second copy
+    cands = [make_candidate(cfg, dict(t.params), out / "trials" / f) for t, f in zip(ranked, folders)]
     # keyed by the seed too: a resumed fit may judge the same trials on other replicates
     store = out / "validation" / _folder_of([f"seed{cfg.validation_seed}", *folders]) / "store"
     judged = evaluate(cfg, cands, reduced, store, cfg.validation_seed, executor=executor, workers=workers,
