@@ -125,7 +125,10 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     assert "validation replicates" in (out / "report.md").read_text()
     # resuming with more trials runs only the new one; another grid in the same folder is refused
     run_fit(out, dataclasses.replace(cfg, trials=3), progress=False, echo=lambda s: None)
-    assert len(read_csv(out / "trials.csv")) == 3
+    rows = read_csv(out / "trials.csv")
+    assert len(rows) == 3
+    knobs = [k.path for k in cfg.space]
+    assert [rows[2][k] for k in knobs] != [rows[1][k] for k in knobs]  # a new proposal, not trial 1 again
     # the validation may change on resume: other replicates, their own store; 1 = the training best
     lines: list[str] = []
     again = run_fit(out, dataclasses.replace(cfg, trials=3, validation_seed=2001), progress=False, echo=lines.append)

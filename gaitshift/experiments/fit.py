@@ -407,6 +407,11 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
     storage = f"sqlite:///{(out / 'study.db').resolve()}"
     study = optuna.create_study(study_name=f"gaitshift-fit-{cfg.body}", storage=storage, direction="maximize",
                                 sampler=optuna.samplers.TPESampler(seed=cfg.seed), load_if_exists=True)
+    if study.trials:
+        # a resumed study's sampler restarts its random stream: seeded by the seed alone it would
+        # propose the startup points it proposed before; seeded by the history as well, it goes on
+        n = len(study.trials)
+        study.sampler = optuna.samplers.TPESampler(seed=int(np.random.SeedSequence([cfg.seed, n]).generate_state(1)[0]))
     reduced = reference_rows(cfg)
     # the packaged body first (trial 0), so every study starts from the known point
     if not study.trials:
