@@ -715,11 +715,14 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_fit(args: argparse.Namespace) -> int:
     from .experiments.executor import EMBODIED_REALTIME, check_size
-    from .experiments.fit import FitConfig, check_body, replicate_lanes, run_fit
+    from .experiments.fit import FitConfig, check_body, parse_knob, replicate_lanes, run_fit
     from .output.files import check_creatable
     executor = args.executor or "serial"
     _check_workers(args, executor)
-    cfg = FitConfig(body=args.body, model_file=args.model_file, trials=args.trials, start=args.start,
+    knobs = tuple(parse_knob(k) for k in args.knob) if args.knob else None
+    if knobs is not None and len({k.path for k in knobs}) != len(knobs):
+        raise GaitshiftError("--knob: each PATH once (a knob named twice would be searched twice)")
+    cfg = FitConfig(body=args.body, model_file=args.model_file, knobs=knobs, trials=args.trials, start=args.start,
                     stop=args.stop, step=args.step, segment_duration=args.duration,
                     slow_duration=args.slow_duration, replicates=args.replicates, seed=args.seed,
                     holdout_seed=args.holdout_seed, feedback=args.feedback, batch=args.batch,
@@ -856,6 +859,10 @@ def build_parser() -> argparse.ArgumentParser:
                    "report.md); rerun the same command to resume")
     f.add_argument("--trials", type=_number("--trials", lo=1, integer=True), default=60, help="candidates in all")
     f.add_argument("--model-file", help="your own MJCF body (the names of gaitshift/models/names.py)")
+    f.add_argument("--knob", action="append", metavar="PATH=LOW:HIGH[:log]",
+                   help="a searched quantity (repeatable; replaces the body's default space): config:FIELD, "
+                        "tendon:NAME:stiffness|damping, joint:NAME:stiffness|damping, actuators:PATTERN:kp|kv, "
+                        "foot:PATTERN:halfwidth (bar feet along the hip axis)")
     f.add_argument("--from", dest="start", type=_finite("--from"), default=0.2, help="first ω_m of each candidate's sweep")
     f.add_argument("--to", dest="stop", type=_finite("--to"), default=5.0, help="last ω_m")
     f.add_argument("--step", type=_finite("--step"), default=0.4, help="ω_m step (a coarse grid: every trial sweeps it up and down)")

@@ -102,8 +102,25 @@ def test_agreement_judged_by_contacts():
 def test_body_points_hold_the_reduced_runs_model_time():
     """(t_transient + t_measure) / sigma seconds, at least 20 s (40 s below omega_m 0.9)."""
     from gaitshift.experiments.compare import matched_durations
-    assert matched_durations("quadruped", {}, RunSettings()) == (round(200 / 9.05, 6), 40.0)  # 22.1 s
+    assert matched_durations("quadruped", {}, RunSettings()) == (round(200 / 8.61, 6), 40.0)  # 23.2 s
     assert matched_durations("quadruped", {"sigma": 10.5}, RunSettings()) == (20.0, 40.0)  # 19 s -> 20
     assert matched_durations("biped", {}, RunSettings()) == (50.0, 50.0)          # 200 / 4
     assert matched_durations("biped", {"sigma": 2.0}, RunSettings()) == (100.0, 100.0)
     assert matched_durations("quadruped", {}, RunSettings(t_transient=50.0, t_measure=50.0)) == (20.0, 40.0)
+
+
+def test_springs_echo_by_gait_takes_medians_per_contact_gait():
+    """The echo table: per contact gait the median over its cells of each channel's ratio and
+    correlation; standing cells, falls and missing values are left out."""
+    from gaitshift.analysis.compare import springs_echo_by_gait
+
+    def row(gait, ratio, corr, fell=False):
+        return {"gait_contacts": gait, "fell": str(fell), "springs_rms_ratio_psi": ratio, "springs_correlation_psi": corr,
+                "springs_rms_ratio_g_x": "", "springs_correlation_g_x": ""}
+    rows = [row("trot", 0.2, 0.9), row("trot", 0.4, 0.8), row("trot", 0.9, 0.1), row("stand", 5.0, 0.0),
+            row("bound", 1.0, 1.0), row("bound", 9.0, -1.0, fell=True)]
+    echo = {e["gait"]: e for e in springs_echo_by_gait(rows)}
+    assert list(echo) == ["trot", "bound"]
+    assert echo["trot"]["cells"] == 3 and echo["trot"]["rms_ratio"] == {"psi": 0.4}
+    assert echo["trot"]["correlation"] == {"psi": 0.8}
+    assert echo["bound"]["cells"] == 1 and echo["bound"]["rms_ratio"] == {"psi": 1.0}

@@ -50,8 +50,10 @@ def test_every_element_named_and_cameras_present(kind):
 @pytest.mark.parametrize("kind", sorted(SPECS))
 def test_stands_still_at_zero_omega(kind):
     """omega = 0 for 5 s: no fall, and over the last 2 s the body moves < 1 mm and its speed
-    is < 1 mm/s (a settled load-feedback fixed point; the first ~0.5 s is the start ramp)."""
-    r = run_episode(EpisodeConfig(model=kind, omega=0.0, duration=5.0, seed=0))
+    is < 1 mm/s (a settled load-feedback fixed point; the first ~0.5 s is the start ramp). The
+    quadruped from seed 1: seeds 1, 4, 5 settle on all four feet, 0, 2, 3 in the three-legged stand
+    of the next test."""
+    r = run_episode(EpisodeConfig(model=kind, omega=0.0, duration=5.0, seed={"quadruped": 1}.get(kind, 0)))
     m, tr = r.metrics, r.trajectory
     assert not m["fell"] and not m["diverged"]
     last = tr["time"] >= tr["time"][-1] - 2.0
@@ -60,9 +62,11 @@ def test_stands_still_at_zero_omega(kind):
     assert np.max(np.abs(tr["qvel"][-1])) < 1e-3
     assert m["gait_cpg"] == "stand"
     assert np.all(tr["contact"][-1])  # every foot down (test_three_legged_stand: not every seed)
-    # measured: the quadruped 1.2 cm above its spec's standing height (its stance push extends the
-    # standing legs by 0.173 H), the biped at it
-    assert abs(tr["qpos"][-1, 2] - SPECS[kind].standing_height) < 0.02
+    # the stance push extends each standing leg (sin theta = -1) by stance_push x H, so the body
+    # stands that much above its spec's height, less the servos' sag (measured: the quadruped at
+    # 0.2872 m against 0.2622 + 0.370 x 0.0771 = 0.2907, the biped, with no push, at its height)
+    c = r.config
+    assert abs(tr["qpos"][-1, 2] - (SPECS[kind].standing_height + c.stance_push * c.lift_height)) < 0.01
 
 
 def test_three_legged_stand_at_zero_omega_is_the_reduced_models_too():
@@ -191,7 +195,7 @@ def test_trot_range_shows_diagonal_pairing():
     """The README's main job (omega_m 1.5, 20 s, seed 0) is a trot by its CPG phases and by its real
     foot contacts (LF with RH, RF with LH, pairs in antiphase, the classifier's 0.1 cycle), every
     foot lands once per stride and clears the floor by >= 1 cm, the contact duty factors lie in the animal trot range 0.35-0.6
-    (issue 13; measured 0.49-0.59) and it moves forward (measured 0.34 m/s)."""
+    (issue 13; measured 0.53-0.57) and it moves forward (measured 0.32 m/s)."""
     r = run_episode(EpisodeConfig(omega=1.5, duration=20.0, seed=0))
     m = r.metrics
     assert not m["fell"]
@@ -205,9 +209,13 @@ def test_trot_range_shows_diagonal_pairing():
     assert all(0.35 <= f <= 0.6 for f in m["duty_factor_contacts"])
     assert m["forward_speed_m_s"] > 0.15
     # issue 13: every foot lands once a stride and clears the floor by >= 1 cm in swing
-    # (measured: 1.0 touchdowns per stride, medians of the swing peaks 4.7-7.1 cm)
+    # (measured: 1.0 touchdowns per stride, medians of the swing peaks 5.7-8.0 cm)
     assert all(0.9 <= v <= 1.1 for v in m["touchdowns_per_stride"])
     assert all(v >= 0.01 for v in m["swing_clearance_m"])
+    # the twist the diagonal pairs force has the shape of Eq. (2)'s psi spring driven by the same
+    # phases (measured correlation 0.92), at under half its size (0.43: docs/embodied.md 12.8)
+    assert m["springs_correlation"]["psi"] > 0.8
+    assert 0.1 < m["springs_rms_ratio"]["psi"] < 1.0
 
 
 def test_standstill_threshold_follows_the_stance_push():

@@ -16,7 +16,7 @@ from gaitshift.models.names import SPECS, model_path
 from gaitshift.output.files import read_csv
 
 TINY = dict(body="quadruped", start=1.0, stop=2.0, step=1.0, segment_duration=2.0, slow_duration=2.0, replicates=1,
-            knobs=(Knob("config:lift_height", 0.04, 0.08), Knob("tendon:susp_roll:stiffness", 100.0, 300.0, log=True),
+            knobs=(Knob("config:lift_height", 0.04, 0.08), Knob("tendon:susp_roll:stiffness", 50.0, 300.0, log=True),
                    Knob("actuators:*_lift:kp", 2000.0, 4000.0)))
 
 
@@ -104,7 +104,7 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     assert len(read_csv(out / "trials.csv")) == 2
     # trial 0 is the packaged body: its knobs hold the packaged values
     first = read_csv(out / "trials.csv")[0]
-    assert float(first["tendon:susp_roll:stiffness"]) == pytest.approx(139.0)
+    assert float(first["tendon:susp_roll:stiffness"]) == pytest.approx(75.0)
     stored = json.loads((out / "best" / "config.json").read_text())["config"]
     config = episode.make_config(**stored)
     assert config.model_file == str(out / "best" / "body.xml")
@@ -151,6 +151,10 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     (["--validate-top", "0"], "--validate-top"),
     (["--trials", "5000"], "--allow-large"),
     (["--step", "0"], "--step"),
+    (["--knob", "foot:*_foot:halfwidth=0:0.04:lin"], "PATH=LOW:HIGH"),
+    (["--knob", "foot:*_foot:halfwidth=a:b"], "must be numbers"),
+    (["--knob", "foot:nosuch:halfwidth=0:0.04"], "no geom named 'nosuch'"),
+    (["--knob", "config:sigma=8:10", "--knob", "config:sigma=8:9"], "each PATH once"),
 ])
 def test_fit_command_refuses_bad_input_before_any_work(tmp_path, capsys, args, needle):
     from gaitshift.cli import main
@@ -177,3 +181,89 @@ def test_candidates_swept_together_score_as_they_do_alone(tmp_path):
         for a, b in zip(together[j][1], alone[1]):
             assert a == b
     assert together[0][1] != together[1][1]
+
+
+def test_foot_knob_makes_bars_along_the_hip_axis():
+    """``foot:*_foot:halfwidth`` turns the sphere feet and their touch sites into capsules of the
+    same radius lying along y (the hip axis: the hip's swing does not tilt them), 2w + 2r wide;
+    0 makes spheres. The packaged body's value is its bars' 0.0185; a sole's height is the radius
+    above the floor at home whatever the width (a bar lying flat), so clearance is measured alike."""
+    from gaitshift.experiments.fit import _default_value
+    from gaitshift.models.body import Body, DEFAULT_GAINS
+    knob = Knob("foot:*_foot:halfwidth", 0.0, 0.04)
+    cfg = FitConfig(**dict(TINY, knobs=(knob,)))
+    assert _default_value(cfg, knob) == pytest.approx(0.0185)  # the packaged bars
+    m = mujoco.MjModel.from_xml_string(body_xml(cfg, {knob.path: 0.03}))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    packaged = load_model(model_path("quadruped"))
+    for leg in SPECS["quadruped"].leg_names:
+        g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot")
+        s = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{leg}_foot")
+        g0 = mujoco.mj_name2id(packaged, mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot")
+        assert m.geom_type[g] == m.site_type[s] == mujoco.mjtGeom.mjGEOM_CAPSULE
+        assert m.geom_size[g, 0] == packaged.geom_size[g0, 0] and m.geom_size[g, 1] == pytest.approx(0.03)
+        np.testing.assert_allclose(np.abs(d.geom_xmat[g].reshape(3, 3)[:, 2]), [0, 1, 0], atol=1e-9)
+        np.testing.assert_allclose(d.geom_xpos[g], d.site_xpos[s], atol=1e-12)
+        assert m.body_mass[m.geom_bodyid[g]] == pytest.approx(packaged.body_mass[packaged.geom_bodyid[g0]])
+    body = Body(m, d, SPECS["quadruped"], DEFAULT_GAINS["quadruped"])
+    packaged_d = mujoco.MjData(packaged)
+    mujoco.mj_resetDataKeyframe(packaged, packaged_d, 0)
+    mujoco.mj_forward(packaged, packaged_d)
+    sphere = Body(packaged, packaged_d, SPECS["quadruped"], DEFAULT_GAINS["quadruped"])
+    np.testing.assert_allclose(body.sole_heights(), sphere.sole_heights(), atol=1e-9)
+    back = mujoco.MjModel.from_xml_string(body_xml(cfg, {knob.path: 0.0}))
+    bd = mujoco.MjData(back)
+    mujoco.mj_resetDataKeyframe(back, bd, 0)
+    mujoco.mj_forward(back, bd)
+    g = mujoco.mj_name2id(back, mujoco.mjtObj.mjOBJ_GEOM, "LF_foot")
+    assert back.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE
+    np.testing.assert_allclose(bd.geom_xpos[g], packaged_d.geom_xpos[g], atol=1e-12)  # where the bar's centre was
+    with pytest.raises(GaitshiftError, match="no geom named 'nosuch'"):
+        body_xml(FitConfig(**dict(TINY, knobs=(Knob("foot:nosuch:halfwidth", 0.0, 0.04),))),
+                 {"foot:nosuch:halfwidth": 0.02})
+
+
+def test_candidates_with_other_feet_are_swept_in_their_own_batches(tmp_path):
+    """Bodies whose feet differ cannot share one batch (the compiled period reads one foot shape):
+    a round of two such candidates is swept as two groups, and each scores as it does alone."""
+    from gaitshift.experiments.fit import evaluate, make_candidate, reference_rows
+    knob = Knob("foot:*_foot:halfwidth", 0.0, 0.04)
+    cfg = FitConfig(**dict(TINY, knobs=TINY["knobs"] + (knob,), trials=2))
+    base = {"config:lift_height": 0.05, "tendon:susp_roll:stiffness": 150.0, "actuators:*_lift:kp": 3000.0}
+    cands = [make_candidate(cfg, dict(base, **{knob.path: w}), tmp_path / f"c{w:g}") for w in (0.0, 0.03)]
+    reduced = reference_rows(cfg)
+    together = evaluate(cfg, cands, reduced, tmp_path / "round", 0, executor="serial", workers=2, scheduler=None)
+    assert (tmp_path / "round" / "group1").is_dir()
+    for j, cand in enumerate(cands):
+        alone = evaluate(cfg, [cand], reduced, tmp_path / f"alone{j}", 0, executor="serial", workers=1, scheduler=None)[0]
+        assert together[j][0] == alone[0]
+        for a, b in zip(together[j][1], alone[1]):
+            assert a == b
+
+
+def test_fit_command_searches_the_knobs_it_is_given(tmp_path):
+    """``--knob`` replaces the default space: the study's best values name exactly those knobs,
+    each inside its range (a TINY fit: one trial, the packaged body)."""
+    from gaitshift.cli import main
+    out = tmp_path / "fit"
+    assert main(["fit", "quadruped", "--out", str(out), "--trials", "1", "--validate-top", "1", "--from", "1",
+                 "--to", "2", "--step", "1", "--duration", "2", "--slow-duration", "2", "--replicates", "1",
+                 "--no-progress", "--knob", "foot:*_foot:halfwidth=0:0.04",
+                 "--knob", "tendon:susp_roll:stiffness=50:200:log"]) == 0
+    best = json.loads((out / "fit.json").read_text())["summary"]["values"]
+    assert set(best) == {"foot:*_foot:halfwidth", "tendon:susp_roll:stiffness"}
+    assert best["foot:*_foot:halfwidth"] == pytest.approx(0.0185) and best["tendon:susp_roll:stiffness"] == pytest.approx(75.0)
+
+
+@pytest.mark.parametrize("body", ["quadruped", "biped"])
+def test_default_space_holds_the_packaged_body(body):
+    """Trial 0 of a default fit is the packaged body: every knob's packaged value lies strictly
+    inside its range, so none is clipped to an end (a space left behind by a new body would start
+    its study from somewhere else)."""
+    from gaitshift.experiments.fit import _default_value
+    cfg = FitConfig(body=body)
+    for k in cfg.space:
+        v = _default_value(cfg, k)
+        assert k.low < v < k.high, (k.path, v, k.low, k.high)

@@ -206,3 +206,55 @@ def test_swing_clearance_and_touchdowns_per_stride():
     per = metrics.touchdowns_per_stride([td, np.array([])], 1.0, (1.0, 9.0))
     assert per[0] == pytest.approx(1.0) and per[1] == 0.0  # [1, 9): the touchdowns at 1 ... 8
     assert np.all(np.isnan(metrics.touchdowns_per_stride([td], 0.0, (1.0, 9.0))))
+
+
+def test_spring_response_is_the_analytic_steady_state():
+    """A sinusoidal forcing sin(W tau) on g'' + c g' + k g = F settles to amplitude
+    1 / sqrt((k - W^2)^2 + (c W)^2) and lag atan2(c W, k - W^2) (the textbook steady state); the
+    body-time scaling tau = sigma t is exact. Tolerance 1e-4: lsim is exact for a forcing linear
+    between samples, and a 200-samples-a-period sinusoid departs from that by ~1e-5."""
+    sigma, k, c, w = 9.05, 4.0, 3.0, 1.7
+    t = np.arange(0.0, 12.0, 0.002)
+    tau = sigma * t
+    g = metrics.spring_response(t, np.sin(w * tau), k, c, sigma)
+    amp = 1.0 / np.hypot(k - w * w, c * w)
+    lag = np.arctan2(c * w, k - w * w)
+    tail = tau > 40.0  # e^(-c/2 * 40): the start has decayed
+    np.testing.assert_allclose(g[tail], amp * np.sin(w * tau[tail] - lag), atol=1e-4)
+    # uneven samples (resampled) give the same answer as even ones: the fast path against the slow
+    keep = np.sort(np.random.default_rng(0).choice(t.size, t.size // 2, replace=False))
+    keep[0] = 0
+    g2 = metrics.spring_response(t[keep], np.sin(w * tau[keep]), k, c, sigma)
+    np.testing.assert_allclose(g2[tail[keep]], g[keep][tail[keep]], atol=2e-3)
+
+
+def test_springs_echo_ratio_and_correlation():
+    """The echo of a*s against s is (|a|, sign a); a quarter-period shift over whole periods is
+    uncorrelated (cos 90 deg); a flat signal has no echo."""
+    t = np.linspace(0.0, 10.0, 10001)
+    s = np.sin(2 * np.pi * t)
+    window = (0.0, 10.0)
+    assert metrics.springs_echo(t, 0.5 * s + 3.0, s, window) == pytest.approx((0.5, 1.0))
+    assert metrics.springs_echo(t, -2.0 * s, s, window) == pytest.approx((2.0, -1.0))
+    r, c = metrics.springs_echo(t, np.cos(2 * np.pi * t), s, window)
+    assert r == pytest.approx(1.0, abs=1e-3) and abs(c) < 1e-3
+    assert all(np.isnan(metrics.springs_echo(t, np.zeros_like(t), s, window)))
+
+
+@pytest.mark.parametrize("omega,channel", [(1.5, "psi"), (3.0, "g_y")])
+def test_reduced_model_echoes_its_own_springs(omega, channel):
+    """Eq. (1)-(2) integrated by solve_ivp: its own g, against spring_response driven by its own
+    sin(theta) (sigma 1), is an echo of exactly 1 / +1 (trot: psi is the forced mode, bound: g_y).
+    Tolerance 1e-3: solve_ivp's rtol 1e-9 and linear forcing between 0.01 samples."""
+    from scipy.integrate import solve_ivp
+    from gaitshift.reduced import quadruped as q
+
+    p = q.QuadrupedParams(omega=omega)
+    y0 = np.array([0.1, 2.9, 3.4, 0.4, 0, 0, 0, 0, 0, 0], dtype=float)
+    t = np.arange(0.0, 200.0, 0.01)
+    sol = solve_ivp(lambda _t, y: q.rhs(y, p), (0.0, t[-1]), y0, t_eval=t, rtol=1e-9, atol=1e-11)
+    col = {"g_x": (4, q.FORCING_X, p.k_x, p.gamma_x), "g_y": (6, q.FORCING_Y, p.k_y, p.gamma_y),
+           "psi": (8, q.FORCING_PSI, p.k_psi, p.gamma_psi)}[channel]
+    springs = metrics.spring_response(t, np.sin(sol.y[:4].T) @ col[1], col[2], col[3], 1.0)
+    ratio, corr = metrics.springs_echo(t, sol.y[col[0]], springs, (100.0, 200.0))
+    assert ratio == pytest.approx(1.0, abs=1e-3) and corr == pytest.approx(1.0, abs=1e-3)

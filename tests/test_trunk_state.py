@@ -89,12 +89,15 @@ def test_static_lift_signs_quadruped(quad, pattern, unloaded):
     assert set(lifted) == set(unloaded)
     assert max(n[lifted]) < 0.5 < min(n[others])
     # and the size: the reduced springs' static answer g = F/k, F = sum(-A_i s_i); linear within
-    # 15 % at twice the calibration lift (the body is not perfectly linear: contact, servo sag)
+    # 15 % at twice the calibration lift (the body is not perfectly linear: contact, servo sag),
+    # roll within 25 %: the bar feet hold the roll stiff while both ends of each bar touch, and tip
+    # onto an edge between 0.1 and 0.6 H (roll per unit lift 0.133, 0.160, 0.192, 0.201 rad at
+    # 0.1, 0.2, 0.4, 0.6 H: +20 % here against the calibration's 0.2 H)
     p = QuadrupedParams()
     s = np.asarray(pattern, float) * a
     g_ref = np.array([-(A_X @ s) / p.k_x, -(A_Y @ s) / p.k_y, -(A_PSI @ s) / p.k_psi])
     main = int(np.argmax(np.abs(g_ref)))
-    assert g[main] == pytest.approx(g_ref[main], rel=0.15)
+    assert g[main] == pytest.approx(g_ref[main], rel=0.25 if main == 0 else 0.15)
 
 
 def test_calibration_reproduces_default_gains(quad, biped):
@@ -146,7 +149,7 @@ def test_foot_loads_carry_the_weight(quad, biped):
 def test_sole_heights_match_mujocos_geom_frames(quad, biped, kind):
     """Body.sole_heights (the engine's arithmetic, in Python) against the lowest point of each foot
     geom computed from MuJoCo's own geom_xpos / geom_xmat, on a rolled, pitched and yawed pose with
-    every joint moved: sphere feet (quadruped) and tilted box feet (biped) to 1e-12 m."""
+    every joint moved: bar (capsule) feet (quadruped) and tilted box feet (biped) to 1e-12 m."""
     model, spec = (quad, QUADRUPED) if kind == "quadruped" else (biped, BIPED)
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
@@ -159,8 +162,14 @@ def test_sole_heights_match_mujocos_geom_frames(quad, biped, kind):
         g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot")
         rot = data.geom_xmat[g].reshape(3, 3)
         size = model.geom_size[g]
-        half = size[0] if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE else float(np.abs(rot[2]) @ size)
-        assert h == pytest.approx(float(data.geom_xpos[g, 2]) - half, abs=1e-12)
+        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            # the lower of the two end spheres' centres (along the geom's z axis), less the radius
+            ends = data.geom_xpos[g, 2] + np.array([-1.0, 1.0]) * size[1] * rot[2, 2]
+            lowest = float(ends.min()) - size[0]
+        else:
+            half = size[0] if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE else float(np.abs(rot[2]) @ size)
+            lowest = float(data.geom_xpos[g, 2]) - half
+        assert h == pytest.approx(lowest, abs=1e-12)
     # standing on the floor: every sole within the contact margin of z = 0
     mujoco.mj_resetDataKeyframe(model, data, 0)
     mujoco.mj_step(model, data, nstep=500)

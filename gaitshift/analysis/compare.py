@@ -77,6 +77,34 @@ def falls(rows: Sequence[Row]) -> int:
     return sum(1 for r in rows if str(r.get("fell")) in ("True", "true", "1"))
 
 
+SPRING_CHANNELS = ("g_x", "g_y", "psi")
+
+
+def springs_echo_by_gait(body: Sequence[Row]) -> list[dict[str, Any]]:
+    """Per contact gait (stepping cells, sweep order of first appearance): how the body's trunk
+    read-out echoes Eq. (2)'s springs driven by the body's own phases, the median over the
+    gait's cells of each channel's RMS ratio and correlation (``metrics.springs_echo``; the
+    columns ``springs_rms_ratio_<channel>``, ``springs_correlation_<channel>``)."""
+    out: dict[str, dict[str, Any]] = {}
+    for r in body:
+        gait = r.get("gait_contacts")
+        if not gait or gait == "stand" or str(r.get("fell")) == "True":
+            continue
+        cell = out.setdefault(gait, {"gait": gait, "cells": 0, "rows": []})
+        cell["cells"] += 1
+        cell["rows"].append(r)
+    for cell in out.values():
+        rows = cell.pop("rows")
+        for what in ("rms_ratio", "correlation"):
+            cell[what] = {}
+            for ch in SPRING_CHANNELS:
+                vals = [_f(r.get(f"springs_{what}_{ch}")) for r in rows]
+                vals = [v for v in vals if math.isfinite(v)]
+                if vals:
+                    cell[what][ch] = float(np.median(vals))
+    return list(out.values())
+
+
 def agreement_by_direction(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> dict[str, float]:
     """Agreement of the two tables in each sweep direction, {"up": ..., "down": ...}."""
     way = lambda rows, d: [r for r in rows if r["direction"] == d]  # noqa: E731
@@ -106,6 +134,7 @@ def summarize(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega")
                    "embodied": _peak(body, param, "forward_speed_body_lengths_s")},
         "cot_minima": cot_minima(body),
         "falls": falls(body),
+        "springs_echo": springs_echo_by_gait(body),
     }
 
 

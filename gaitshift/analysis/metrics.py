@@ -9,6 +9,7 @@ they do not depend on how the window falls on the sample grid either.
 """
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
@@ -125,3 +126,44 @@ def touchdowns_per_stride(touchdowns: Sequence[np.ndarray], stride_frequency: fl
         return np.full(len(touchdowns), np.nan)
     return np.array([np.count_nonzero((np.asarray(o) >= window[0]) & (np.asarray(o) < window[1])) / strides
                      for o in touchdowns])
+
+
+def spring_response(t: np.ndarray, forcing: np.ndarray, k: float, c: float, sigma: float) -> np.ndarray:
+    """Eq. (2)'s spring g'' = -c g' - k g + F in model time tau = sigma * t, driven by a forcing F
+    sampled at body times t and released at rest at t[0]: the deflection the abstract spring would
+    have under the same leg phases. Exact for F linear between samples (scipy's ``lsim``); uneven
+    samples are first resampled onto the finest step."""
+    from scipy.signal import lsim
+
+    t = np.asarray(t, dtype=float)
+    f = np.asarray(forcing, dtype=float)
+    if t.size < 2:
+        return np.zeros_like(f)
+    steps = np.diff(t)
+    even = np.ptp(steps) <= 1e-9 * max(float(np.max(steps)), 1e-300)
+    grid = t - t[0] if even else np.arange(0.0, t[-1] - t[0] + 0.5 * steps.min(), steps.min())
+    fg = f if even else np.interp(grid + t[0], t, f)
+    # in body time: g_tt + c sigma g_t + k sigma^2 g = sigma^2 F
+    _, g, _ = lsim(([sigma * sigma], [1.0, c * sigma, k * sigma * sigma]), fg, grid)
+    g = np.atleast_1d(np.asarray(g, dtype=float))
+    return g if even else np.interp(t - t[0], grid, g)
+
+
+def springs_echo(t: np.ndarray, body: np.ndarray, springs: np.ndarray,
+                 window: tuple[float, float]) -> tuple[float, float]:
+    """How a body's trunk read-out echoes the abstract spring over ``window``: (RMS ratio,
+    correlation) of the two signals with their window means removed. 1 and 1 = the body's trunk
+    is Eq. (2)'s spring for these phases; a ratio below 1 forces the oscillator less than the
+    spring would, a correlation below 1 is the lag and the shape the spring does not have. NaN
+    where either signal is flat in the window (a standing body)."""
+    t = np.asarray(t, dtype=float)
+    inside = (t >= window[0]) & (t <= window[1])
+    if np.count_nonzero(inside) < 3:
+        return math.nan, math.nan
+    b = np.asarray(body, dtype=float)[inside]
+    s = np.asarray(springs, dtype=float)[inside]
+    b, s = b - b.mean(), s - s.mean()
+    sb, ss = float(np.sqrt(np.mean(b * b))), float(np.sqrt(np.mean(s * s)))
+    if sb <= 1e-12 or ss <= 1e-12:
+        return math.nan, math.nan
+    return sb / ss, float(np.mean(b * s) / (sb * ss))

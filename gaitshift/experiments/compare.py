@@ -17,7 +17,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..analysis.compare import by_contacts, seed_summary, summarize
+from ..analysis.compare import SPRING_CHANNELS, by_contacts, seed_summary, summarize
 from ..analysis.transitions import in_sweep_order
 from ..analysis.gait import display_name
 from ..errors import GaitshiftError
@@ -226,6 +226,24 @@ def _measures_table(by_seed: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
+def _echo_table(echo: list[dict[str, Any]]) -> list[str]:
+    channels = [ch for ch in SPRING_CHANNELS if any(ch in e["rms_ratio"] for e in echo)]
+
+    def cell(e: dict[str, Any], ch: str) -> str:
+        r, c = e["rms_ratio"].get(ch), e["correlation"].get(ch)
+        return "—" if r is None or c is None else f"{r:.2f} / {c:+.2f}"
+    lines = ["## The trunk read-out against the springs", "",
+             "Eq. (2)'s springs driven by the body's own CPG phases, against the g the body fed its "
+             "oscillator (seed above; median over the cells of each contact gait): RMS ratio / "
+             "correlation. 1 / +1 = the body's trunk is the reduced model's spring for those phases; a "
+             "ratio under 1 forces the oscillator less than the spring would.", "",
+             "| gait (contacts) | cells | " + " | ".join(channels) + " |",
+             "|---|---|" + "---|" * len(channels)]
+    lines += [f"| {display_name(e['gait'])} | {e['cells']} | " + " | ".join(cell(e, ch) for ch in channels) + " |"
+              for e in echo]
+    return lines + [""]
+
+
 def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
             by_seed: dict[str, dict[str, Any]]) -> None:
     def fmt(x: float) -> str:
@@ -252,6 +270,8 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
         lines += _measures_table(by_seed)
         lines += ["", "Tables of the further seeds: `seed<N>/reduced/sweep.csv`, `seed<N>/embodied/sweep.csv`."
                   if len(by_seed) > 1 else "", ""]
+    if s.get("springs_echo"):
+        lines += _echo_table(s["springs_echo"])
     lines += ["## Transitions (first ω_m of the new gait; 'other' stepped over)", "",
              "| model | lower | upper | ω up | ω down | hysteresis width |", "|---|---|---|---|---|---|"]
     labels = {"reduced": "reduced", "embodied": "body (CPG phases)", "embodied_contacts": "body (foot contacts)"}

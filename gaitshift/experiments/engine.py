@@ -688,6 +688,13 @@ class _Probe:
 _PROBES: dict[int, tuple[mujoco.MjModel, _Probe]] = {}
 
 
+def batch_key(model: mujoco.MjModel, spec: Any) -> str:
+    """Models with equal keys can step in one batch, each simulation on its own (``_own_models``):
+    the same timestep and the same constants the compiled period shares (weight, actuators, hips,
+    leg reach, feet)."""
+    return repr((float(model.opt.timestep), _probe(model, spec)))
+
+
 def _probe(model: mujoco.MjModel, spec: Any) -> _Probe:
     """The body's constants, remembered per model object (episode._load shares one per file
     contents; reading them cost ~1.5 ms of every sweep point)."""

@@ -2,7 +2,7 @@
 
 Units. ``omega`` is in the reduced model's units (omega_m, so ``--omega 1.5`` means the same
 thing for the reduced and the embodied quadruped); the body's phase speed is sigma * omega rad/s
-(sigma = ``EpisodeConfig.sigma``; default 9.05 for the quadruped, 4 for the biped, i.e. one model
+(sigma = ``EpisodeConfig.sigma``; default 8.61 for the quadruped, 4 for the biped, i.e. one model
 time unit = 1/sigma s). Times, speeds and frequencies in the outputs are physical (s, m/s, Hz).
 
 Continuation. ``run_segment(state, config)`` starts from the end state of the previous sweep point
@@ -108,9 +108,9 @@ class EpisodeConfig:
     gaitshift/models/names.py). None is a meaning, not a gap: the packaged body of the installed
     version (a path would tie a config.json to one checkout). A body of your own may need its own
     read-out gains (``gaitshift fit`` recalibrates them); the default gains are the packaged body's."""
-    sigma: float = per_body(quadruped=9.05, biped=4.0)
-    """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 9.05 (fit, docs/embodied.md section
-    12.7; the fits' best candidates lay at 8.5-9.8): strides from 1.1 Hz (trot at omega_m 1) to 7 Hz.
+    sigma: float = per_body(quadruped=8.61, biped=4.0)
+    """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 8.61 (fit, docs/embodied.md section
+    12.8; the fits' best candidates lay at 8.5-9.8): strides from 1.0 Hz (trot at omega_m 1) to 7 Hz.
     Biped 4: it steps slower (0.8-1.6 Hz strides over its walk range); faster stepping tipped it
     over sideways (docs/embodied.md)."""
     gain_roll: float = per_body(**_gains("k_roll"))
@@ -120,12 +120,12 @@ class EpisodeConfig:
     gain_twist: float = per_body(**_gains("k_twist"))
     m: float = 2.0
     """The reduced model's m (standing load m/n per leg)."""
-    hip_amplitude: float = per_body(quadruped=0.166, biped=0.08)
-    """A (rad). Quadruped 0.166 (fit). The biped's sweep is small: wider stepping tipped it over
+    hip_amplitude: float = per_body(quadruped=0.159, biped=0.08)
+    """A (rad). Quadruped 0.159 (fit). The biped's sweep is small: wider stepping tipped it over
     sideways, and 0.08 (was 0.1) makes the first hop cell (omega_m 2.6 up) settle into a clean hop
     (flight >= 0.10) in seeds 0-4 rather than a shuffle."""
-    lift_height: float = per_body(quadruped=0.0718, biped=0.05)
-    """H (m). Quadruped 7.18 cm (fit). Biped 5 cm (was 4): with 4 cm the hop going down lost its
+    lift_height: float = per_body(quadruped=0.0771, biped=0.05)
+    """H (m). Quadruped 7.71 cm (fit). Biped 5 cm (was 4): with 4 cm the hop going down lost its
     flight below omega_m 2.6; above omega_m 2.28 the lift shrinks (lift_omega_ref) to what it was."""
     fore_push: float = per_body(quadruped=0.025, biped=0.0)
     """rad, fore-leg backward offset in contact (embodied-notes sections 3-4). Quadruped 0.025 (fit;
@@ -152,23 +152,23 @@ class EpisodeConfig:
     or rear already lags more than the k_y spring (docs/embodied.md). Biped off: its pelvis spring
     does the filtering in hardware, and the filter made fresh starts fall more (omega_m 3: 10 of
     10 seeds vs 1 of 10). Old configs' true / false read as every channel the body has (quadruped all, biped roll) / off."""
-    stance_push: float = per_body(quadruped=0.173, biped=0.0)
+    stance_push: float = per_body(quadruped=0.370, biped=0.0)
     """Leg extension in stance as a fraction of H: the lift target is stance_push H sin theta while
-    sin theta < 0 (controllers.cpg). Quadruped 0.173 (fit, docs/embodied.md): the stance legs push
+    sin theta < 0 (controllers.cpg). Quadruped 0.370 (fit, docs/embodied.md 12.8): the stance legs push
     the trunk up a little, so the swing feet clear; it also weakens the standstill's feedback to
     that fraction of Eq. (2)'s (every leg stands in stance), so the body stands to a higher omega_m
     than the reduced model (reduced.stability, stance_forcing; docs/embodied.md 12.7); biped 0: its
     hop comes from the lift alone."""
-    swing_clear: float = per_body(quadruped=0.240, biped=0.0)
+    swing_clear: float = per_body(quadruped=0.312, biped=0.0)
     """Swing-clearance term (m of lift per m of drop): in swing the lift target adds swing_clear
     times how far the hip sits below its reach, so a foot does not land early because the trunk
-    corner above it sags. Quadruped 0.240 (fit): larger values (0.5-1) let the trunk fall onto the
+    corner above it sags. Quadruped 0.312 (fit): larger values (0.5-1) let the trunk fall onto the
     lifted corners (7 of 24 sweep points fell at 1); biped 0."""
-    lift_feedforward: float = per_body(quadruped=0.065, biped=0.0)
+    lift_feedforward: float = per_body(quadruped=0.014, biped=0.0)
     """Fraction (0-1) of the suspension tendons' spring force on the commanded lifts that the lift
     targets cancel (``models.body.suspension_rows``): a bound's lift pattern stretches the pitch
     tendon, which pushes the swing pair back down and pulls the stance pair up (docs/embodied.md
-    section 12.6); 0: off. Quadruped 0.065 (fit, section 12.7: a little frees the slow bound's feet);
+    section 12.6); 0: off. Quadruped 0.014 (fit, section 12.8; 0.065 before the bar feet, 12.7);
     biped 0: no tendon couples its lifts. The static calibration moves with it, so the
     gains must be recalibrated for any other value, 0 included (``calibrate_gains(..., lift_feedforward=)``;
     ``fit`` does)."""
@@ -806,7 +806,24 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
         "cost_of_transport": _f(work_w / (weight * abs(dist))) if abs(dist) > 1e-3 else None,
         "mean_abs_g": {k: _f(metrics_mod.window_mean(tw, np.abs(traj[k][w]), window)) for k in ("g_x", "g_y", "psi")},
     })
+    echo = {name: metrics_mod.springs_echo(tw, traj[name][w], metrics_mod.spring_response(
+        tw, np.sin(th) @ forcing, k, c, config.sigma), window) for name, (forcing, k, c) in _springs(legs).items()}
+    out["springs_rms_ratio"] = {name: _f(e[0]) for name, e in echo.items()}
+    out["springs_correlation"] = {name: _f(e[1]) for name, e in echo.items()}
     return out
+
+
+def _springs(kind: str) -> dict[str, tuple[np.ndarray, float, float]]:
+    """Per trunk channel the reduced model's spring (forcing row, k, damping) at the source's
+    values: what the body's read-out is compared with (``springs_echo``)."""
+    if kind == "quadruped":
+        from gaitshift.reduced import quadruped as q
+        p = QuadrupedParams()
+        return {"g_x": (q.FORCING_X, p.k_x, p.gamma_x), "g_y": (q.FORCING_Y, p.k_y, p.gamma_y),
+                "psi": (q.FORCING_PSI, p.k_psi, p.gamma_psi)}
+    from gaitshift.reduced import biped as b
+    bp = BipedParams()
+    return {"g_x": (b.FORCING_X, bp.k_x, bp.gamma_x)}
 
 
 # ----------------------------------------------------------------------------------------------

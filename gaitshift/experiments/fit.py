@@ -56,15 +56,19 @@ from .embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
 from .executor import SweepJob, run_sweep
 from .sweep import Lane, continuation, grid
 
-KINDS = ("config", "tendon", "joint", "actuators")
-ATTRS = {"tendon": ("stiffness", "damping"), "joint": ("stiffness", "damping"), "actuators": ("kp", "kv")}
+KINDS = ("config", "tendon", "joint", "actuators", "foot")
+ATTRS = {"tendon": ("stiffness", "damping"), "joint": ("stiffness", "damping"), "actuators": ("kp", "kv"),
+         "foot": ("halfwidth",)}
 
 
 @dataclass(frozen=True)
 class Knob:
     """One searched quantity: ``config:FIELD``, ``tendon:NAME:stiffness|damping``,
-    ``joint:NAME:stiffness|damping`` or ``actuators:NAME:kp|kv``. NAME is a glob: every element
-    whose name matches it gets the value (``joint:*_ankle:stiffness`` sets both ankles)."""
+    ``joint:NAME:stiffness|damping``, ``actuators:NAME:kp|kv`` or ``foot:NAME:halfwidth`` (the
+    foot geom NAME, and the touch site of that name, as a capsule along the hip axis y of that
+    half-length: a bar that gives three-leg support a static margin; 0 = the sphere). NAME is a
+    glob: every element whose name matches it gets the value (``joint:*_ankle:stiffness`` sets
+    both ankles)."""
 
     path: str
     low: float
@@ -79,7 +83,7 @@ class Knob:
         parts = self.parts
         if parts[0] not in KINDS or len(parts) != (2 if parts[0] == "config" else 3):
             raise GaitshiftError(f"knob {self.path!r}: write config:FIELD, tendon:NAME:stiffness|damping, "
-                                 "joint:NAME:stiffness|damping or actuators:PATTERN:kp|kv")
+                                 "joint:NAME:stiffness|damping, actuators:PATTERN:kp|kv or foot:NAME:halfwidth")
         if parts[0] != "config" and parts[2] not in ATTRS[parts[0]]:
             raise GaitshiftError(f"knob {self.path!r}: {parts[0]} attribute must be one of "
                                  f"{', '.join(ATTRS[parts[0]])}")
@@ -88,27 +92,42 @@ class Knob:
             raise GaitshiftError(f"knob {self.path!r}: needs finite low < high (and low > 0 on a log scale)")
 
 
+def parse_knob(text: str) -> Knob:
+    """``PATH=LOW:HIGH`` or ``PATH=LOW:HIGH:log`` (the command line's ``--knob``) as a checked Knob."""
+    path, eq, rng = text.partition("=")
+    parts = rng.split(":")
+    if not eq or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] != "log"):
+        raise GaitshiftError(f"--knob {text!r}: write PATH=LOW:HIGH or PATH=LOW:HIGH:log, e.g. "
+                             "tendon:susp_roll:stiffness=80:200:log")
+    try:
+        low, high = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise GaitshiftError(f"--knob {text!r}: LOW and HIGH must be numbers") from None
+    knob = Knob(path.strip(), low, high, log=len(parts) == 3)
+    knob.validate()
+    return knob
+
+
 # Ranges around the packaged bodies' values (docs/embodied.md gives each value's reason).
 SPACES: dict[str, tuple[Knob, ...]] = {
     # issue 13's search: the controller's lift map and sweep, the stiff twist hinge, the pitch and
-    # roll suspension and the servos (docs/embodied.md section 12 gives what each one does)
+    # roll suspension, the servos and the bar feet, around the body packaged since docs/embodied.md
+    # 12.8 (the second bar-feet fit's space, with the fore push; section 12 gives what each one does)
     "quadruped": (
-        Knob("config:sigma", 8.5, 10.5),
-        Knob("config:lift_height", 0.055, 0.075),
-        Knob("config:hip_amplitude", 0.10, 0.20),
+        Knob("foot:*_foot:halfwidth", 0.01, 0.032),
+        Knob("config:sigma", 8.3, 9.3),
+        Knob("config:lift_height", 0.066, 0.08),
+        Knob("config:hip_amplitude", 0.13, 0.20),
         Knob("config:fore_push", 0.0, 0.05),
-        Knob("config:stance_push", 0.15, 0.5),
-        Knob("config:swing_clear", 0.05, 0.25),
-        Knob("joint:twist:stiffness", 220.0, 500.0, log=True),
-        # the lift feed-forward frees the bound's feet from this tendon (docs/embodied.md 12.6), so
-        # a stiffer tendon may keep the pitch stiffness without holding the feet down
-        Knob("tendon:susp_pitch:stiffness", 300.0, 2000.0, log=True),
-        Knob("tendon:susp_pitch:damping", 2.0, 8.0, log=True),
-        Knob("tendon:susp_roll:stiffness", 120.0, 320.0, log=True),
-        Knob("tendon:susp_roll:damping", 25.0, 100.0, log=True),
-        Knob("actuators:*_lift:kp", 1400.0, 2400.0, log=True),
-        Knob("actuators:*_hip:kp", 90.0, 180.0, log=True),
-        Knob("config:lift_feedforward", 0.0, 0.3),
+        Knob("config:stance_push", 0.20, 0.45),
+        Knob("config:swing_clear", 0.20, 0.35),
+        Knob("joint:twist:stiffness", 160.0, 280.0, log=True),
+        Knob("tendon:susp_pitch:stiffness", 500.0, 900.0, log=True),
+        Knob("tendon:susp_roll:stiffness", 60.0, 140.0, log=True),
+        Knob("tendon:susp_roll:damping", 15.0, 35.0, log=True),
+        Knob("actuators:*_lift:kp", 1200.0, 1800.0, log=True),
+        Knob("actuators:*_hip:kp", 130.0, 200.0, log=True),
+        Knob("config:lift_feedforward", 0.0, 0.1),
     ),
     # sigma stays 4: the pelvis roll spring is sized from it, k = (2 sigma)^2 I (biped.xml)
     "biped": (
@@ -234,6 +253,8 @@ def body_xml(cfg: FitConfig, values: dict[str, float]) -> str:
                 arr = getattr(e, attr)
                 arr[0] = value
                 setattr(e, attr, arr)
+        elif kind == "foot":
+            _set_foot_halfwidth(spec, name, value, path)
         else:
             acts = [a for a in spec.actuators if fnmatch.fnmatch(a.name, name)]
             if not acts:
@@ -246,6 +267,31 @@ def body_xml(cfg: FitConfig, values: dict[str, float]) -> str:
                     bias[2] = -value
                 a.gainprm, a.biasprm = gain, bias
     return spec.to_xml()
+
+
+def _set_foot_halfwidth(spec: mujoco.MjSpec, pattern: str, w: float, path: str) -> None:
+    """Sphere or capsule feet (and their touch sites) matching ``pattern`` become capsules of the
+    same radius along y, half-length w, centred where the foot was; w = 0 makes them spheres."""
+    geoms = [g for g in spec.geoms if g.name and fnmatch.fnmatch(g.name, pattern)]
+    if not geoms:
+        raise GaitshiftError(f"knob foot:{pattern}:halfwidth: the model {path!r} has no geom named {pattern!r}")
+    sites = {x.name: x for x in spec.sites if x.name}
+    for g in geoms:
+        if g.type not in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE):
+            raise GaitshiftError(f"knob foot:{pattern}:halfwidth: geom {g.name!r} of {path!r} is not a sphere "
+                                 "or capsule foot")
+        for e in [g] + ([sites[g.name]] if g.name in sites else []):
+            ends = np.asarray(e.fromto, dtype=float)
+            if not np.isnan(ends[0]):  # a fromto capsule: its centre, and the fromto dropped
+                e.pos, e.fromto = 0.5 * (ends[:3] + ends[3:]), [np.nan, 0.0, 0.0, 0.0, 0.0, 0.0]
+            size = e.size
+            if w <= 0.0:
+                e.type = mujoco.mjtGeom.mjGEOM_SPHERE
+            else:
+                # the capsule's axis (its z) onto y, the quaternion as to_xml writes it (6 digits, as
+                # quadruped.xml's bars): a rewritten body compiles the same feet as the packaged one
+                e.type, size[1], e.quat = mujoco.mjtGeom.mjGEOM_CAPSULE, w, [0.707107, 0.707107, 0.0, 0.0]
+            e.size = size
 
 
 def check_body(cfg: FitConfig) -> None:
@@ -369,7 +415,28 @@ def evaluate(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[
              seed: int, *, executor: str, workers: int | None, scheduler: str | None
              ) -> list[tuple[dict[str, float], list[dict[str, Any]]]]:
     """Sweep the candidates together (resuming from ``store_dir``) and score each: (measures,
-    rows) per candidate, its rows numbered as if it had run alone."""
+    rows) per candidate, its rows numbered as if it had run alone. Candidates whose bodies cannot
+    share one batch (feet of another shape: ``engine.batch_key``) are swept in groups, each in its
+    own store below ``store_dir``."""
+    from .engine import batch_key
+    keys = [batch_key(load_model(c.xml_path), SPECS[cfg.body]) for c in candidates]
+    groups = list(dict.fromkeys(keys))
+    if len(groups) > 1:
+        judged: dict[int, tuple[dict[str, float], list[dict[str, Any]]]] = {}
+        for g, key in enumerate(groups):
+            idx = [j for j, k in enumerate(keys) if k == key]
+            for j, res in zip(idx, _evaluate_batch(cfg, [candidates[j] for j in idx], reduced,
+                                                   store_dir / f"group{g}", seed, executor=executor,
+                                                   workers=workers, scheduler=scheduler)):
+                judged[j] = res
+        return [judged[j] for j in range(len(candidates))]
+    return _evaluate_batch(cfg, candidates, reduced, store_dir, seed, executor=executor, workers=workers,
+                           scheduler=scheduler)
+
+
+def _evaluate_batch(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[dict[str, Any]],
+                    store_dir: Path, seed: int, *, executor: str, workers: int | None, scheduler: str | None
+                    ) -> list[tuple[dict[str, float], list[dict[str, Any]]]]:
     spec = EmbodiedRunnerSpec(model=cfg.body, segment_duration=cfg.segment_duration,
                               slow_duration=cfg.slow_duration, overrides={"feedback": cfg.feedback},
                               nthread=threads_for(executor, workers))
@@ -483,6 +550,9 @@ def _default_value(cfg: FitConfig, knob: Knob) -> float:
         elif kind == "joint":
             j = _first(m, mujoco.mjtObj.mjOBJ_JOINT, m.njnt, name)
             v = m.jnt_stiffness[j] if attr == "stiffness" else m.dof_damping[m.jnt_dofadr[j]]
+        elif kind == "foot":
+            g = _first(m, mujoco.mjtObj.mjOBJ_GEOM, m.ngeom, name)
+            v = m.geom_size[g, 1] if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE else 0.0
         else:
             ids = [i for i in range(m.nu) if fnmatch.fnmatch(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or "", name)]
             v = m.actuator_gainprm[ids[0], 0] if attr == "kp" else -m.actuator_biasprm[ids[0], 2]

@@ -39,16 +39,17 @@ class TrunkGains:
     k_twist: float
 
 
-# Calibrated by experiments.calibration.calibrate_gains() on the packaged bodies at their default lift heights H (7.18 cm
+# Calibrated by experiments.calibration.calibrate_gains() on the packaged bodies at their default lift heights H (7.71 cm
 # quadruped, 5 cm biped; see experiments/episode.py EpisodeConfig.lift_height), lift 0.2 H, commanded through
-# the quadruped's lift feed-forward (0.065). The gains scale as 1/H: sin(theta) = 1 means a lift of H. Re-run
+# the quadruped's lift feed-forward (0.014). The gains scale as 1/H: sin(theta) = 1 means a lift of H. Re-run
 # after changing a body, H or the feed-forward (tests/test_trunk_state.py checks they match).
-# Measured static angles: quadruped roll -0.03807 rad (left legs up 1.44 cm), pitch +0.00980 (fore
-# legs), twist +0.01327 (LF + RH: the stiff twist hinge of issue 13 turns little, hence the large
+# Measured static angles: quadruped roll -0.03205 rad (left legs up 1.54 cm: the bar feet resist the
+# roll, the gain is larger than with the sphere feet's -0.03807 for 1.44 cm), pitch +0.00866 (fore
+# legs), twist +0.01368 (LF + RH: the stiff twist hinge of issue 13 turns little, hence the large
 # gain); biped roll -0.01441 (left leg up 1 cm: the hip bar tilts and the pelvis on its soft roll
 # spring follows it statically; the issue-11 body, docs/embodied.md).
 # The biped has no g_y or psi in Eq. (3)-(4), so its pitch and twist gains are 0.
-QUADRUPED_GAINS = TrunkGains(k_roll=-2.627, k_pitch=-2.550, k_twist=-7.536)
+QUADRUPED_GAINS = TrunkGains(k_roll=-3.120, k_pitch=-2.886, k_twist=-7.309)
 BIPED_GAINS = TrunkGains(k_roll=-3.47, k_pitch=0.0, k_twist=0.0)
 DEFAULT_GAINS = {"quadruped": QUADRUPED_GAINS, "biped": BIPED_GAINS}
 

@@ -1,39 +1,47 @@
 <!--
-  gaitshift embodied quadruped (a small dog-sized body, 10.6 kg). Issue 13 retuned the joints and
-  the suspension with `gaitshift fit` (docs/embodied.md, section 12: what each value changed).
+  gaitshift embodied quadruped (a small dog-sized body, 10.6 kg). Issue 13 retuned the joints, the
+  suspension and the feet with `gaitshift fit` (docs/embodied.md, section 12: what each value changed;
+  12.8: the values packaged now, the best of a fit with the foot bars as a knob).
 
   Frame: x forward, y left, z up. Legs LF, RF, LH, RH (= legs 1..4 of spec section 1).
   Sizes and masses (SI units):
     trunk      two halves "fore" and "hind", each a 0.35 x 0.26 x 0.08 m box of 4.0 kg
     twist      hinge "twist" about +x between the halves, 0.13 m BELOW the trunk centre line
-               (stiffness 249 N m/rad, damping 1 N m s/rad); q > 0 puts the LF and RH corners down.
+               (stiffness 186 N m/rad, damping 1 N m s/rad); q > 0 puts the LF and RH corners down.
                Below the trunk so the twist damping is the hinge's and not the feet slipping
                (embodied-notes section 2). Stiff: in diagonal support each half stands on one foot,
                and the old 10 N m/rad let the lifted corners fold down onto their feet (no trot foot
-               left the ground below omega_m 1.25); 150-340 frees them (fit: 249). psi then has no lag of its
+               left the ground below omega_m 1.25); 150-340 frees them (fit: 186). psi then has no lag of its
                own, so the controller low-passes it (trunk_filter roll+twist).
     hips       at x = +-0.30 m, y = +-0.16 m from the trunk centre
-    legs       0.25 m from hip to foot centre, foot sphere r = 0.025 m; 0.65 kg per leg
-               (thigh 0.20 kg, shank + foot 0.45 kg)
+    legs       0.25 m from hip to foot centre; 0.65 kg per leg (thigh 0.20 kg, shank + foot 0.45 kg)
+    feet       a bar: a capsule r = 0.025 m lying along y (the hip axis, so the hip's swing does not
+               tilt it), half-length 0.0185 m, 8.7 cm wide. A symmetric body's centre of mass lies on
+               both diagonals of its four feet, so with point feet a lone lifted leg leaves it on
+               the edge of the three-leg support and the trunk tips onto the lifted corner (measured
+               with spheres at omega_m 0.8: median margin -0.2 cm when a fore leg lifts); the bar's
+               width gives that support a static margin. Its half-length came from the fit (0.011-
+               0.023 in the best ten); 4 cm resists the calibration's roll pattern (the roll gain
+               doubles) and cost the pronk.
     hip        hinge about -y ("<leg>_hip", q > 0 swings the foot forward), position servo
-               kp 143 N m/rad (fit: 105-180 in the best candidates), kv 4 N m s/rad, range +-0.6 rad
+               kp 166 N m/rad (fit), kv 4 N m s/rad, range +-0.6 rad
     lift       slide along +z ("<leg>_lift", q > 0 lifts the foot, q < 0 extends the leg in stance),
-               position servo kp 1702 N/m (fit; 8000 lost the bound), kv 20 N s/m,
+               position servo kp 1372 N/m (fit; 8000 lost the bound), kv 20 N s/m,
                range -0.06 .. 0.14 m (room for the stance push and the swing-clearance term)
     suspension fixed tendons couple the four lift joints in each trunk mode's pattern (an
                interconnected suspension) so each mode gets its own stiffness and damping:
-               roll (+ - + -) k 139 N/m c 28.3 N s/m, pitch (+ + - -) k 748 N/m c 4.77 N s/m,
+               roll (+ - + -) k 75 N/m c 21.8 N s/m, pitch (+ + - -) k 720 N/m c 4.77 N s/m,
                twist (+ - - +) c 8 N s/m, heave (+ + + +) c 20 N s/m. Pitch is the stiffest (the
                reduced k_y = 16 is 4x k_x): a soft pitch let the bound decay into a pronk; 2000 N/m
                kept the CPG bound but resisted the lift command itself, so no fore foot lifted.
-               The controller's lift feed-forward (lift_feedforward 0.065) cancels 6.5 % of the roll
+               The controller's lift feed-forward (lift_feedforward 0.014) cancels 1.4 % of the roll
                and pitch tendons' force on the commanded lifts. These values are the best of a fit
-               around that feed-forward, rounded (docs/embodied.md section 12.7).
+               around the bar feet, rounded (docs/embodied.md section 12.8).
                Per-leg dampers alone would give every mode zeta proportional to omega_n.
-  Standing height: trunk centre 0.275 m with the feet just touching; it sags 1.3 cm under load
+  Standing height: trunk centre 0.275 m with the feet just touching; it sags 1.6 cm under load
   (the home keyframe holds the pose settled under the lift kp of before section 12.7, 1794 N/m;
-  with 1702 the body settles 0.7 mm lower within the start ramp, and every number since was
-  measured from this key).
+  with 1372 the body settles 3.5 mm lower within the start ramp, and every number since section
+  12.7, the fit of section 12.8 included, was measured from this key).
   Contacts: robot geoms collide only with the floor (contype 2 / conaffinity 1).
 -->
 <mujoco model="gaitshift_quadruped">
@@ -60,11 +68,11 @@
       </default>
       <default class="hip">
         <joint type="hinge" axis="0 -1 0" range="-0.6 0.6" damping="0.1" armature="0.01"/>
-        <position kp="143" kv="4" ctrlrange="-0.6 0.6"/>
+        <position kp="166" kv="4" ctrlrange="-0.6 0.6"/>
       </default>
       <default class="lift">
         <joint type="slide" axis="0 0 1" range="-0.06 0.14" damping="0" armature="0.01"/>
-        <position kp="1702" kv="20" ctrlrange="-0.06 0.14"/>
+        <position kp="1372" kv="20" ctrlrange="-0.06 0.14"/>
       </default>
       <default class="thigh">
         <geom type="capsule" size=".02" fromto="0 0 0 0 0 -.10" mass="0.20" material="leg"/>
@@ -73,8 +81,10 @@
         <geom type="capsule" size=".015" fromto="0 0 -.06 0 0 -.25" mass="0.35" material="leg"/>
       </default>
       <default class="foot">
-        <geom type="sphere" size=".025" pos="0 0 -.25" mass="0.10" material="foot"/>
-        <site type="sphere" size=".032" pos="0 0 -.25" rgba="1 0 0 .2"/>
+        <!-- a bar along y: the capsule's axis (its z) turned onto y, the quaternion written as
+             MjSpec.to_xml writes it (6 digits), so a fit's rewritten bodies compile bit-identical feet -->
+        <geom type="capsule" size=".025 .0185" pos="0 0 -.25" quat="0.707107 0.707107 0 0" mass="0.10" material="foot"/>
+        <site type="capsule" size=".032 .0185" pos="0 0 -.25" quat="0.707107 0.707107 0 0" rgba="1 0 0 .2"/>
       </default>
     </default>
   </default>
@@ -111,7 +121,7 @@
       </body>
       <body name="hind" pos="-.35 0 0">
         <!-- the hinge sits at the junction of the halves (x = +0.175 in the hind frame), 0.13 m below -->
-        <joint name="twist" type="hinge" axis="1 0 0" pos=".175 0 -.13" range="-0.5 0.5" stiffness="249" damping="1" armature="0.01"/>
+        <joint name="twist" type="hinge" axis="1 0 0" pos=".175 0 -.13" range="-0.5 0.5" stiffness="186" damping="1" armature="0.01"/>
         <geom name="hind_trunk" class="trunk"/>
         <site name="hind_imu" pos="0 0 0" size=".01"/>
         <body name="LH_thigh" pos="-.125 .16 0">
@@ -140,11 +150,11 @@
 
   <tendon>
     <!-- interconnected suspension: one tendon per trunk mode, length = sum(coef * lift) -->
-    <fixed name="susp_roll" stiffness="139" damping="28.3" springlength="0">
+    <fixed name="susp_roll" stiffness="75" damping="21.8" springlength="0">
       <joint joint="LF_lift" coef="1"/><joint joint="RF_lift" coef="-1"/>
       <joint joint="LH_lift" coef="1"/><joint joint="RH_lift" coef="-1"/>
     </fixed>
-    <fixed name="susp_pitch" stiffness="748" damping="4.77" springlength="0">
+    <fixed name="susp_pitch" stiffness="720" damping="4.77" springlength="0">
       <joint joint="LF_lift" coef="1"/><joint joint="RF_lift" coef="1"/>
       <joint joint="LH_lift" coef="-1"/><joint joint="RH_lift" coef="-1"/>
     </fixed>
