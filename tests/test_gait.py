@@ -211,8 +211,10 @@ def test_swing_clearance_and_touchdowns_per_stride():
 def test_spring_response_is_the_analytic_steady_state():
     """A sinusoidal forcing sin(W tau) on g'' + c g' + k g = F settles to amplitude
     1 / sqrt((k - W^2)^2 + (c W)^2) and lag atan2(c W, k - W^2) (the textbook steady state); the
-    body-time scaling tau = sigma t is exact. Tolerance 1e-4: lsim is exact for a forcing linear
-    between samples, and a 200-samples-a-period sinusoid departs from that by ~1e-5."""
+    body-time scaling tau = sigma t is exact. Tolerance 1e-4: the first-order hold is exact for a forcing linear
+    between samples, and a 200-samples-a-period sinusoid departs from that by ~1e-5. The recursive
+    filter equals lsim (a loop over the samples in Python, 2500 times slower) to 1e-9 once the
+    start has decayed."""
     sigma, k, c, w = 9.05, 4.0, 3.0, 1.7
     t = np.arange(0.0, 12.0, 0.002)
     tau = sigma * t
@@ -221,6 +223,10 @@ def test_spring_response_is_the_analytic_steady_state():
     lag = np.arctan2(c * w, k - w * w)
     tail = tau > 40.0  # e^(-c/2 * 40): the start has decayed
     np.testing.assert_allclose(g[tail], amp * np.sin(w * tau[tail] - lag), atol=1e-4)
+    # the filter against scipy's lsim (the slow path: a Python loop over the samples) after the start
+    from scipy.signal import lsim
+    _, slow, _ = lsim(([sigma * sigma], [1.0, c * sigma, k * sigma * sigma]), np.sin(w * tau), t)
+    np.testing.assert_allclose(g[tail], slow[tail], atol=1e-9)
     # uneven samples (resampled) give the same answer as even ones: the fast path against the slow
     keep = np.sort(np.random.default_rng(0).choice(t.size, t.size // 2, replace=False))
     keep[0] = 0

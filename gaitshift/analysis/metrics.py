@@ -130,22 +130,25 @@ def touchdowns_per_stride(touchdowns: Sequence[np.ndarray], stride_frequency: fl
 
 def spring_response(t: np.ndarray, forcing: np.ndarray, k: float, c: float, sigma: float) -> np.ndarray:
     """Eq. (2)'s spring g'' = -c g' - k g + F in model time tau = sigma * t, driven by a forcing F
-    sampled at body times t and released at rest at t[0]: the deflection the abstract spring would
-    have under the same leg phases. Exact for F linear between samples (scipy's ``lsim``); uneven
-    samples are first resampled onto the finest step."""
-    from scipy.signal import lsim
+    sampled at body times t: the deflection the abstract spring would have under the same leg
+    phases. The exact discretisation for F linear between samples (first-order hold), run as a
+    recursive filter in C; it starts from the hold's rest, so its first few decay times 2 / (c sigma)
+    are the start's transient (lsim from rest agrees to 1e-9 after them). Uneven samples are first
+    resampled onto the finest step."""
+    from scipy.signal import cont2discrete, lfilter
 
     t = np.asarray(t, dtype=float)
     f = np.asarray(forcing, dtype=float)
     if t.size < 2:
         return np.zeros_like(f)
     steps = np.diff(t)
+    dt = float(steps.min())
     even = np.ptp(steps) <= 1e-9 * max(float(np.max(steps)), 1e-300)
-    grid = t - t[0] if even else np.arange(0.0, t[-1] - t[0] + 0.5 * steps.min(), steps.min())
+    grid = t - t[0] if even else np.arange(0.0, t[-1] - t[0] + 0.5 * dt, dt)
     fg = f if even else np.interp(grid + t[0], t, f)
     # in body time: g_tt + c sigma g_t + k sigma^2 g = sigma^2 F
-    _, g, _ = lsim(([sigma * sigma], [1.0, c * sigma, k * sigma * sigma]), fg, grid)
-    g = np.atleast_1d(np.asarray(g, dtype=float))
+    num, den, _ = cont2discrete(([sigma * sigma], [1.0, c * sigma, k * sigma * sigma]), dt, method="foh")
+    g = lfilter(np.ravel(num), np.ravel(den), fg)
     return g if even else np.interp(t - t[0], grid, g)
 
 

@@ -33,6 +33,7 @@ from gaitshift.analysis import metrics as metrics_mod
 from gaitshift.controllers.cpg import FEEDBACK_MODES, HIP_MODES, ControllerParams, CPGController, lift_factor
 from gaitshift.errors import GaitshiftError
 from gaitshift.output.files import atomic_path, ensure_dir, versions, write_json
+from gaitshift.reduced import biped as reduced_biped, quadruped as reduced_quadruped
 from gaitshift.reduced.biped import BipedParams
 from gaitshift.reduced.quadruped import QuadrupedParams
 from gaitshift.models.body import DEFAULT_GAINS, Body, TrunkGains, load_model, suspension_rows
@@ -806,24 +807,23 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
         "cost_of_transport": _f(work_w / (weight * abs(dist))) if abs(dist) > 1e-3 else None,
         "mean_abs_g": {k: _f(metrics_mod.window_mean(tw, np.abs(traj[k][w]), window)) for k in ("g_x", "g_y", "psi")},
     })
+    sin_w = traj["sin_theta"][w]
     echo = {name: metrics_mod.springs_echo(tw, traj[name][w], metrics_mod.spring_response(
-        tw, np.sin(th) @ forcing, k, c, config.sigma), window) for name, (forcing, k, c) in _springs(legs).items()}
+        tw, sin_w @ forcing, k, c, config.sigma), window) for name, (forcing, k, c) in SPRINGS[legs].items()}
     out["springs_rms_ratio"] = {name: _f(e[0]) for name, e in echo.items()}
     out["springs_correlation"] = {name: _f(e[1]) for name, e in echo.items()}
     return out
 
 
-def _springs(kind: str) -> dict[str, tuple[np.ndarray, float, float]]:
-    """Per trunk channel the reduced model's spring (forcing row, k, damping) at the source's
-    values: what the body's read-out is compared with (``springs_echo``)."""
-    if kind == "quadruped":
-        from gaitshift.reduced import quadruped as q
-        p = QuadrupedParams()
-        return {"g_x": (q.FORCING_X, p.k_x, p.gamma_x), "g_y": (q.FORCING_Y, p.k_y, p.gamma_y),
-                "psi": (q.FORCING_PSI, p.k_psi, p.gamma_psi)}
-    from gaitshift.reduced import biped as b
-    bp = BipedParams()
-    return {"g_x": (b.FORCING_X, bp.k_x, bp.gamma_x)}
+_QP, _BP = QuadrupedParams(), BipedParams()
+SPRINGS: dict[str, dict[str, tuple[np.ndarray, float, float]]] = {
+    "quadruped": {"g_x": (reduced_quadruped.FORCING_X, _QP.k_x, _QP.gamma_x),
+                  "g_y": (reduced_quadruped.FORCING_Y, _QP.k_y, _QP.gamma_y),
+                  "psi": (reduced_quadruped.FORCING_PSI, _QP.k_psi, _QP.gamma_psi)},
+    "biped": {"g_x": (reduced_biped.FORCING_X, _BP.k_x, _BP.gamma_x)},
+}
+"""Per body and trunk channel the reduced model's spring (forcing row, k, damping) at the source's
+values: what the body's read-out is compared with (``metrics.springs_echo``)."""
 
 
 # ----------------------------------------------------------------------------------------------

@@ -421,17 +421,13 @@ def evaluate(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[
     from .engine import batch_key
     keys = [batch_key(load_model(c.xml_path), SPECS[cfg.body]) for c in candidates]
     groups = list(dict.fromkeys(keys))
-    if len(groups) > 1:
-        judged: dict[int, tuple[dict[str, float], list[dict[str, Any]]]] = {}
-        for g, key in enumerate(groups):
-            idx = [j for j, k in enumerate(keys) if k == key]
-            for j, res in zip(idx, _evaluate_batch(cfg, [candidates[j] for j in idx], reduced,
-                                                   store_dir / f"group{g}", seed, executor=executor,
-                                                   workers=workers, scheduler=scheduler)):
-                judged[j] = res
-        return [judged[j] for j in range(len(candidates))]
-    return _evaluate_batch(cfg, candidates, reduced, store_dir, seed, executor=executor, workers=workers,
-                           scheduler=scheduler)
+    judged: dict[int, tuple[dict[str, float], list[dict[str, Any]]]] = {}
+    for g, key in enumerate(groups):
+        idx = [j for j, k in enumerate(keys) if k == key]
+        where = store_dir if len(groups) == 1 else store_dir / f"group{g}"  # one group: the plain store
+        judged.update(zip(idx, _evaluate_batch(cfg, [candidates[j] for j in idx], reduced, where, seed,
+                                               executor=executor, workers=workers, scheduler=scheduler)))
+    return [judged[j] for j in range(len(candidates))]
 
 
 def _evaluate_batch(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[dict[str, Any]],
