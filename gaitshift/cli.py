@@ -730,7 +730,8 @@ def cmd_fit(args: argparse.Namespace) -> int:
                     clearance_weight=args.clearance_weight, validate_top=args.validate_top,
                     validation_seed=args.validation_seed)
     lanes = replicate_lanes(cfg.grid, cfg.replicates)
-    per_trial = sum(cfg.slow_duration if w < 0.9 else cfg.segment_duration for l in lanes for w in l.values)
+    per_trial = cfg.longest_hold * sum(cfg.slow_duration if w < 0.9 else cfg.segment_duration
+                                       for l in lanes for w in l.values)
     # the trials, the validation of the best few, then the best and the packaged body held out
     validated = min(cfg.validate_top, cfg.trials)
     total = per_trial * (cfg.trials + (validated if validated > 1 else 0) + 2)
@@ -889,6 +890,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_sweep_run_options(f)
     for action in f._actions:  # a fit's candidates are swept on shorter holds than a sweep's points
         action.default = {"duration": 12.0, "slow_duration": 24.0}.get(action.dest, action.default)
+        if action.dest in ("duration", "slow_duration"):
+            action.help = (action.help.split(" (")[0] + " at the body's default σ; a candidate with "
+                           "another σ is held default σ / σ times as long, the same model time")
     f.set_defaults(func=cmd_fit)
     return p
 

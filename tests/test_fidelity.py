@@ -54,6 +54,7 @@ def test_a_body_that_is_its_reduced_model_meets_every_measure_but_speed():
     assert all(m["met"] for k, m in ms.items() if k != "trot speed" and m["met"] is not None)
     assert ms["trot speed"]["met"] is False and "0.71-0.71" in ms["trot speed"]["measured"]
     assert "trot 5/3" in ms["bands of ≥ 3 points, both directions"]["measured"]
+    assert "(reduced: stand 3/3, walk 3/3, trot 5/3" in ms["bands of ≥ 3 points, both directions"]["measured"]
     assert ms["trot↔bound, bound↔pronk loops"]["measured"] == "0.6 and 1.0"
     assert "Froude number at walk→trot" in ms
 
@@ -100,3 +101,15 @@ def test_a_cpg_that_steps_while_the_feet_stay_down_counts_against_the_feet():
     assert fidelity.feet_short(body) == 0.5
     still = [dict(r, gait_cpg="stand", gait_contacts="stand") for r in body]
     assert fidelity.stepping_cells(still) == [] and fidelity.feet_short(still) == 0.0
+
+
+def test_bands_are_set_beside_the_reduced_models_own():
+    """Where the reduced model itself walks at one grid point only (as on the 0.2 grid), a body that
+    is that map fails the band point too, and the measure says the reduced model's bands."""
+    def short_walk(w, d):
+        g = _reduced_gait(w, d)
+        return "trot" if g == "walk" and w > 0.9 else g
+    red = [{"direction": r["direction"], "omega": r["omega"], "gait": r["gait"]} for r in _rows(short_walk)]
+    m = _by_name(fidelity.measures(red, _rows(short_walk)))["bands of ≥ 3 points, both directions"]
+    assert m["met"] is False
+    assert "walk 1/1" in m["measured"].split("(reduced:")[0] and "(reduced: stand 3/3, walk 1/1," in m["measured"]

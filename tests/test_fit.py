@@ -267,3 +267,21 @@ def test_default_space_holds_the_packaged_body(body):
     for k in cfg.space:
         v = _default_value(cfg, k)
         assert k.low < v < k.high, (k.path, v, k.low, k.high)
+
+
+def test_candidates_are_held_for_the_same_model_time(tmp_path):
+    """sigma maps a model time unit to 1/sigma s: a candidate at half the default sigma is swept
+    on points twice as long (the rows' simulated seconds), so each is judged over the same model
+    time; a fit without a sigma knob runs the seconds it was given."""
+    from gaitshift.experiments.fit import evaluate, make_candidate, reference_rows
+    cfg = FitConfig(**dict(TINY, knobs=(Knob("config:sigma", 4.0, 9.0),)))
+    ref = cfg.sigma_ref
+    assert ref == episode.EpisodeConfig(model="quadruped").sigma
+    assert cfg.longest_hold == pytest.approx(ref / 4.0)
+    half = make_candidate(cfg, {"config:sigma": ref / 2}, tmp_path / "half")
+    rows = evaluate(cfg, [half], reference_rows(cfg), tmp_path / "round", 0, executor="serial", workers=1,
+                    scheduler=None)[0][1]
+    assert [float(r["sigma"]) for r in rows] == [pytest.approx(ref / 2)] * len(rows)
+    # simulated_s is counted in whole control periods of 10 ms
+    assert [float(r["simulated_s"]) for r in rows] == [pytest.approx(2 * cfg.segment_duration, abs=0.01)] * len(rows)
+    assert FitConfig(**TINY).longest_hold == 1.0

@@ -141,9 +141,13 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     add("contact duty factors in animal ranges", "walk > 0.5, trot 0.35-0.6, bound and pronk < 0.5",
         f"{_fmt(100 * (1 - d), 0)} % of named contact cells inside", d == 0.0)
     # 2. every gait of the reduced model, in bands
+    # beside the reduced model's own bands on the same grid: where it has fewer than BAND_MIN points
+    # of a gait (its stand and walk on the 0.2 grid), a body that agrees with it cannot have more
     bands = {g: (longest_band(contacts, param, "up", g), longest_band(contacts, param, "down", g)) for g in GAITS}
+    own = {g: (longest_band(reduced, param, "up", g), longest_band(reduced, param, "down", g)) for g in GAITS}
     add("bands of ≥ 3 points, both directions", "stand, walk, trot, bound, pronk",
-        ", ".join(f"{g} {u}/{dn}" for g, (u, dn) in bands.items()),
+        ", ".join(f"{g} {u}/{dn}" for g, (u, dn) in bands.items())
+        + " (reduced: " + ", ".join(f"{g} {u}/{dn}" for g, (u, dn) in own.items()) + ")",
         all(min(b) >= BAND_MIN for b in bands.values()))
     # 3. hysteresis like the reduced model's
     red = {(t["lower"], t["upper"]): t for t in transition_table(reduced, param)}

@@ -35,6 +35,10 @@ class EmbodiedRunnerSpec:
     slow_duration: float = 40.0
     """Seconds per point below ``slow_below`` (strides are slow near locking)."""
     slow_below: float = 0.9
+    sigma_ref: float = 0.0
+    """> 0: the durations above are seconds at this sigma, and a point whose config has another
+    sigma is held sigma_ref / sigma times as long, so lanes that differ in sigma (a fit's candidates)
+    hold the same model time (sigma maps one model time unit to 1/sigma s); 0: seconds as given."""
     overrides: dict[str, Any] = field(default_factory=dict)
     """EpisodeConfig fields held fixed (feedback, gains, model_file, ...)."""
     nthread: int = 1
@@ -43,6 +47,11 @@ class EmbodiedRunnerSpec:
 
     def build(self) -> "EmbodiedRunner":
         return EmbodiedRunner(self)
+
+    def seconds(self, omega: float, sigma: float) -> float:
+        """Simulated seconds of a point at ``omega`` on a body at ``sigma``."""
+        base = self.slow_duration if omega < self.slow_below else self.segment_duration
+        return base * self.sigma_ref / sigma if self.sigma_ref > 0.0 else base
 
 
 def threads_for(executor: str, workers: int | None) -> int:
@@ -115,8 +124,9 @@ class EmbodiedRunner:
 
     def config_for(self, values: dict[str, float], seed: int) -> Any:
         omega = float(values.get("omega", self.base.omega))
-        duration = self.spec.slow_duration if omega < self.spec.slow_below else self.spec.segment_duration
-        return self._episode.make_config(self.base, **values, duration=duration, seed=seed)
+        sigma = float(values.get("sigma", self.base.sigma))
+        return self._episode.make_config(self.base, **values, duration=round(self.spec.seconds(omega, sigma), 6),
+                                         seed=seed)
 
     def run_points(self, states: Sequence[Any], values: Sequence[dict[str, float]]
                    ) -> list[tuple[Any, dict[str, Any]]]:

@@ -325,12 +325,12 @@ def check_embodied_cost(spec: Any, lanes: Sequence[Lane], param: str, workers: i
             key = (tuple(sorted(lane.fixed.items())), v)
             if key not in ends:
                 ends[key] = runner.config_for({**lane.fixed, param: v}, 0)
-    base_omega = float(runner.base.omega)
+    base = {"omega": float(runner.base.omega), "sigma": float(runner.base.sigma)}
     sim_s = 0.0
     for lane in lanes:
         for v in lane.values:
-            omega = float(v) if param == "omega" else float(lane.fixed.get("omega", base_omega))
-            sim_s += spec.slow_duration if omega < spec.slow_below else spec.segment_duration
+            point = {**base, **lane.fixed, param: v}
+            sim_s += spec.seconds(float(point["omega"]), float(point["sigma"]))
     check_size(f"{what}: {points:,} points of body time", sim_s, "embodied_sim_s", allow_large, unit=" s",
                eta_s=sim_s / EMBODIED_REALTIME / max(1, min(workers, len(lanes))))
     if ends:

@@ -157,7 +157,10 @@ class FitConfig:
     """The coarse omega_m grid each candidate is swept over, up and down."""
     segment_duration: float = 12.0
     slow_duration: float = 24.0
-    """Seconds per point (below omega_m 0.9: ``slow_duration``); metrics from the second half."""
+    """Seconds per point (below omega_m 0.9: ``slow_duration``) at the body's default sigma; a
+    candidate with another sigma is held ``sigma_ref`` / sigma times as long, so that every
+    candidate is judged over the same model time (as compare matches the reduced run's). Metrics
+    from the second half."""
     replicates: int = 3
     """Independent up/down lane pairs per candidate (their own seeded starts and kicks)."""
     seed: int = 0
@@ -218,6 +221,19 @@ class FitConfig:
     @property
     def grid(self) -> tuple[float, ...]:
         return grid(self.start, self.stop, self.step)
+
+    @property
+    def sigma_ref(self) -> float:
+        """The body's default sigma: the one the durations are given at."""
+        from .episode import EpisodeConfig
+        return EpisodeConfig(model=self.body).sigma
+
+    @property
+    def longest_hold(self) -> float:
+        """How many times ``segment_duration`` the slowest candidate's points last (a sigma knob
+        reaching below ``sigma_ref``), for the size check."""
+        low = min((k.low for k in self.space if k.path == "config:sigma"), default=self.sigma_ref)
+        return max(1.0, self.sigma_ref / low)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -434,7 +450,8 @@ def _evaluate_batch(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Se
                     store_dir: Path, seed: int, *, executor: str, workers: int | None, scheduler: str | None
                     ) -> list[tuple[dict[str, float], list[dict[str, Any]]]]:
     spec = EmbodiedRunnerSpec(model=cfg.body, segment_duration=cfg.segment_duration,
-                              slow_duration=cfg.slow_duration, overrides={"feedback": cfg.feedback},
+                              slow_duration=cfg.slow_duration, sigma_ref=cfg.sigma_ref,
+                              overrides={"feedback": cfg.feedback},
                               nthread=threads_for(executor, workers))
     bodies = [dict(c.overrides, body_sha256=hashlib.sha256(Path(c.xml_path).read_bytes()).hexdigest())
               for c in candidates]
