@@ -46,7 +46,9 @@ def test_a_knob_the_model_lacks_is_named(knob, match):
 
 
 @pytest.mark.parametrize("knob", [Knob("tendon:susp_roll", 1.0, 2.0), Knob("config:sigma", 2.0, 1.0),
-                                  Knob("joint:twist:kp", 1.0, 2.0), Knob("config:sigma", 0.0, 2.0, log=True)])
+                                  Knob("joint:twist:kp", 1.0, 2.0), Knob("config:sigma", 0.0, 2.0, log=True),
+                                  Knob("config:sigma", 0.0, 2.0), Knob("config:stance_push", 0.2, 1.5),
+                                  Knob("config:knee", 0.0, 1.0), Knob("config:hip_mode", 0.0, 1.0)])
 def test_malformed_knobs_are_refused(knob):
     with pytest.raises(GaitshiftError, match="knob"):
         FitConfig(**dict(TINY, knobs=(knob,)))

@@ -90,6 +90,17 @@ class Knob:
         if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high) \
                 or (self.log and self.low <= 0):
             raise GaitshiftError(f"knob {self.path!r}: needs finite low < high (and low > 0 on a log scale)")
+        if parts[0] == "config":
+            # both ends must be values the setting takes, so no trial is refused mid-study
+            from .episode import FIELD_TYPES, NUMERIC_FIELDS, _checked
+            if FIELD_TYPES.get(parts[1]) is not float:
+                raise GaitshiftError(f"knob {self.path!r}: {parts[1]!r} is not a numeric episode setting; "
+                                     f"name one of {', '.join(NUMERIC_FIELDS)}")
+            for v in (self.low, self.high):
+                try:
+                    _checked(parts[1], float, v)
+                except GaitshiftError as exc:
+                    raise GaitshiftError(f"knob {self.path!r}: {exc}") from None
 
 
 def parse_knob(text: str) -> Knob:
