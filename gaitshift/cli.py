@@ -715,7 +715,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_fit(args: argparse.Namespace) -> int:
     from .experiments.executor import EMBODIED_REALTIME, check_size
-    from .experiments.fit import FitConfig, check_body, parse_knob, replicate_lanes, run_fit
+    from .experiments.fit import FitConfig, check_body, parse_knob, run_fit
     from .output.files import check_creatable
     executor = args.executor or "serial"
     _check_workers(args, executor)
@@ -729,9 +729,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
                     speed_weight=args.speed_weight, duty_weight=args.duty_weight,
                     clearance_weight=args.clearance_weight, validate_top=args.validate_top,
                     validation_seed=args.validation_seed)
-    lanes = replicate_lanes(cfg.grid, cfg.replicates)
-    per_trial = cfg.longest_hold * sum(cfg.slow_duration if w < 0.9 else cfg.segment_duration
-                                       for l in lanes for w in l.values)
+    per_trial = cfg.trial_seconds
     # the trials, the validation of the best few, then the best and the packaged body held out
     validated = min(cfg.validate_top, cfg.trials)
     total = per_trial * (cfg.trials + (validated if validated > 1 else 0) + 2)

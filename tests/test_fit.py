@@ -279,11 +279,13 @@ def test_candidates_are_held_for_the_same_model_time(tmp_path):
     cfg = FitConfig(**dict(TINY, knobs=(Knob("config:sigma", 4.0, 9.0),)))
     ref = cfg.sigma_ref
     assert ref == episode.EpisodeConfig(model="quadruped").sigma
-    assert cfg.longest_hold == pytest.approx(ref / 4.0)
+    assert cfg.slowest_sigma == 4.0
+    # 2 lanes x 2 points x 2 s at the default sigma, held ref / 4 times as long at the slowest
+    assert cfg.trial_seconds == pytest.approx(8.0 * ref / 4.0)
     half = make_candidate(cfg, {"config:sigma": ref / 2}, tmp_path / "half")
     rows = evaluate(cfg, [half], reference_rows(cfg), tmp_path / "round", 0, executor="serial", workers=1,
                     scheduler=None)[0][1]
     assert [float(r["sigma"]) for r in rows] == [pytest.approx(ref / 2)] * len(rows)
     # simulated_s is counted in whole control periods of 10 ms
     assert [float(r["simulated_s"]) for r in rows] == [pytest.approx(2 * cfg.segment_duration, abs=0.01)] * len(rows)
-    assert FitConfig(**TINY).longest_hold == 1.0
+    assert FitConfig(**TINY).slowest_sigma == ref and FitConfig(**TINY).trial_seconds == pytest.approx(8.0)

@@ -20,13 +20,9 @@ import sys
 from pathlib import Path
 
 
-def _sweeps(folder: Path, seeds: list[int]) -> list[Path]:
-    """Each seed's embodied sweep.csv: the first seed's in embodied/, the others' in seed<N>/."""
-    return [folder / ("embodied" if i == 0 else f"seed{s}/embodied") / "sweep.csv" for i, s in enumerate(seeds)]
-
-
 def point(folder: Path, x: str, hue: str) -> dict[str, float]:
     """One compare folder's agreement (mean, min, max over seeds x directions) and fastest trot."""
+    from gaitshift.experiments.compare import seed_dir
     from gaitshift.experiments.episode import EpisodeConfig
     path = folder / "summary.json"
     if not path.is_file():
@@ -38,7 +34,8 @@ def point(folder: Path, x: str, hue: str) -> dict[str, float]:
     default = EpisodeConfig(model="quadruped")
     values = {k: float(cfg["overrides"].get(k, getattr(default, k))) for k in (x, hue)}
     ag = [v["agreement_contacts"][d] for v in summary["seeds"].values() for d in ("up", "down")]
-    trot = [float(r["forward_speed_body_lengths_s"]) for p in _sweeps(folder, cfg["seeds"])
+    sweeps = [seed_dir(folder, s, cfg["seeds"][0]) / "embodied" / "sweep.csv" for s in cfg["seeds"]]
+    trot = [float(r["forward_speed_body_lengths_s"]) for p in sweeps
             for r in csv.DictReader(p.open()) if r["gait_contacts"] == "trot" and r["fell"] == "False"]
     same = [v["contacts_match_cpg"]["fraction"] for v in summary["seeds"].values()]
     return dict(values, agreement=sum(ag) / len(ag), lo=min(ag), hi=max(ag), trot=max(trot, default=0.0),

@@ -87,6 +87,12 @@ COMPARE_DECIDED = {"omega": "the sweep (--from/--to/--step)", "duration": "--dur
                    "seed": "--seed", "record": "compare", "model": "the body argument"}
 
 
+def seed_dir(out: Path, seed: int, first: int) -> Path:
+    """Where a compare report keeps one seed's reduced/ and embodied/ tables: the first seed's in
+    the report folder itself (it gives the figures), each further seed's in seed<N>/."""
+    return out if seed == first else out / f"seed{seed}"
+
+
 def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial", workers: int | None = None,
                 scheduler: str | None = None, progress: bool = True,
                 echo: Callable[[str], None] = print, allow_large: bool = False) -> dict[str, Any]:
@@ -123,7 +129,7 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     rspec = ReducedRunnerSpec(model.name, base, cfg.reduced_settings)
     tables: dict[int, tuple[list[dict[str, Any]], list[dict[str, Any]]]] = {}
     for seed in cfg.seeds:
-        where = out if seed == cfg.seed else out / f"seed{seed}"
+        where = seed_dir(out, seed, cfg.seed)
         common = {"values": values, "both_directions": cfg.both_directions, "seed": seed,
                   "perturbation": cfg.perturbation}
         rjob = SweepJob(rspec, "omega", seed, cfg.perturbation, store_path(where / "reduced"),

@@ -91,16 +91,10 @@ class Knob:
                 or (self.log and self.low <= 0):
             raise GaitshiftError(f"knob {self.path!r}: needs finite low < high (and low > 0 on a log scale)")
         if parts[0] == "config":
-            # both ends must be values the setting takes, so no trial is refused mid-study
-            from .episode import FIELD_TYPES, NUMERIC_FIELDS, _checked
-            if FIELD_TYPES.get(parts[1]) is not float:
+            from .episode import NUMERIC_FIELDS
+            if parts[1] not in NUMERIC_FIELDS:
                 raise GaitshiftError(f"knob {self.path!r}: {parts[1]!r} is not a numeric episode setting; "
                                      f"name one of {', '.join(NUMERIC_FIELDS)}")
-            for v in (self.low, self.high):
-                try:
-                    _checked(parts[1], float, v)
-                except GaitshiftError as exc:
-                    raise GaitshiftError(f"knob {self.path!r}: {exc}") from None
 
 
 def parse_knob(text: str) -> Knob:
@@ -224,6 +218,14 @@ class FitConfig:
         grid(self.start, self.stop, self.step)
         for k in self.space:
             k.validate()
+            if k.parts[0] == "config":
+                # both ends must be values the body's setting takes, so no trial is refused mid-study
+                from .episode import make_config
+                for v in (k.low, k.high):
+                    try:
+                        make_config(model=self.body, **{k.parts[1]: v})
+                    except GaitshiftError as exc:
+                        raise GaitshiftError(f"knob {k.path!r}: {exc}") from None
 
     @property
     def space(self) -> tuple[Knob, ...]:
@@ -240,11 +242,17 @@ class FitConfig:
         return EpisodeConfig(model=self.body).sigma
 
     @property
-    def longest_hold(self) -> float:
-        """How many times ``segment_duration`` the slowest candidate's points last (a sigma knob
-        reaching below ``sigma_ref``), for the size check."""
-        low = min((k.low for k in self.space if k.path == "config:sigma"), default=self.sigma_ref)
-        return max(1.0, self.sigma_ref / low)
+    def slowest_sigma(self) -> float:
+        """The lowest sigma a candidate can have (a sigma knob's low end, else ``sigma_ref``): its
+        points are held longest."""
+        return min([k.low for k in self.space if k.path == "config:sigma"] + [self.sigma_ref])
+
+    @property
+    def trial_seconds(self) -> float:
+        """Body seconds of the longest trial (at ``slowest_sigma``), for the size check."""
+        spec = runner_spec(self, "serial", 1)
+        return sum(spec.seconds(w, self.slowest_sigma) for lane in replicate_lanes(self.grid, self.replicates)
+                   for w in lane.values)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -457,13 +465,17 @@ def evaluate(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[
     return [judged[j] for j in range(len(candidates))]
 
 
+def runner_spec(cfg: FitConfig, executor: str, workers: int | None) -> EmbodiedRunnerSpec:
+    """How every candidate's points are run: the fit's holds, at the body's default sigma."""
+    return EmbodiedRunnerSpec(model=cfg.body, segment_duration=cfg.segment_duration,
+                              slow_duration=cfg.slow_duration, sigma_ref=cfg.sigma_ref,
+                              overrides={"feedback": cfg.feedback}, nthread=threads_for(executor, workers))
+
+
 def _evaluate_batch(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[dict[str, Any]],
                     store_dir: Path, seed: int, *, executor: str, workers: int | None, scheduler: str | None
                     ) -> list[tuple[dict[str, float], list[dict[str, Any]]]]:
-    spec = EmbodiedRunnerSpec(model=cfg.body, segment_duration=cfg.segment_duration,
-                              slow_duration=cfg.slow_duration, sigma_ref=cfg.sigma_ref,
-                              overrides={"feedback": cfg.feedback},
-                              nthread=threads_for(executor, workers))
+    spec = runner_spec(cfg, executor, workers)
     bodies = [dict(c.overrides, body_sha256=hashlib.sha256(Path(c.xml_path).read_bytes()).hexdigest())
               for c in candidates]
     identity = {"fit": cfg.body, "grid": list(cfg.grid), "seed": seed, "replicates": cfg.replicates,
