@@ -178,6 +178,9 @@ def _add_grid_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--to", dest="stop", type=_finite("--to"), required=True, help="last value (inclusive)")
     p.add_argument("--step", type=_finite("--step"), required=True, help="grid step (its sign must point from --from to --to)")
     p.add_argument("--both-directions", action="store_true", help="also sweep back down from --to")
+    p.add_argument("--loop", action="store_true",
+                   help="with --both-directions: the down sweep continues from the up sweep's end state (a "
+                        "hysteresis loop) instead of starting fresh at --to")
 
 
 def _add_sweep_run_options(p: argparse.ArgumentParser) -> None:
@@ -326,7 +329,8 @@ def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[floa
     spec = EmbodiedRunnerSpec(body, segment_duration=args.duration, slow_duration=args.slow_duration,
                               overrides=overrides, nthread=threads_for(executor, args.workers))
     identity = {"model": args.model, "param": param, "values": values, "second": second,
-                "both_directions": args.both_directions, "spec": spec_identity(spec),
+                "both_directions": args.both_directions, **({"loop": True} if args.loop else {}),
+                "spec": spec_identity(spec),
                 "seed": args.seed, "perturbation": args.perturbation}
     return spec, identity
 
@@ -344,6 +348,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.model not in SWEEP_MODELS:
         raise GaitshiftError(f"unknown model {args.model!r}; valid: {', '.join(SWEEP_MODELS)}")
     values = grid(args.start, args.stop, args.step)
+    lanes_for(values, args.both_directions, loop=args.loop)  # --loop without --both-directions: refused here
     second = None
     if args.map_param or any(v is not None for v in (args.map_from, args.map_to, args.map_step)):
         if not args.map_param or None in (args.map_from, args.map_to, args.map_step):
@@ -358,7 +363,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     executor = args.executor or ("local" if embodied else "serial")
     _check_workers(args, executor)
     check_creatable(args.out)
-    lanes = lanes_for(values, args.both_directions, second)
+    lanes = lanes_for(values, args.both_directions, second, loop=args.loop)
     if embodied:
         param = args.param or "omega"
         spec, identity = _embodied_sweep_job(args, param, values, second, executor)
@@ -418,7 +423,8 @@ def _reduced_sweep_job(args: argparse.Namespace, values: tuple[float, ...],
         _check_resolution(model, model.make_params(base, **c), settings.dt)
     # what decides the numbers (not how they are run): a rerun with the same identity resumes
     identity = {"model": model.name, "param": param, "values": values, "second": second,
-                "both_directions": args.both_directions, "params": dataclasses.asdict(base),
+                "both_directions": args.both_directions, **({"loop": True} if args.loop else {}),
+                "params": dataclasses.asdict(base),
                 "settings": dataclasses.asdict(settings), "seed": args.seed, "perturbation": args.perturbation}
     return ReducedRunnerSpec(model.name, base, settings), identity, param, model.is_kik
 
@@ -704,7 +710,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     settings = _run_settings(args)
     duration, slow = matched_durations(args.body, overrides, settings)
     cfg = CompareConfig(body=args.body, param=args.param, start=args.start, stop=args.stop, step=args.step,
-                        both_directions=args.both_directions, seeds=tuple(args.seed),
+                        both_directions=args.both_directions, loop=args.loop, seeds=tuple(args.seed),
                         segment_duration=args.duration if args.duration is not None else duration,
                         slow_duration=args.slow_duration if args.slow_duration is not None else slow,
                         overrides=overrides, reduced_settings=settings)

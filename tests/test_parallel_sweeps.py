@@ -1,4 +1,5 @@
 """Sweeps at scale: worker processes, Dask, and resuming after kill -9 lose nothing and change nothing."""
+import json
 import os
 import signal
 import subprocess
@@ -8,7 +9,7 @@ import time
 import pytest
 
 from gaitshift.errors import GaitshiftError
-from gaitshift.experiments.executor import SweepJob, run_sweep
+from gaitshift.experiments.executor import SweepJob, run_sweep, split
 from gaitshift.experiments.store import PointStore
 from gaitshift.experiments.sweep import grid, lanes_for
 from gaitshift.reduced.models import get_model
@@ -32,6 +33,20 @@ def test_local_workers_give_the_serial_table(tmp_path):
     local = run_sweep(_job(tmp_path, "b"), LANES, executor="local", workers=2, progress=False)
     assert len(serial) == len(LANES) * 5
     assert serial == local
+
+
+def test_local_workers_run_a_loop_in_one_worker_in_order(tmp_path):
+    """Each down lane follows its up lane: the pair is one unit of work, run in order."""
+    loops = lanes_for(grid(1.0, 2.6, 0.4), True, ("gamma_x", (2.0, 3.0)), loop=True)
+    groups = split(loops, 2)
+    assert [[l.id for l in g] for g in groups] == [[0, 1], [2, 3]]
+    serial = run_sweep(_job(tmp_path, "a"), loops, executor="serial", progress=False)
+    local = run_sweep(_job(tmp_path, "b"), loops, executor="local", workers=2, progress=False)
+    # json text: NaN (an unlocked leg's phase) reads equal to NaN, which == on floats does not
+    assert json.dumps(serial) == json.dumps(local)
+    fresh = run_sweep(_job(tmp_path, "c"), LANES, executor="serial", progress=False)
+    assert json.dumps(serial[:5]) == json.dumps(fresh[:5]), "the up lanes are the same sweep"
+    assert json.dumps(serial[5:10]) != json.dumps(fresh[5:10]), "the down lanes start elsewhere"
 
 
 def test_dask_local_cluster_gives_the_serial_table(tmp_path):

@@ -8,7 +8,7 @@ import pytest
 
 from gaitshift.cli import main
 from gaitshift.errors import GaitshiftError
-from gaitshift.experiments.sweep import continuation, grid, lanes_for
+from gaitshift.experiments.sweep import Lane, continuation, grid, lanes_for
 from gaitshift.reduced.models import get_model
 from gaitshift.reduced.simulate import ReducedRunner, RunSettings
 
@@ -33,6 +33,43 @@ def test_sweep_shows_hysteresis_and_is_deterministic():
     assert up[1.6] == "trot" and up[2.6] == "bound"
     # bistability: coming down, the bound persists where going up was still a trot
     assert any(up[w] == "trot" and down[w] == "bound" for w in up)
+
+
+def test_loop_down_sweep_continues_from_the_up_sweeps_end():
+    """A hysteresis loop is one continuation up and back down: with no perturbation its rows are
+    exactly those of a single lane over the up values followed by the down values."""
+    runner = ReducedRunner(get_model("quadruped"), settings=RunSettings(40.0, 40.0))
+    values = grid(1.6, 2.6, 0.5)
+    loop = continuation(runner, "omega", lanes_for(values, True, loop=True), seed=4, perturbation=0.0,
+                        progress=False)
+    one = continuation(runner, "omega", [Lane(0, "up", values + tuple(reversed(values)))], seed=4,
+                       perturbation=0.0, progress=False)
+    assert [r["direction"] for r in loop] == ["up"] * 3 + ["down"] * 3
+    strip = ("direction", "lane", "index")
+    assert json.dumps([{k: v for k, v in r.items() if k not in strip} for r in loop]) == \
+        json.dumps([{k: v for k, v in r.items() if k not in strip} for r in one])  # NaN-safe
+    # the fresh-top protocol starts the down lane from its own random state: other numbers
+    fresh = continuation(runner, "omega", lanes_for(values, True), seed=4, perturbation=0.0, progress=False)
+    assert fresh[3]["v"] != loop[3]["v"]
+
+
+def test_a_lane_cannot_follow_a_lane_outside_the_sweep():
+    runner = ReducedRunner(get_model("quadruped"), settings=RunSettings(10.0, 10.0))
+    with pytest.raises(ValueError, match="not in this sweep"):
+        continuation(runner, "omega", [Lane(1, "down", (1.0,), follows=0)], progress=False)
+    with pytest.raises(ValueError, match="cycle"):
+        continuation(runner, "omega", [Lane(0, "up", (1.0,), follows=1), Lane(1, "down", (1.0,), follows=0)],
+                     progress=False)
+
+
+def test_loop_without_both_directions_is_refused_before_any_folder(tmp_path, capsys):
+    for cmd in (["sweep", "reduced-quadruped"], ["compare", "quadruped"]):
+        out = tmp_path / cmd[0]
+        assert main([*cmd, "--from", "1", "--to", "2", "--step", "0.5", "--loop", "--out", str(out),
+                     "--no-progress"]) == 2
+        err = capsys.readouterr().err
+        assert "needs --both-directions" in err and err.count("\n") == 1
+        assert not out.exists()
 
 
 def _run(*args):

@@ -40,6 +40,9 @@ class CompareConfig:
     stop: float = 4.5
     step: float = 0.3
     both_directions: bool = True
+    loop: bool = False
+    """Each down sweep continues from its up sweep's end state (a hysteresis loop, like the ramp
+    episode) instead of starting fresh at the top; both models are swept the same way."""
     seeds: tuple[int, ...] = (0,)
     """Seeds of the random initial phases and perturbations, each a sweep pair of its own: the first
     gives the figures, recordings and diagrams (folders reduced/, embodied/), each further one its
@@ -63,6 +66,8 @@ class CompareConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise GaitshiftError(f"{name} must be positive, got {v}")
+        if self.loop and not self.both_directions:
+            raise GaitshiftError("--loop sweeps back down from the up sweep's end: it needs --both-directions")
         if not self.seeds or len(set(self.seeds)) != len(self.seeds):
             raise GaitshiftError(f"--seed needs one or more different seeds, got {' '.join(map(str, self.seeds))}")
 
@@ -113,7 +118,7 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     if not (math.isfinite(cfg.perturbation) and cfg.perturbation >= 0):
         raise GaitshiftError(f"perturbation must be a finite number >= 0, got {cfg.perturbation}")
     values = grid(cfg.start, cfg.stop, cfg.step)
-    lanes = lanes_for(values, cfg.both_directions)
+    lanes = lanes_for(values, cfg.both_directions, loop=cfg.loop)
     model = get_model(cfg.body)
     base = model.make_params()
     for v in (values[0], values[-1]):
@@ -131,7 +136,7 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     for seed in cfg.seeds:
         where = seed_dir(out, seed, cfg.seed)
         common = {"values": values, "both_directions": cfg.both_directions, "seed": seed,
-                  "perturbation": cfg.perturbation}
+                  "perturbation": cfg.perturbation, **({"loop": True} if cfg.loop else {})}
         rjob = SweepJob(rspec, "omega", seed, cfg.perturbation, store_path(where / "reduced"),
                         {**common, "model": model.name, "settings": dataclasses.asdict(cfg.reduced_settings)})
         reduced = run_sweep(rjob, lanes, executor="serial", progress=progress)
@@ -254,8 +259,11 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
             by_seed: dict[str, dict[str, Any]]) -> None:
     def fmt(x: float) -> str:
         return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3g}"
+    protocol = ("a loop: each down sweep continues from its up sweep's end state" if cfg.loop
+                else "each down sweep starts fresh at the top")
     lines = [f"# Embodied vs reduced {cfg.body}", "",
-             f"Grid: ω_m = {cfg.start:g} … {cfg.stop:g} by {cfg.step:g}, up and down; body at ω = σ·ω_m rad/s "
+             f"Grid: ω_m = {cfg.start:g} … {cfg.stop:g} by {cfg.step:g}, up and down ({protocol}); "
+             f"body at ω = σ·ω_m rad/s "
              f"with σ = {sigma:g} 1/s (one reduced time unit = {1 / sigma:.3f} s of body time). Body points: "
              f"{cfg.segment_duration:g} s ({cfg.slow_duration:g} s below ω_m 0.9), metrics from the second half.", "",
              f"**Agreement** (fraction of grid points, both directions, where both models give the same gait), "

@@ -6,6 +6,10 @@ discards a transient and measures the rest (the runner decides how). Lanes advan
 point at a time, so a batched runner (the reduced models' compiled integrator) runs all lanes in one
 call: the up and the down sweep, and every value of a second parameter in a 2-D map.
 
+A down sweep starts either fresh at the top (its own random start, as the source's Fig. 3 sweeps
+"down from 4.0") or, in a *hysteresis loop*, from the up sweep's end state (``Lane.follows``): the
+protocol of a ramp up and back down, where the top's gait is the one the up sweep reached.
+
 Randomness is drawn per (seed, lane id or its ``stream``, point): a lane gives the same numbers whether it runs alone,
 in a group, in another process, or resumed from a ``PointStore`` after an interruption.
 """
@@ -49,6 +53,10 @@ class Lane:
     """The random stream's number, if not ``id``: a fit runs several candidates' lanes in one sweep
     (their own ids, for the store) and each draws the streams it draws alone."""
 
+    follows: int | None = None
+    """The id of a lane whose end state this lane starts from, once that lane has run its last point
+    (a hysteresis loop's down sweep after its up sweep); None: a fresh start of its own."""
+
     @property
     def rng_id(self) -> int:
         return self.id if self.stream is None else self.stream
@@ -70,15 +78,33 @@ def grid(start: float, stop: float, step: float) -> tuple[float, ...]:
 
 
 def lanes_for(values: Sequence[float], both_directions: bool,
-              second: tuple[str, Sequence[float]] | None = None) -> list[Lane]:
-    """Up lanes (and down lanes) for a 1-D sweep, or for each value of a second parameter."""
+              second: tuple[str, Sequence[float]] | None = None, *, loop: bool = False) -> list[Lane]:
+    """Up lanes (and down lanes) for a 1-D sweep, or for each value of a second parameter; with
+    ``loop`` each down lane continues from its up lane's end state (a hysteresis loop)."""
+    if loop and not both_directions:
+        raise GaitshiftError("--loop sweeps back down from the up sweep's end: it needs --both-directions")
     seconds: list[dict[str, float]] = [{}] if second is None else [{second[0]: s} for s in second[1]]
     lanes: list[Lane] = []
     for fixed in seconds:
-        lanes.append(Lane(len(lanes), "up", tuple(values), fixed))
+        up = Lane(len(lanes), "up", tuple(values), fixed)
+        lanes.append(up)
         if both_directions:
-            lanes.append(Lane(len(lanes), "down", tuple(reversed(values)), fixed))
+            lanes.append(Lane(len(lanes), "down", tuple(reversed(values)), fixed, follows=up.id if loop else None))
     return lanes
+
+
+def check_follows(lanes: Sequence[Lane]) -> None:
+    """Every followed lane is among ``lanes`` and no lane follows itself through a chain."""
+    ids = {l.id: l for l in lanes}
+    for lane in lanes:
+        seen, cur = {lane.id}, lane
+        while cur.follows is not None:
+            if cur.follows not in ids:
+                raise ValueError(f"lane {cur.id} follows lane {cur.follows}, which is not in this sweep")
+            if cur.follows in seen:
+                raise ValueError(f"lane {lane.id}'s chain of followed lanes is a cycle")
+            seen.add(cur.follows)
+            cur = ids[cur.follows]
 
 
 def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed: int = 0,
@@ -94,6 +120,7 @@ def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed
     n_points = len(lanes[0].values)
     if any(len(l.values) != n_points for l in lanes):
         raise ValueError("all lanes must have the same number of points")
+    check_follows(lanes)
     rows: dict[tuple[int, int], dict[str, Any]] = {}
     states: dict[int, Any] = {}
     next_index: dict[int, int] = {}
@@ -103,17 +130,24 @@ def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed
         next_index[lane.id] = n
         for j in range(n):
             rows[(lane.id, j)] = store.load(lane.id, j)["row"]
-        states[lane.id] = (store.load(lane.id, n - 1)["end_state"] if n
-                           else runner.initial_state(np.random.default_rng([seed, lane.rng_id])))
+        if n:
+            states[lane.id] = store.load(lane.id, n - 1)["end_state"]
+        elif lane.follows is None:
+            states[lane.id] = runner.initial_state(np.random.default_rng([seed, lane.rng_id]))
     bar = tqdm(total=n_points * len(lanes), initial=len(rows), desc=f"{runner.name} {param}", unit="pt",
                disable=not progress, leave=False)
     try:
         while True:
-            pending = [l for l in lanes if next_index[l.id] < n_points]
+            # a following lane waits until the lane it follows has run its last point
+            pending = [l for l in lanes if next_index[l.id] < n_points
+                       and (l.follows is None or next_index[l.follows] == n_points)]
             if not pending:
                 break
             j = min(next_index[l.id] for l in pending)
             batch = [l for l in pending if next_index[l.id] == j]
+            for l in batch:
+                if j == 0 and l.follows is not None:
+                    states[l.id] = states[l.follows]
             starts = [runner.perturb(states[l.id], np.random.default_rng([seed, l.rng_id, j]), perturbation)
                       for l in batch]
             values = [{**l.fixed, param: l.values[j]} for l in batch]
