@@ -730,7 +730,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
         raise GaitshiftError("--knob: each PATH once (a knob named twice would be searched twice)")
     cfg = FitConfig(body=args.body, model_file=args.model_file, knobs=knobs, trials=args.trials, start=args.start,
                     stop=args.stop, step=args.step, segment_duration=args.duration,
-                    slow_duration=args.slow_duration, replicates=args.replicates, seed=args.seed,
+                    slow_duration=args.slow_duration, replicates=args.replicates, loop=args.loop, seed=args.seed,
                     holdout_seed=args.holdout_seed, feedback=args.feedback, batch=args.batch,
                     speed_weight=args.speed_weight, duty_weight=args.duty_weight,
                     clearance_weight=args.clearance_weight, validate_top=args.validate_top,
@@ -871,6 +871,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--from", dest="start", type=_finite("--from"), default=0.2, help="first ω_m of each candidate's sweep")
     f.add_argument("--to", dest="stop", type=_finite("--to"), default=5.0, help="last ω_m")
     f.add_argument("--step", type=_finite("--step"), default=0.4, help="ω_m step (a coarse grid: every trial sweeps it up and down)")
+    f.add_argument("--loop", action="store_true",
+                   help="each replicate's down sweep continues from its up sweep's end (a hysteresis loop, as compare --loop)")
     f.add_argument("--replicates", type=_number("--replicates", lo=1, integer=True), default=3,
                    help="independent up/down sweeps per candidate")
     f.add_argument("--holdout-seed", type=_number("--holdout-seed", lo=0, hi=MAX_SEED, integer=True), default=1000,

@@ -209,7 +209,7 @@ def test_trot_range_shows_diagonal_pairing():
     assert all(0.35 <= f <= 0.6 for f in m["duty_factor_contacts"])
     assert m["forward_speed_m_s"] > 0.15
     # issue 13: every foot lands once a stride and clears the floor by >= 1 cm in swing
-    # (measured: 1.0 touchdowns per stride, medians of the swing peaks 5.7-8.0 cm)
+    # (measured: 1.0 touchdowns per stride, medians of the swing peaks 5.7-8.6 cm)
     assert all(0.9 <= v <= 1.1 for v in m["touchdowns_per_stride"])
     assert all(v >= 0.01 for v in m["swing_clearance_m"])
     # the twist the diagonal pairs force has the shape of Eq. (2)'s psi spring driven by the same
@@ -223,17 +223,18 @@ def test_standstill_threshold_follows_the_stance_push():
     sin(theta) against H sin(theta) in swing, so the body's springs are forced stance_push times as
     hard as Eq. (2)'s, and its standstill should lose stability earlier the larger the push, as the
     linearisation with that stance forcing does (docs/embodied.md 12.7): up to the fold at
-    m/4 = 0.5 with no push, above 0.373 at 0.6 (the plain model: 0.312). At omega_m 0.40 (>= 0.027
+    m/4 = 0.5 with no push, above 0.373 at 0.6 (the plain model: 0.312). At omega_m 0.44 (>= 0.035
     from each) the body stands with no push and steps with 0.6 (40 s, seed 0; the CPG phases
-    decide). Measured (seeds 0, 1), the body's thresholds lie below the linearisation's, the more so
-    the larger the push: 0.42-0.46 with no push, 0.30-0.32 at 0.6."""
+    decide). Measured (seeds 0, 1, the packaged sigma 8.1): 0.44-0.48 with no push, 0.40-0.44 at
+    0.6 (at sigma 8.61: 0.42-0.46 and 0.30-0.32; the body's own modes do not scale with sigma, so
+    its thresholds in model units move with it)."""
     from gaitshift.reduced import stability
     from gaitshift.reduced.models import get_model
     model = get_model("quadruped")
     p = model.make_params(omega=0.1)
     lo, hi = (stability.standstill_threshold(model, p, stance_forcing=c) for c in (0.6, 0.0))
-    omega = 0.40
-    assert lo + 0.025 <= omega <= hi - 0.025
+    omega = 0.44
+    assert lo + 0.035 <= omega <= hi - 0.035
     gaits = {}
     for push in (0.0, 0.6):
         m = run_episode(EpisodeConfig(omega=omega, duration=40.0, seed=0, stance_push=push)).metrics

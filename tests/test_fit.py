@@ -143,6 +143,8 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     assert "validation" not in lines[-1]
     with pytest.raises(GaitshiftError, match="different fit"):
         run_fit(out, dataclasses.replace(cfg, step=0.5), progress=False, echo=lambda s: None)
+    with pytest.raises(GaitshiftError, match="different fit"):  # a loop sweeps its down lanes elsewhere
+        run_fit(out, dataclasses.replace(cfg, loop=True), progress=False, echo=lambda s: None)
 
 
 @pytest.mark.parametrize("args,needle", [
@@ -167,13 +169,17 @@ def test_fit_command_refuses_bad_input_before_any_work(tmp_path, capsys, args, n
     assert not out.exists()
 
 
-def test_candidates_swept_together_score_as_they_do_alone(tmp_path):
+@pytest.mark.parametrize("loop", [False, True])
+def test_candidates_swept_together_score_as_they_do_alone(tmp_path, loop):
     """A round: two candidates (other MJCF stiffness, gains recalibrated) stepping in the same
-    batches, each on its own MjModel, give the rows and measures each gives alone."""
-    from gaitshift.experiments.fit import evaluate, make_candidate, reference_rows
-    cfg = FitConfig(**dict(TINY, trials=2, replicates=2))
+    batches, each on its own MjModel, give the rows and measures each gives alone; in a loop each
+    candidate's down lanes follow its own up lanes."""
+    from gaitshift.experiments.fit import candidate_lanes, evaluate, make_candidate, reference_rows
+    cfg = FitConfig(**dict(TINY, trials=2, replicates=2, loop=loop))
     cands = [make_candidate(cfg, {"config:lift_height": 0.05, "tendon:susp_roll:stiffness": s,
                                   "actuators:*_lift:kp": 3000.0}, tmp_path / f"c{s:g}") for s in (120.0, 280.0)]
+    lanes = candidate_lanes(cfg, cands)
+    assert [l.follows for l in lanes] == ([None, 0, None, 2, None, 4, None, 6] if loop else [None] * 8)
     reduced = reference_rows(cfg)
     together = evaluate(cfg, cands, reduced, tmp_path / "round", 0, executor="serial", workers=2, scheduler=None)
     for j, cand in enumerate(cands):

@@ -2,7 +2,7 @@
 
 Units. ``omega`` is in the reduced model's units (omega_m, so ``--omega 1.5`` means the same
 thing for the reduced and the embodied quadruped); the body's phase speed is sigma * omega rad/s
-(sigma = ``EpisodeConfig.sigma``; default 8.61 for the quadruped, 4 for the biped, i.e. one model
+(sigma = ``EpisodeConfig.sigma``; default 8.1 for the quadruped, 4 for the biped, i.e. one model
 time unit = 1/sigma s). Times, speeds and frequencies in the outputs are physical (s, m/s, Hz).
 
 Continuation. ``run_segment(state, config)`` starts from the end state of the previous sweep point
@@ -109,9 +109,11 @@ class EpisodeConfig:
     gaitshift/models/names.py). None is a meaning, not a gap: the packaged body of the installed
     version (a path would tie a config.json to one checkout). A body of your own may need its own
     read-out gains (``gaitshift fit`` recalibrates them); the default gains are the packaged body's."""
-    sigma: float = per_body(quadruped=8.61, biped=4.0)
-    """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 8.61 (fit, docs/embodied.md section
-    12.8; the fits' best candidates lay at 8.5-9.8): strides from 1.0 Hz (trot at omega_m 1) to 7 Hz.
+    sigma: float = per_body(quadruped=8.1, biped=4.0)
+    """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 8.1: the best of sigma 7.6-8.61 by
+    the fit's own score on the compare protocol (holds of the reduced run's model time), chosen on
+    seeds 0-2 and confirmed on six held-out seeds (docs/embodied.md section 12.10; the fit of 12.8,
+    on shorter holds, had 8.61): strides from 0.9 Hz (trot at omega_m 1) to 6.5 Hz.
     Biped 4: it steps slower (0.8-1.6 Hz strides over its walk range); faster stepping tipped it
     over sideways (docs/embodied.md)."""
     gain_roll: float = per_body(**_gains("k_roll"))

@@ -117,10 +117,11 @@ def parse_knob(text: str) -> Knob:
 SPACES: dict[str, tuple[Knob, ...]] = {
     # issue 13's search: the controller's lift map and sweep, the stiff twist hinge, the pitch and
     # roll suspension, the servos and the bar feet, around the body packaged since docs/embodied.md
-    # 12.8 (the second bar-feet fit's space, with the fore push; section 12 gives what each one does)
+    # 12.8 (the second bar-feet fit's space, with the fore push; section 12 gives what each one does);
+    # sigma around 8.1, the packaged value since 12.10 (the compare protocol's best of 7.6-8.61)
     "quadruped": (
         Knob("foot:*_foot:halfwidth", 0.01, 0.032),
-        Knob("config:sigma", 8.3, 9.3),
+        Knob("config:sigma", 7.6, 8.8),
         Knob("config:lift_height", 0.066, 0.08),
         Knob("config:hip_amplitude", 0.13, 0.20),
         Knob("config:fore_push", 0.0, 0.05),
@@ -168,6 +169,9 @@ class FitConfig:
     from the second half."""
     replicates: int = 3
     """Independent up/down lane pairs per candidate (their own seeded starts and kicks)."""
+    loop: bool = False
+    """Each replicate's down sweep continues from its up sweep's end state (a hysteresis loop, as
+    ``compare --loop``) instead of starting fresh at the top; the reduced reference is swept the same way."""
     seed: int = 0
     """Seeds the sampler and the training replicates."""
     holdout_seed: int = 1000
@@ -386,13 +390,14 @@ def make_candidate(cfg: FitConfig, values: dict[str, float], folder: Path) -> Ca
 # Judging a candidate
 
 
-def replicate_lanes(values: Sequence[float], replicates: int) -> list[Lane]:
+def replicate_lanes(values: Sequence[float], replicates: int, loop: bool = False) -> list[Lane]:
     """Up and down lanes for each replicate: lane ids 2r (up) and 2r + 1 (down) name each one's own
-    random stream (fresh start phases, continuation kicks)."""
+    random stream (fresh start phases, continuation kicks); with ``loop`` the down lane continues
+    from its up lane's end."""
     lanes = []
     for r in range(replicates):
         lanes.append(Lane(2 * r, "up", tuple(values)))
-        lanes.append(Lane(2 * r + 1, "down", tuple(reversed(values))))
+        lanes.append(Lane(2 * r + 1, "down", tuple(reversed(values)), follows=2 * r if loop else None))
     return lanes
 
 
@@ -401,7 +406,7 @@ def reference_rows(cfg: FitConfig) -> list[dict[str, Any]]:
     from ..reduced.models import get_model
     from ..reduced.simulate import ReducedRunner
     runner = ReducedRunner(get_model(cfg.body))
-    return continuation(runner, "omega", replicate_lanes(cfg.grid, 1), seed=cfg.seed, progress=False)
+    return continuation(runner, "omega", replicate_lanes(cfg.grid, 1, cfg.loop), seed=cfg.seed, progress=False)
 
 
 def trot_speed(body: Sequence[dict[str, Any]]) -> float:
@@ -442,8 +447,9 @@ def candidate_lanes(cfg: FitConfig, candidates: Sequence[Candidate]) -> list[Lan
     held on them: candidate j's lanes are numbered from 2 x replicates x j (their stored points)
     and draw the random streams of lanes 0 ... 2 x replicates - 1, the ones they draw alone."""
     per = 2 * cfg.replicates
-    return [Lane(per * j + lane.id, lane.direction, lane.values, fixed=dict(cand.overrides), stream=lane.id)
-            for j, cand in enumerate(candidates) for lane in replicate_lanes(cfg.grid, cfg.replicates)]
+    return [Lane(per * j + lane.id, lane.direction, lane.values, fixed=dict(cand.overrides), stream=lane.id,
+                 follows=None if lane.follows is None else per * j + lane.follows)
+            for j, cand in enumerate(candidates) for lane in replicate_lanes(cfg.grid, cfg.replicates, cfg.loop)]
 
 
 def evaluate(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Sequence[dict[str, Any]], store_dir: Path,
@@ -562,8 +568,9 @@ def _claim(out: Path, cfg: FitConfig) -> None:
     path = out / "fit_identity.json"
     if path.exists():
         # a folder from before clearance was measured scored it 0
+        # (and one from before --loop swept its down lanes fresh)
         held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "clearance_weight": 0.0,
-                     "validate_top": None, "validation_seed": None}, **json.loads(path.read_text()))
+                     "validate_top": None, "validation_seed": None, "loop": False}, **json.loads(path.read_text()))
         if json.dumps(held, sort_keys=True, default=str) != ident:
             raise GaitshiftError(f"{out} holds a different fit (another body, knob, grid or seed); "
                                  "use a new --out, or the same settings to resume it")
@@ -699,7 +706,7 @@ def _report(out: Path, cfg: FitConfig, s: dict[str, Any]) -> None:
                 f"{m['fall_fraction']:.2f} |")
     lines = [f"# gaitshift fit {cfg.body}", "",
              f"{s['trials']} trials (Optuna TPE, seed {cfg.seed}); grid ω_m {cfg.start:g}–{cfg.stop:g} by "
-             f"{cfg.step:g}, up and down, {cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
+             f"{cfg.step:g}, up and down{' (a loop: each down sweep continues from its up sweep)' if cfg.loop else ''}, {cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
              f"({cfg.slow_duration:g} s below 0.9). Held-out: {cfg.replicates} new replicates (seed "
              f"{cfg.holdout_seed}).", "",
              "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | "
