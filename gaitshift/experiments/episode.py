@@ -113,7 +113,7 @@ class EpisodeConfig:
     """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 8.1: the best of sigma 7.6-8.61 by
     the fit's own score on the compare protocol (holds of the reduced run's model time), chosen on
     seeds 0-2 and confirmed on six held-out seeds (docs/embodied.md section 12.10; the fit of 12.8,
-    on shorter holds, had 8.61): strides from 0.9 Hz (trot at omega_m 1) to 6.5 Hz.
+    on shorter holds, had 8.61): strides from 1.0 Hz (trot at omega_m 1) to 6.4 Hz (pronk at 5).
     Biped 4: it steps slower (0.8-1.6 Hz strides over its walk range); faster stepping tipped it
     over sideways (docs/embodied.md)."""
     gain_roll: float = per_body(**_gains("k_roll"))
