@@ -348,7 +348,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.model not in SWEEP_MODELS:
         raise GaitshiftError(f"unknown model {args.model!r}; valid: {', '.join(SWEEP_MODELS)}")
     values = grid(args.start, args.stop, args.step)
-    lanes_for(values, args.both_directions, loop=args.loop)  # --loop without --both-directions: refused here
     second = None
     if args.map_param or any(v is not None for v in (args.map_from, args.map_to, args.map_step)):
         if not args.map_param or None in (args.map_from, args.map_to, args.map_step):
@@ -357,13 +356,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     n_points = _sweep_points(values, args.both_directions, second)
     check_size("the sweep: its points", n_points, "sweep_points", args.allow_large)
     check_memory(f"the table of {n_points:,} points", n_points * 2000.0, args.allow_large)
+    lanes = lanes_for(values, args.both_directions, second, loop=args.loop)  # refuses --loop alone
     embodied = args.model in EMBODIED_MODELS
     # embodied: local worker processes, each stepping its lanes together in one batch (for the
     # 2 lanes of an up/down sweep this beats one 2-thread batch: 6.3 s against 8.4 s, README)
     executor = args.executor or ("local" if embodied else "serial")
     _check_workers(args, executor)
     check_creatable(args.out)
-    lanes = lanes_for(values, args.both_directions, second, loop=args.loop)
     if embodied:
         param = args.param or "omega"
         spec, identity = _embodied_sweep_job(args, param, values, second, executor)

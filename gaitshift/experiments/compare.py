@@ -27,7 +27,7 @@ from ..reduced.models import get_model
 from ..reduced.simulate import ReducedRunnerSpec, RunSettings
 from .embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
 from .executor import SweepJob, run_sweep, store_path
-from .sweep import grid, lanes_for
+from .sweep import check_loop, grid, lanes_for
 
 BODIES = ("quadruped", "biped")
 
@@ -66,8 +66,7 @@ class CompareConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise GaitshiftError(f"{name} must be positive, got {v}")
-        if self.loop and not self.both_directions:
-            raise GaitshiftError("--loop sweeps back down from the up sweep's end: it needs --both-directions")
+        check_loop(self.both_directions, self.loop)
         if not self.seeds or len(set(self.seeds)) != len(self.seeds):
             raise GaitshiftError(f"--seed needs one or more different seeds, got {' '.join(map(str, self.seeds))}")
 

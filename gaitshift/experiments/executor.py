@@ -32,7 +32,7 @@ from tqdm import tqdm
 
 from ..errors import GaitshiftError
 from .store import PointStore
-from .sweep import Lane, PointRunner, continuation
+from .sweep import Lane, PointRunner, continuation, loop_units
 
 EXECUTORS = ("serial", "local", "dask")
 
@@ -110,26 +110,10 @@ def _kill_pool(pool: ProcessPoolExecutor) -> None:
             pass
 
 
-def chains(lanes: Sequence[Lane]) -> list[list[Lane]]:
-    """Lanes that must run in one worker, in order: each lane with the lanes that follow it (a
-    hysteresis loop's up and down sweep); a lane that follows none and is followed by none alone."""
-    by_id = {l.id: l for l in lanes}
-
-    def root(lane: Lane) -> int:
-        while lane.follows is not None:
-            lane = by_id[lane.follows]
-        return lane.id
-
-    out: dict[int, list[Lane]] = {}
-    for lane in lanes:
-        out.setdefault(root(lane), []).append(lane)
-    return list(out.values())
-
-
 def split(lanes: Sequence[Lane], groups: int) -> list[list[Lane]]:
     """Round-robin groups of lane chains (up and down of one map row land in different groups,
     unless the down lane follows the up lane: a loop runs in one group, in order)."""
-    units = chains(lanes)
+    units = loop_units(lanes)
     groups = max(1, min(groups, len(units)))
     return [[lane for unit in units[i::groups] for lane in unit] for i in range(groups)]
 
@@ -350,7 +334,7 @@ def check_embodied_cost(spec: Any, lanes: Sequence[Lane], param: str, workers: i
             point = {**base, **lane.fixed, param: v}
             sim_s += spec.seconds(float(point["omega"]), float(point["sigma"]))
     check_size(f"{what}: {points:,} points of body time", sim_s, "embodied_sim_s", allow_large, unit=" s",
-               eta_s=sim_s / EMBODIED_REALTIME / max(1, min(workers, len(chains(lanes)))))
+               eta_s=sim_s / EMBODIED_REALTIME / max(1, min(workers, len(loop_units(lanes)))))
     if ends:
         worst = max(ends.values(), key=lambda c: (c.duration, c.omega))
         sizes = worst.preflight()

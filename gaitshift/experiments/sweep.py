@@ -81,8 +81,7 @@ def lanes_for(values: Sequence[float], both_directions: bool,
               second: tuple[str, Sequence[float]] | None = None, *, loop: bool = False) -> list[Lane]:
     """Up lanes (and down lanes) for a 1-D sweep, or for each value of a second parameter; with
     ``loop`` each down lane continues from its up lane's end state (a hysteresis loop)."""
-    if loop and not both_directions:
-        raise GaitshiftError("--loop sweeps back down from the up sweep's end: it needs --both-directions")
+    check_loop(both_directions, loop)
     seconds: list[dict[str, float]] = [{}] if second is None else [{second[0]: s} for s in second[1]]
     lanes: list[Lane] = []
     for fixed in seconds:
@@ -93,18 +92,28 @@ def lanes_for(values: Sequence[float], both_directions: bool,
     return lanes
 
 
-def check_follows(lanes: Sequence[Lane]) -> None:
-    """Every followed lane is among ``lanes`` and no lane follows itself through a chain."""
+def check_loop(both_directions: bool, loop: bool) -> None:
+    """A loop needs a down sweep to continue into."""
+    if loop and not both_directions:
+        raise GaitshiftError("--loop sweeps back down from the up sweep's end: it needs --both-directions")
+
+
+def loop_units(lanes: Sequence[Lane]) -> list[list[Lane]]:
+    """Lanes that must run together, in order: each lane that starts fresh with the lanes that follow
+    it (a hysteresis loop's up and down sweep). A followed lane must be in ``lanes`` and start fresh
+    itself (one level: no chains, so no cycles)."""
     ids = {l.id: l for l in lanes}
+    units: dict[int, list[Lane]] = {l.id: [l] for l in lanes if l.follows is None}
     for lane in lanes:
-        seen, cur = {lane.id}, lane
-        while cur.follows is not None:
-            if cur.follows not in ids:
-                raise ValueError(f"lane {cur.id} follows lane {cur.follows}, which is not in this sweep")
-            if cur.follows in seen:
-                raise ValueError(f"lane {lane.id}'s chain of followed lanes is a cycle")
-            seen.add(cur.follows)
-            cur = ids[cur.follows]
+        if lane.follows is None:
+            continue
+        if lane.follows not in ids:
+            raise ValueError(f"lane {lane.id} follows lane {lane.follows}, which is not in this sweep")
+        if lane.follows not in units:
+            raise ValueError(f"lane {lane.id} follows lane {lane.follows}, which follows another itself "
+                             "(a chain or a cycle); a lane can follow only one that starts fresh")
+        units[lane.follows].append(lane)
+    return list(units.values())
 
 
 def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed: int = 0,
@@ -120,7 +129,7 @@ def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed
     n_points = len(lanes[0].values)
     if any(len(l.values) != n_points for l in lanes):
         raise ValueError("all lanes must have the same number of points")
-    check_follows(lanes)
+    loop_units(lanes)  # every followed lane is here and starts fresh
     rows: dict[tuple[int, int], dict[str, Any]] = {}
     states: dict[int, Any] = {}
     next_index: dict[int, int] = {}
