@@ -310,15 +310,27 @@ def _config_file(path: str | None, body: str, drop: Sequence[str] = ()) -> dict[
     return {k: v for k, v in stored_settings(fields).items() if k not in drop and k != "model"}
 
 
+def _model_file(args: argparse.Namespace, overrides: dict[str, Any]) -> dict[str, Any]:
+    """``overrides`` with --model-file's body (it overrides a --config file's, as in `run`); the file
+    must exist. Its read-out gains are the --config's or --set's (a fit's best/config.json carries
+    both), otherwise the packaged body's."""
+    if args.model_file is None:
+        return overrides
+    if not Path(args.model_file).is_file():
+        raise GaitshiftError(f"--model-file {args.model_file!r} does not exist")
+    return {**overrides, "model_file": args.model_file}
+
+
 def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[float, ...],
                         second: tuple[str, tuple[float, ...]] | None, executor: str) -> tuple[Any, dict[str, Any]]:
     from .experiments.embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
     from .experiments.episode import NOT_APPLICABLE, NUMERIC_FIELDS, make_config
     body = args.model.removeprefix("embodied-")
     decided = {**SWEEP_DECIDED, param: "the sweep (--from/--to/--step)",
-               **({second[0]: "the map (--map-from/--map-to/--map-step)"} if second else {})}
+               **({second[0]: "the map (--map-from/--map-to/--map-step)"} if second else {}),
+               **({"model_file": "--model-file"} if args.model_file else {})}
     overrides = _episode_settings(args.set, decided)
-    overrides = {**_config_file(args.config, body, tuple(decided) + tuple(overrides)), **overrides}
+    overrides = _model_file(args, {**_config_file(args.config, body, tuple(decided) + tuple(overrides)), **overrides})
     sweepable = [n for n in NUMERIC_FIELDS if n not in NOT_APPLICABLE.get(body, {})]
     for name in (param,) + ((second[0],) if second else ()):
         if name not in sweepable:
@@ -401,6 +413,8 @@ def _reduced_sweep_job(args: argparse.Namespace, values: tuple[float, ...],
     from .reduced.models import get_model
     from .reduced.simulate import ReducedRunnerSpec
     model = get_model(args.model)
+    if args.model_file is not None:
+        raise GaitshiftError(f"--model-file is a body's MJCF; {args.model} is a reduced model (use embodied-*)")
     param = args.param or model.sweep_default
     for name in (param,) + ((second[0],) if second else ()):
         if name not in model.settable_names:
@@ -704,8 +718,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import CompareConfig, matched_durations, run_compare
     executor = args.executor or "local"
     _check_workers(args, executor)
-    overrides = {**_config_file(args.config, args.body, tuple(SWEEP_DECIDED) + ("omega",)),
-                 **_episode_settings(args.set)}
+    overrides = _model_file(args, {**_config_file(args.config, args.body, tuple(SWEEP_DECIDED) + ("omega",)),
+                                   **_episode_settings(args.set, {"model_file": "--model-file"} if args.model_file else None)})
     settings = _run_settings(args)
     duration, slow = matched_durations(args.body, overrides, settings)
     cfg = CompareConfig(body=args.body, param=args.param, start=args.start, stop=args.stop, step=args.step,
@@ -774,6 +788,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a fixed parameter (repeatable)")
     s.add_argument("--config", metavar="JSON", help="embodied: fixed settings from the config.json of a run or a fit "
                    "(--set overrides it; the swept parameter, duration and seed come from the sweep)")
+    s.add_argument("--model-file", help="embodied: an MJCF to use instead of the packaged body (same names; "
+                   "its read-out gains from --config or --set, e.g. a fit's best/config.json)")
     s.add_argument("--perturbation", type=_number("--perturbation", lo=0, hi=10), default=1e-2,
                    help="std of the Gaussian kick added to each point's start state")
     s.add_argument("--out", required=True, help="output folder (sweep.csv, sweep.json, store/)")
@@ -841,6 +857,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="body settings held fixed")
     c.add_argument("--config", metavar="JSON", help="body settings from the config.json of a run or a fit "
                    "(--set overrides it)")
+    c.add_argument("--model-file", help="an MJCF to use instead of the packaged body (same names; its read-out "
+                   "gains from --config or --set, e.g. a fit's best/config.json)")
     _add_sweep_run_options(c)
     for action in c._actions:  # compare: by default the body runs the reduced run's model time
         if action.dest in ("duration", "slow_duration"):

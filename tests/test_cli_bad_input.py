@@ -118,6 +118,10 @@ CASES = [
     (COMPARE, "--set", st.one_of(UNKNOWN_NAME, st.sampled_from(
         ["omega=3", "duration=5", "seed=1", "control_period=0.003", "model_file=/nope.xml", "m=-1"]))),
     (COMPARE, "--seed", BAD_SEED),
+    (COMPARE, "--model-file", st.sampled_from(["/nonexistent/body.xml", "nothere.xml", "."])),
+    (COMPARE + ["--set", "model_file=x.xml"], "--model-file", st.just("y.xml")),  # given twice
+    (SWEEP_E, "--model-file", st.sampled_from(["/nonexistent/body.xml", "nothere.xml", "."])),
+    (SWEEP_R, "--model-file", st.just("gaitshift/models/quadruped.xml")),  # a reduced model has no body
     (COMPARE, "--seed 3 1", st.sampled_from(["3", "1", "-2"])),  # seeds repeat, or one is bad
     (COMPARE, "--duration", st.one_of(NON_POSITIVE, NOT_NUMBER)),
     (COMPARE, "--param", TEXT),
@@ -149,7 +153,8 @@ def _no_work():
 
     def ran(*a, **k):
         raise _Ran("work started")
-    targets = [(executor, "run_sweep"), (compare, "run_sweep"), (episode, "run_episode"),
+    targets = [(executor, "run_sweep"), (executor, "run_sweeps"), (compare, "run_sweep"), (compare, "run_sweeps"),
+               (episode, "run_episode"),
                (simulate, "run_single"), (reproduce, "reproduce"), (body, "measure_modes")]
     saved = [(m, n, getattr(m, n)) for m, n in targets]
     for m, n in targets:

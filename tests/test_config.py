@@ -181,3 +181,27 @@ def test_a_sweep_of_a_setting_the_body_lacks_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "unknown parameter 'fore_push' for embodied-biped" in err and "fore_push," not in err.split("valid:")[1]
     assert not (tmp_path / "s").exists()
+
+
+def test_sweep_and_compare_take_a_model_file(tmp_path, monkeypatch):
+    """--model-file on sweep and compare is the body they run (as on run and fit): the store names
+    the file's hash, and --config's body is replaced by it."""
+    import hashlib
+    import json
+    import gaitshift.experiments.compare as compare
+    from gaitshift.models.names import model_path
+    copy = tmp_path / "q.xml"
+    copy.write_text(model_path("quadruped").read_text() + "\n<!-- another body -->\n")
+    out = tmp_path / "s"
+    assert main(["sweep", "embodied-quadruped", "--model-file", str(copy), "--from", "1", "--to", "1", "--step", "1",
+                 "--duration", "0.3", "--executor", "serial", "--workers", "1", "--no-progress", "--out", str(out)]) == 0
+    spec = json.loads((out / "sweep.json").read_text())["config"]["spec"]
+    assert spec["config"]["model_file"] == str(copy)
+    assert spec["body_sha256"] == hashlib.sha256(copy.read_bytes()).hexdigest()
+    seen = {}
+    monkeypatch.setattr(compare, "run_compare", lambda out, cfg, **k: seen.setdefault("cfg", cfg))
+    config = tmp_path / "config.json"
+    config.write_text(json.dumps({"config": {"model": "quadruped", "model_file": "/elsewhere.xml", "sigma": 8.0}}))
+    assert main(["compare", "quadruped", "--from", "1", "--to", "2", "--step", "1", "--config", str(config),
+                 "--model-file", str(copy), "--out", str(tmp_path / "c")]) == 0
+    assert seen["cfg"].overrides["model_file"] == str(copy) and seen["cfg"].overrides["sigma"] == 8.0

@@ -9,7 +9,7 @@ import time
 import pytest
 
 from gaitshift.errors import GaitshiftError
-from gaitshift.experiments.executor import SweepJob, run_sweep, split
+from gaitshift.experiments.executor import SweepJob, run_sweep, run_sweeps, split
 from gaitshift.experiments.store import PointStore
 from gaitshift.experiments.sweep import grid, lanes_for
 from gaitshift.reduced.models import get_model
@@ -18,10 +18,10 @@ from gaitshift.reduced.simulate import ReducedRunnerSpec, RunSettings
 SETTINGS = RunSettings(t_transient=20.0, t_measure=20.0)
 
 
-def _job(tmp, name="s"):
+def _job(tmp, name="s", seed=3):
     m = get_model("quadruped")
-    identity = {"test": "parallel", "settings": str(SETTINGS)}
-    return SweepJob(ReducedRunnerSpec(m.name, m.make_params(), SETTINGS), "omega", 3, 0.01,
+    identity = {"test": "parallel", "settings": str(SETTINGS), "seed": seed}
+    return SweepJob(ReducedRunnerSpec(m.name, m.make_params(), SETTINGS), "omega", seed, 0.01,
                     str(tmp / name), identity)
 
 
@@ -47,6 +47,19 @@ def test_local_workers_run_a_loop_in_one_worker_in_order(tmp_path):
     fresh = run_sweep(_job(tmp_path, "c"), LANES, executor="serial", progress=False)
     assert json.dumps(serial[:5]) == json.dumps(fresh[:5]), "the up lanes are the same sweep"
     assert json.dumps(serial[5:10]) != json.dumps(fresh[5:10]), "the down lanes start elsewhere"
+
+
+def test_sweeps_sharing_workers_give_each_its_own_table(tmp_path):
+    """Two seeds' loops on one pool (compare's seeds): each table is the one its sweep gives alone,
+    and the seeds differ (each job keeps its own seed and store)."""
+    loops = lanes_for(grid(1.0, 2.6, 0.4), True, loop=True)
+    alone = [run_sweep(_job(tmp_path, f"a{s}", s), loops, executor="serial", progress=False) for s in (3, 4)]
+    shared = run_sweeps([(_job(tmp_path, f"b{s}", s), loops) for s in (3, 4)], executor="local", workers=2,
+                        progress=False)
+    assert json.dumps(shared) == json.dumps(alone)
+    assert json.dumps(alone[0]) != json.dumps(alone[1])
+    with pytest.raises(ValueError, match="its own store"):
+        run_sweeps([(_job(tmp_path, "c", 3), loops), (_job(tmp_path, "c", 4), loops)], executor="serial")
 
 
 def test_dask_local_cluster_gives_the_serial_table(tmp_path):

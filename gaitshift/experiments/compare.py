@@ -26,7 +26,7 @@ from ..output.files import ensure_dir, versions, write_csv, write_json, write_te
 from ..reduced.models import get_model
 from ..reduced.simulate import ReducedRunnerSpec, RunSettings
 from .embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
-from .executor import SweepJob, run_sweep, store_path
+from .executor import SweepJob, run_sweep, run_sweeps, store_path
 from .sweep import check_loop, grid, lanes_for
 
 BODIES = ("quadruped", "biped")
@@ -126,25 +126,30 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
                        what="the reduced sweep")
     bspec = EmbodiedRunnerSpec(cfg.body, cfg.segment_duration, cfg.slow_duration, overrides=dict(cfg.overrides),
                                nthread=threads_for(executor, workers))
-    check_embodied_cost(bspec, lanes * len(cfg.seeds), "omega", workers or os.cpu_count() or 1, allow_large,
-                        what="the embodied sweep")
+    check_embodied_cost(bspec, lanes, "omega", workers or os.cpu_count() or 1, allow_large,
+                        what="the embodied sweep", sweeps=len(cfg.seeds))
     check_creatable(out)
     out = ensure_dir(out)
     rspec = ReducedRunnerSpec(model.name, base, cfg.reduced_settings)
-    tables: dict[int, tuple[list[dict[str, Any]], list[dict[str, Any]]]] = {}
+    # the reduced sweeps first (one compiled batch each, seconds); then every seed's body sweep on one
+    # pool of workers, so a loop (one unit of work per seed) does not leave the other cores idle
+    reduced_tables: dict[int, list[dict[str, Any]]] = {}
+    body_jobs: list[tuple[SweepJob, list]] = []
     for seed in cfg.seeds:
         where = seed_dir(out, seed, cfg.seed)
         common = {"values": values, "both_directions": cfg.both_directions, "seed": seed,
                   "perturbation": cfg.perturbation, **({"loop": True} if cfg.loop else {})}
         rjob = SweepJob(rspec, "omega", seed, cfg.perturbation, store_path(where / "reduced"),
                         {**common, "model": model.name, "settings": dataclasses.asdict(cfg.reduced_settings)})
-        reduced = run_sweep(rjob, lanes, executor="serial", progress=progress)
-        write_csv(where / "reduced" / "sweep.csv", reduced)
-        bjob = SweepJob(bspec, "omega", seed, cfg.perturbation, store_path(where / "embodied"),
-                        {**common, "spec": spec_identity(bspec)})
-        body = run_sweep(bjob, lanes, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
-        write_csv(where / "embodied" / "sweep.csv", body)
-        tables[seed] = (reduced, body)
+        reduced_tables[seed] = run_sweep(rjob, lanes, executor="serial", progress=progress)
+        write_csv(where / "reduced" / "sweep.csv", reduced_tables[seed])
+        body_jobs.append((SweepJob(bspec, "omega", seed, cfg.perturbation, store_path(where / "embodied"),
+                                   {**common, "spec": spec_identity(bspec)}), lanes))
+    bodies = run_sweeps(body_jobs, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
+    tables: dict[int, tuple[list[dict[str, Any]], list[dict[str, Any]]]] = {}
+    for seed, body in zip(cfg.seeds, bodies):
+        write_csv(seed_dir(out, seed, cfg.seed) / "embodied" / "sweep.csv", body)
+        tables[seed] = (reduced_tables[seed], body)
 
     reduced, body = tables[cfg.seed]
     summary = summarize(reduced, body)

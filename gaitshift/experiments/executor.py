@@ -26,7 +26,7 @@ from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol, Sequence
+from typing import Any, Callable, Protocol, Sequence
 
 from tqdm import tqdm
 
@@ -121,7 +121,18 @@ def split(lanes: Sequence[Lane], groups: int) -> list[list[Lane]]:
 def run_sweep(job: SweepJob, lanes: Sequence[Lane], *, executor: str = "local", workers: int | None = None,
               scheduler: str | None = None, progress: bool = True) -> list[dict[str, Any]]:
     """Run every lane (resuming from the store) and return the full table, ordered by lane and point."""
-    # every check before the store is opened: a refused sweep leaves no store behind
+    return run_sweeps([(job, lanes)], executor=executor, workers=workers, scheduler=scheduler,
+                      progress=progress)[0]
+
+
+def run_sweeps(jobs: Sequence[tuple[SweepJob, Sequence[Lane]]], *, executor: str = "local",
+               workers: int | None = None, scheduler: str | None = None, progress: bool = True
+               ) -> list[list[dict[str, Any]]]:
+    """Several sweeps (each a job and its lanes, e.g. one per seed) on one pool of workers, so the
+    workers are shared among them: a hysteresis loop is one unit of work, and a compare of three
+    seeds' loops would otherwise run one loop at a time however many cores there are. Each job's
+    table is the one ``run_sweep`` gives it alone."""
+    # every check before a store is opened: a refused sweep leaves no store behind
     if executor not in EXECUTORS:
         raise GaitshiftError(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
     n = workers if workers is not None else (os.cpu_count() or 1)
@@ -129,26 +140,33 @@ def run_sweep(job: SweepJob, lanes: Sequence[Lane], *, executor: str = "local", 
         raise GaitshiftError(f"--workers must be a whole number >= 1, got {n!r}")
     if executor == "dask" and not scheduler:
         raise GaitshiftError("--executor dask needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
-    if not (isinstance(job.perturbation, (int, float)) and math.isfinite(job.perturbation) and job.perturbation >= 0):
-        raise GaitshiftError(f"--perturbation must be a finite number >= 0, got {job.perturbation!r}")
-    if isinstance(job.seed, bool) or not isinstance(job.seed, int) or job.seed < 0:
-        raise GaitshiftError(f"--seed must be a whole number >= 0, got {job.seed!r}")
-    store = PointStore(job.store_dir, job.identity)
-    total = len(lanes) * (len(lanes[0].values) if lanes else 0)
+    for job, _ in jobs:
+        if not (isinstance(job.perturbation, (int, float)) and math.isfinite(job.perturbation)
+                and job.perturbation >= 0):
+            raise GaitshiftError(f"--perturbation must be a finite number >= 0, got {job.perturbation!r}")
+        if isinstance(job.seed, bool) or not isinstance(job.seed, int) or job.seed < 0:
+            raise GaitshiftError(f"--seed must be a whole number >= 0, got {job.seed!r}")
+    if len({job.store_dir for job, _ in jobs}) != len(jobs):
+        raise ValueError("each sweep of run_sweeps needs its own store")
+    stores = [PointStore(job.store_dir, job.identity) for job, _ in jobs]
     if executor == "serial":
-        return continuation(job.spec.build(), job.param, lanes, seed=job.seed, perturbation=job.perturbation,
-                            progress=progress, store=store)
-    groups = split(lanes, n)
-    bar = tqdm(total=total, initial=store.count(), desc=f"sweep {job.param} ({executor}, {len(groups)} workers)",
-               unit="pt", disable=not progress, leave=False)
+        return [continuation(job.spec.build(), job.param, lanes, seed=job.seed, perturbation=job.perturbation,
+                             progress=progress, store=store) for (job, lanes), store in zip(jobs, stores)]
+    tasks = [(job, group) for job, lanes in jobs for group in split(lanes, n)]
+    total = sum(len(lanes) * (len(lanes[0].values) if lanes else 0) for _, lanes in jobs)
+
+    def count() -> int:
+        return sum(s.count() for s in stores)
+    bar = tqdm(total=total, initial=count(), unit="pt", disable=not progress, leave=False,
+               desc=f"sweep {jobs[0][0].param if jobs else ''} ({executor}, {min(n, len(tasks))} workers)")
     try:
         if executor == "local":
-            _run_local(job, groups, store, bar)
+            _run_local(tasks, min(n, len(tasks)), count, bar)
         else:
-            _run_dask(job, groups, scheduler, store, bar)
+            _run_dask(tasks, scheduler, count, bar)
     finally:
         bar.close()
-    return store.rows()
+    return [store.rows() for store in stores]
 
 
 _QUIET_TRACKER = "ignore:resource_tracker:UserWarning"
@@ -156,11 +174,11 @@ _QUIET_TRACKER = "ignore:resource_tracker:UserWarning"
 (its job) and warns that it did; the tracker takes its warning filters from sys.warnoptions."""
 
 
-def _run_local(job: SweepJob, groups: list[list[Lane]], store: PointStore, bar: tqdm) -> None:
+def _run_local(tasks: list[tuple[SweepJob, list[Lane]]], workers: int, count: Callable[[], int], bar: tqdm) -> None:
     if _QUIET_TRACKER not in sys.warnoptions:
         sys.warnoptions.append(_QUIET_TRACKER)
     ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=len(groups), mp_context=ctx, initializer=_worker_init,
+    pool = ProcessPoolExecutor(max_workers=max(1, workers), mp_context=ctx, initializer=_worker_init,
                                initargs=(os.getpid(),))
     main_thread = threading.current_thread() is threading.main_thread()
     try:
@@ -169,12 +187,12 @@ def _run_local(job: SweepJob, groups: list[list[Lane]], store: PointStore, bar: 
         if main_thread:
             signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:
-            futures = [pool.submit(run_group, job, g) for g in groups]
+            futures = [pool.submit(run_group, job, g) for job, g in tasks]
         finally:
             if main_thread:
                 signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
         try:
-            _watch(futures, store, bar, lambda fs: wait(fs, timeout=0.5, return_when=FIRST_EXCEPTION))
+            _watch(futures, count, bar, lambda fs: wait(fs, timeout=0.5, return_when=FIRST_EXCEPTION))
         except BrokenProcessPool:
             raise GaitshiftError("a sweep worker died (killed, or out of memory); the points it saved are "
                                  "kept: rerun the same command to resume") from None
@@ -185,10 +203,10 @@ def _run_local(job: SweepJob, groups: list[list[Lane]], store: PointStore, bar: 
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _watch(futures: list[Any], store: PointStore, bar: tqdm, waiter: Any) -> None:
+def _watch(futures: list[Any], count: Callable[[], int], bar: tqdm, waiter: Any) -> None:
     while True:
         done, pending = waiter(futures)
-        bar.n = store.count()
+        bar.n = count()
         bar.refresh()
         for f in done:
             if f.exception() is not None:
@@ -197,7 +215,8 @@ def _watch(futures: list[Any], store: PointStore, bar: tqdm, waiter: Any) -> Non
             return
 
 
-def _run_dask(job: SweepJob, groups: list[list[Lane]], scheduler: str | None, store: PointStore, bar: tqdm) -> None:
+def _run_dask(tasks: list[tuple[SweepJob, list[Lane]]], scheduler: str | None, count: Callable[[], int],
+              bar: tqdm) -> None:
     if not scheduler:
         raise GaitshiftError("--executor dask needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
     try:
@@ -210,7 +229,7 @@ def _run_dask(job: SweepJob, groups: list[list[Lane]], scheduler: str | None, st
     except (OSError, TimeoutError) as e:
         raise GaitshiftError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
     with client:
-        futures = [client.submit(run_group, job, g, pure=False) for g in groups]
+        futures = [client.submit(run_group, job, g, pure=False) for job, g in tasks]
 
         def waiter(fs: list[Any]) -> tuple[set[Any], set[Any]]:
             try:
@@ -220,7 +239,7 @@ def _run_dask(job: SweepJob, groups: list[list[Lane]], scheduler: str | None, st
             done = {f for f in fs if f.done()}
             return done, set(fs) - done
         try:
-            _watch(futures, store, bar, waiter)
+            _watch(futures, count, bar, waiter)
         except BaseException:
             try:  # do not leave the cluster computing a sweep nobody waits for
                 client.cancel(futures)
@@ -314,11 +333,12 @@ def check_reduced_cost(settings: Any, n_lanes: int, n_points: int, n_state: int,
 
 
 def check_embodied_cost(spec: Any, lanes: Sequence[Lane], param: str, workers: int, allow_large: bool,
-                        what: str = "the embodied sweep") -> None:
-    """Points, simulated seconds and per-point steps of an embodied sweep (``spec``: an
-    EmbodiedRunnerSpec). The configs at each lane's ends are built and the longest one is
-    preflighted (model file, control period), so a bad setting fails here, not in a worker."""
-    points = sum(len(l.values) for l in lanes)
+                        what: str = "the embodied sweep", sweeps: int = 1) -> None:
+    """Points, simulated seconds and per-point steps of ``sweeps`` embodied sweeps of these lanes
+    (one per seed, sharing the workers: ``run_sweeps``; ``spec``: an EmbodiedRunnerSpec). The configs
+    at each lane's ends are built and the longest one is preflighted (model file, control period),
+    so a bad setting fails here, not in a worker."""
+    points = sweeps * sum(len(l.values) for l in lanes)
     check_size(f"{what}: its points", points, "sweep_points", allow_large)
     runner = spec.build()
     ends: dict[tuple, Any] = {}
@@ -332,9 +352,9 @@ def check_embodied_cost(spec: Any, lanes: Sequence[Lane], param: str, workers: i
     for lane in lanes:
         for v in lane.values:
             point = {**base, **lane.fixed, param: v}
-            sim_s += spec.seconds(float(point["omega"]), float(point["sigma"]))
+            sim_s += sweeps * spec.seconds(float(point["omega"]), float(point["sigma"]))
     check_size(f"{what}: {points:,} points of body time", sim_s, "embodied_sim_s", allow_large, unit=" s",
-               eta_s=sim_s / EMBODIED_REALTIME / max(1, min(workers, len(loop_units(lanes)))))
+               eta_s=sim_s / EMBODIED_REALTIME / max(1, min(workers, sweeps * len(loop_units(lanes)))))
     if ends:
         worst = max(ends.values(), key=lambda c: (c.duration, c.omega))
         sizes = worst.preflight()
