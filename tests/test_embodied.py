@@ -452,3 +452,22 @@ def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clea
     np.testing.assert_allclose(fast.hip, ref.hip, rtol=0, atol=1e-12)
     assert fast.contact == ref.contact
     np.testing.assert_allclose(fast.loads, ref.loads, rtol=0, atol=1e-12)
+
+
+def test_the_quadrupeds_look_changes_no_number(tmp_path):
+    """The drawn-only geoms (class "look": head, tail, rounded trunk) have no mass and no contact: an
+    episode of the packaged body equals, array for array, one of the same body without them."""
+    import re
+    xml = model_path("quadruped").read_text()
+    looks = re.findall(r'^\s*<geom name="\w+" class="look".*/>\n', xml, flags=re.M)
+    assert len(looks) >= 5  # head, neck, ears, tail, trunk shells
+    bare = tmp_path / "bare.xml"
+    bare.write_text(re.sub(r'^\s*<geom name="\w+" class="look".*/>\n', "", xml, flags=re.M))
+    assert mujoco.MjModel.from_xml_path(str(bare)).ngeom == mujoco.MjModel.from_xml_path(
+        str(model_path("quadruped"))).ngeom - len(looks)
+    cfg = EpisodeConfig(model="quadruped", omega=2.5, duration=3.0, seed=2)
+    a, b = run_episode(cfg), run_episode(dataclasses.replace(cfg, model_file=str(bare)))
+    assert a.trajectory.keys() == b.trajectory.keys()
+    for k in a.trajectory:
+        assert_array_equal(a.trajectory[k], b.trajectory[k])
+    assert a.metrics["gait_contacts"] == b.metrics["gait_contacts"]

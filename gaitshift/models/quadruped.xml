@@ -43,6 +43,10 @@
   with 1372 the body settles 3.5 mm lower within the start ramp, and every number since section
   12.7, the fit of section 12.8 included, was measured from this key).
   Contacts: robot geoms collide only with the floor (contype 2 / conaffinity 1).
+  Look: the video shows drawn-only geoms (class "look": no mass, no contact): two ellipsoids over
+               the trunk boxes (which are simulated but not drawn, group 3), a neck, a head, ears and
+               a tail. They change no number: every array of a run is bit-identical with and without
+               them (tested), and the recording's scene shows what the video shows.
 -->
 <mujoco model="gaitshift_quadruped">
   <compiler angle="radian" autolimits="true"/>
@@ -64,7 +68,13 @@
     <default class="robot">
       <geom contype="2" conaffinity="1" friction="1.0 0.02 0.001" condim="3"/>
       <default class="trunk">
-        <geom type="box" size=".175 .13 .04" mass="4.0" material="trunk"/>
+        <!-- group 3: simulated but not drawn; the "look" geoms below show the trunk -->
+        <geom type="box" size=".175 .13 .04" mass="4.0" material="trunk" group="3"/>
+      </default>
+      <default class="look">
+        <!-- drawn only: no mass, no contact, so the physics (and every number measured on it) is the
+             boxes' and sticks'; they make the video read as an animal, not a table (issue 13) -->
+        <geom contype="0" conaffinity="0" mass="0" group="1" material="trunk"/>
       </default>
       <default class="hip">
         <joint type="hinge" axis="0 -1 0" range="-0.6 0.6" damping="0.1" armature="0.01"/>
@@ -98,6 +108,13 @@
       <freejoint name="root"/>
       <camera name="track" mode="trackcom" pos="0 -1.6 .3" xyaxes="1 0 0 0 .2 1"/>
       <geom name="fore_trunk" class="trunk"/>
+      <geom name="fore_look" class="look" type="ellipsoid" size=".2 .13 .065"/>
+      <geom name="neck_look" class="look" type="capsule" size=".05" fromto=".12 0 .02 .25 0 .10"/>
+      <geom name="head_look" class="look" type="ellipsoid" size=".075 .06 .06" pos=".28 0 .12"/>
+      <geom name="snout_look" class="look" type="ellipsoid" size=".06 .035 .032" pos=".36 0 .10"/>
+      <geom name="nose_look" class="look" type="sphere" size=".014" pos=".418 0 .108" material="foot"/>
+      <geom name="ear_L_look" class="look" type="ellipsoid" size=".02 .012 .04" pos=".26 .04 .18" euler="-.3 0 0"/>
+      <geom name="ear_R_look" class="look" type="ellipsoid" size=".02 .012 .04" pos=".26 -.04 .18" euler=".3 0 0"/>
       <site name="fore_imu" pos="0 0 0" size=".01"/>
       <body name="LF_thigh" pos=".125 .16 0">
         <joint name="LF_hip" class="hip"/>
@@ -123,6 +140,8 @@
         <!-- the hinge sits at the junction of the halves (x = +0.175 in the hind frame), 0.13 m below -->
         <joint name="twist" type="hinge" axis="1 0 0" pos=".175 0 -.13" range="-0.5 0.5" stiffness="186" damping="1" armature="0.01"/>
         <geom name="hind_trunk" class="trunk"/>
+        <geom name="hind_look" class="look" type="ellipsoid" size=".2 .125 .06"/>
+        <geom name="tail_look" class="look" type="capsule" size=".015" fromto="-.17 0 .02 -.33 0 .13"/>
         <site name="hind_imu" pos="0 0 0" size=".01"/>
         <body name="LH_thigh" pos="-.125 .16 0">
           <joint name="LH_hip" class="hip"/>
