@@ -325,6 +325,7 @@ def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[floa
                         second: tuple[str, tuple[float, ...]] | None, executor: str) -> tuple[Any, dict[str, Any]]:
     from .experiments.embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
     from .experiments.episode import NOT_APPLICABLE, NUMERIC_FIELDS, make_config
+    from .experiments.sweep import loop_identity
     body = args.model.removeprefix("embodied-")
     decided = {**SWEEP_DECIDED, param: "the sweep (--from/--to/--step)",
                **({second[0]: "the map (--map-from/--map-to/--map-step)"} if second else {}),
@@ -341,7 +342,7 @@ def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[floa
     spec = EmbodiedRunnerSpec(body, segment_duration=args.duration, slow_duration=args.slow_duration,
                               overrides=overrides, nthread=threads_for(executor, args.workers))
     identity = {"model": args.model, "param": param, "values": values, "second": second,
-                "both_directions": args.both_directions, **({"loop": True} if args.loop else {}),
+                "both_directions": args.both_directions, **loop_identity(args.loop),
                 "spec": spec_identity(spec),
                 "seed": args.seed, "perturbation": args.perturbation}
     return spec, identity
@@ -411,6 +412,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def _reduced_sweep_job(args: argparse.Namespace, values: tuple[float, ...],
                        second: tuple[str, tuple[float, ...]] | None) -> tuple[Any, dict[str, Any], str, bool]:
     from .reduced.models import get_model
+    from .experiments.sweep import loop_identity
     from .reduced.simulate import ReducedRunnerSpec
     model = get_model(args.model)
     if args.model_file is not None:
@@ -436,7 +438,7 @@ def _reduced_sweep_job(args: argparse.Namespace, values: tuple[float, ...],
         _check_resolution(model, model.make_params(base, **c), settings.dt)
     # what decides the numbers (not how they are run): a rerun with the same identity resumes
     identity = {"model": model.name, "param": param, "values": values, "second": second,
-                "both_directions": args.both_directions, **({"loop": True} if args.loop else {}),
+                "both_directions": args.both_directions, **loop_identity(args.loop),
                 "params": dataclasses.asdict(base),
                 "settings": dataclasses.asdict(settings), "seed": args.seed, "perturbation": args.perturbation}
     return ReducedRunnerSpec(model.name, base, settings), identity, param, model.is_kik

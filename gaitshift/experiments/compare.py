@@ -27,7 +27,7 @@ from ..reduced.models import get_model
 from ..reduced.simulate import ReducedRunnerSpec, RunSettings
 from .embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
 from .executor import SweepJob, run_sweep, run_sweeps, store_path
-from .sweep import check_loop, grid, lanes_for
+from .sweep import check_loop, grid, lanes_for, loop_identity
 
 BODIES = ("quadruped", "biped")
 
@@ -138,7 +138,7 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     for seed in cfg.seeds:
         where = seed_dir(out, seed, cfg.seed)
         common = {"values": values, "both_directions": cfg.both_directions, "seed": seed,
-                  "perturbation": cfg.perturbation, **({"loop": True} if cfg.loop else {})}
+                  "perturbation": cfg.perturbation, **loop_identity(cfg.loop)}
         rjob = SweepJob(rspec, "omega", seed, cfg.perturbation, store_path(where / "reduced"),
                         {**common, "model": model.name, "settings": dataclasses.asdict(cfg.reduced_settings)})
         reduced_tables[seed] = run_sweep(rjob, lanes, executor="serial", progress=progress)

@@ -98,6 +98,12 @@ def check_loop(both_directions: bool, loop: bool) -> None:
         raise GaitshiftError("--loop sweeps back down from the up sweep's end: it needs --both-directions")
 
 
+def loop_identity(loop: bool) -> dict[str, bool]:
+    """The protocol's entry in a sweep store's identity: {"loop": True} for a loop, nothing for a
+    fresh top, so a store written before --loop existed still resumes."""
+    return {"loop": True} if loop else {}
+
+
 def loop_units(lanes: Sequence[Lane]) -> list[list[Lane]]:
     """Lanes that must run together, in order: each lane that starts fresh with the lanes that follow
     it (a hysteresis loop's up and down sweep). A followed lane must be in ``lanes`` and start fresh
