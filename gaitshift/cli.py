@@ -748,7 +748,8 @@ def cmd_fit(args: argparse.Namespace) -> int:
                     slow_duration=args.slow_duration, replicates=args.replicates, loop=args.loop, seed=args.seed,
                     holdout_seed=args.holdout_seed, feedback=args.feedback, batch=args.batch,
                     speed_weight=args.speed_weight, duty_weight=args.duty_weight,
-                    clearance_weight=args.clearance_weight, validate_top=args.validate_top,
+                    clearance_weight=args.clearance_weight, inverted_weight=args.inverted_weight,
+                    validate_top=args.validate_top,
                     validation_seed=args.validation_seed)
     per_trial = cfg.trial_seconds
     # the trials, the validation of the best few, then the best and the packaged body held out
@@ -907,6 +908,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--clearance-weight", type=_number("--clearance-weight", lo=0), default=0.25,
                    help="score weight of the stepping cells with a foot that lands less than once a stride "
                         "or lifts less than 1 cm")
+    f.add_argument("--inverted-weight", type=_number("--inverted-weight", lo=0), default=0.0,
+                   help="score weight of the named stepping cells whose feet invert their phases (down while "
+                        "the phase swings; 0: reported, unscored)")
     f.add_argument("--speed-weight", type=_number("--speed-weight", lo=0), default=0.0,
                    help="score weight of the trot's shortfall from 1 body length/s (0: speed unscored)")
     f.add_argument("--batch", type=_number("--batch", lo=1, hi=64, integer=True), default=4,

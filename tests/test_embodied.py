@@ -212,6 +212,9 @@ def test_trot_range_shows_diagonal_pairing():
     # (measured: 1.0 touchdowns per stride, medians of the swing peaks 5.7-8.6 cm)
     assert all(0.9 <= v <= 1.1 for v in m["touchdowns_per_stride"])
     assert all(v >= 0.01 for v in m["swing_clearance_m"])
+    # and each foot's ground time lies in its phase's stance (measured 0.83-0.94 of it; a foot
+    # unrelated to its phase gives 0.5, and the slow bound's feet, inverted, 0.20-0.43: docs 12.12)
+    assert all(v > 0.75 for v in m["contact_in_stance"])
     # the twist the diagonal pairs force has the shape of Eq. (2)'s psi spring driven by the same
     # phases (measured correlation 0.92), at under half its size (0.43: docs/embodied.md 12.8)
     assert m["springs_correlation"]["psi"] > 0.8

@@ -113,3 +113,24 @@ def test_bands_are_set_beside_the_reduced_models_own():
     m = _by_name(fidelity.measures(red, _rows(short_walk)))["bands of ≥ 3 points, both directions"]
     assert m["met"] is False
     assert "walk 1/1" in m["measured"].split("(reduced:")[0] and "(reduced: stand 3/3, walk 1/1," in m["measured"]
+
+
+def test_contact_in_stance_is_reported_per_named_gait():
+    """The median, lowest and highest of the legs' mean contact in stance over each named gait's cells:
+    a bound whose feet invert their phases (0.3) reads below 0.5 beside a trot at 0.9; cells without
+    the column (sweeps made before it) are left out, and the row is a report (met None)."""
+    body = _rows(_reduced_gait)
+    for r in body:
+        m = {"trot": 0.9, "bound": 0.3}.get(r["gait"])
+        if m is not None:
+            r.update({f"contact_in_stance_{leg}": m for leg in LEGS})
+    body[12]["contact_in_stance_LF"] = 0.5   # one bound cell: mean over legs (0.5 + 3 x 0.3) / 4 = 0.35
+    by = fidelity.contact_in_stance_by_gait(body)
+    assert set(by) == {"trot", "bound"}
+    assert by["trot"] == pytest.approx((0.9, 0.9, 0.9))
+    assert by["bound"] == pytest.approx((0.3, 0.3, 0.35))
+    row = _by_name(fidelity.measures(_reduced(), body))["feet down in their phases' stance"]
+    assert row["met"] is None and "trot 0.90 (0.90-0.90), bound 0.30 (0.30-0.35)" in row["measured"]
+    # rows stored before the measure existed say so instead of reading as no gait
+    old = _by_name(fidelity.measures(_reduced(), _rows(_reduced_gait)))["feet down in their phases' stance"]
+    assert old["measured"].startswith("not in these rows")

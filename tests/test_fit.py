@@ -97,6 +97,14 @@ def test_score_counts_falls_and_contacts():
     assert score(reduced, body, speed_weight=0.5)["score"] == pytest.approx(plain["score"] - 0.5 * 0.6)
     body[2]["forward_speed_body_lengths_s"] = 1.3
     assert score(reduced, body, speed_weight=0.5)["score"] == pytest.approx(score(reduced, body)["score"])
+    # feet that invert their phases (mean contact in stance 0.3) in one of the two named stepping cells
+    # (body[0] fell, body[1] is "other"): reported, and scored only with a weight
+    for r in body:
+        r.update(contact_in_stance_LF=0.9, contact_in_stance_RF=0.9)
+    body[3].update(gait_contacts="trot", contact_in_stance_LF=0.3, contact_in_stance_RF=0.3)
+    base = score(reduced, body)
+    assert base["feet_inverted"] == pytest.approx(0.5)
+    assert score(reduced, body, inverted_weight=0.6)["score"] == pytest.approx(base["score"] - 0.6 * 0.5)
 
 
 def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
@@ -155,6 +163,7 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     (["--validate-top", "0"], "--validate-top"),
     (["--trials", "5000"], "--allow-large"),
     (["--step", "0"], "--step"),
+    (["--inverted-weight", "-1"], "--inverted-weight"),
     (["--knob", "foot:*_foot:halfwidth=0:0.04:lin"], "PATH=LOW:HIGH"),
     (["--knob", "foot:*_foot:halfwidth=a:b"], "must be numbers"),
     (["--knob", "foot:nosuch:halfwidth=0:0.04"], "no geom named 'nosuch'"),

@@ -208,6 +208,23 @@ def test_swing_clearance_and_touchdowns_per_stride():
     assert np.all(np.isnan(metrics.touchdowns_per_stride([td], 0.0, (1.0, 9.0))))
 
 
+def test_contact_in_stance_of_shifted_square_waves():
+    """Analytic: against a stance of half of each 1 s stride, a contact of the same duty shifted by a
+    fraction d of the stride lies in stance 1 - 2|d| of its time (|d| <= 0.5): 1 in phase, 0.5 a
+    quarter stride off, 0 inverted; a short contact (a quarter stride) inside the stance gives 1, a
+    foot that never lifts the stance duty 0.5, one never down NaN. Over a whole number of strides;
+    tolerance 2e-3: the flags change on a 1 ms grid."""
+    t = np.arange(0.0, 10.0, 0.001)
+    ph = t % 1.0
+    stance = np.stack([ph >= 0.5] * 6, axis=1)
+    contact = np.stack([((t - d) % 1.0) >= 0.5 for d in (0.0, 0.25, 0.5, 0.1)]
+                       + [(ph >= 0.6) & (ph < 0.85), np.ones_like(ph, dtype=bool)], axis=1)
+    frac = metrics.contact_in_stance(t, contact, stance, (1.0, 9.0))
+    assert frac == pytest.approx([1.0, 0.5, 0.0, 0.8, 1.0, 0.5], abs=2e-3)
+    never = metrics.contact_in_stance(t, np.zeros((t.size, 1), dtype=bool), stance[:, :1], (1.0, 9.0))
+    assert np.isnan(never[0])
+
+
 def test_spring_response_is_the_analytic_steady_state():
     """A sinusoidal forcing sin(W tau) on g'' + c g' + k g = F settles to amplitude
     1 / sqrt((k - W^2)^2 + (c W)^2) and lag atan2(c W, k - W^2) (the textbook steady state); the

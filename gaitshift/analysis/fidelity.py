@@ -8,6 +8,7 @@ Froude numbers). Pure functions of the rows, as ``analysis.compare``.
 from __future__ import annotations
 
 import math
+import statistics
 from typing import Any, Sequence
 
 from .compare import Row, _f, agreement_by_direction, by_contacts, contacts_match_cpg, falls, transition_table
@@ -23,6 +24,9 @@ window (metrics.touchdowns_per_stride), one whose landing jitters across the win
 fewer, 1 - 1/N for N strides (N is 10-30 on the compare grid)."""
 CLEARANCE_MIN = 0.01
 """m: the sole's height at the top of a swing that counts as lifting clear (issue 13)."""
+INVERTED_BELOW = 0.5
+"""A cell's mean contact in stance below which its feet invert their phases: a foot unrelated to
+its phase is down in its stance half of the time."""
 BAND_MIN = 3
 """Grid points a gait's band must span in each direction (issue 13, on the 0.2 grid)."""
 HYSTERESIS_MIN = 0.4
@@ -81,6 +85,33 @@ def feet_short(body: Sequence[Row]) -> float:
     return sum(not (_lands(r) and _clears(r)) for r in step) / len(step) if step else 0.0
 
 
+def feet_inverted(body: Sequence[Row]) -> float:
+    """Fraction of the stepping cells with a named contact gait in which the legs' mean contact in
+    stance (metrics.contact_in_stance) is below INVERTED_BELOW: feet that are down while their phases swing
+    (0 where no such cell, or where the rows predate the column)."""
+    cells = []
+    for r in stepping_cells(body):
+        legs = [v for v in _legs(r, "contact_in_stance_") if math.isfinite(v)]
+        if r.get("gait_contacts") in GAITS[1:] and legs:
+            cells.append(sum(legs) / len(legs))
+    return sum(m < INVERTED_BELOW for m in cells) / len(cells) if cells else 0.0
+
+
+def contact_in_stance_by_gait(body: Sequence[Row]) -> dict[str, tuple[float, float, float]]:
+    """Per named contact gait of the stepping cells: the median, lowest and highest over its cells
+    of the legs' mean contact in stance (metrics.contact_in_stance). Rows without the column are skipped."""
+    out: dict[str, tuple[float, float, float]] = {}
+    for g in GAITS[1:]:
+        vals = []
+        for r in stepping_cells(body):
+            legs = [v for v in _legs(r, "contact_in_stance_") if math.isfinite(v)]
+            if r.get("gait_contacts") == g and legs:
+                vals.append(sum(legs) / len(legs))
+        if vals:
+            out[g] = (float(statistics.median(vals)), min(vals), max(vals))
+    return out
+
+
 def trot_speeds(body: Sequence[Row]) -> list[float]:
     """Forward speeds (body lengths / s) of the cells whose contact gait is a trot."""
     v = [_f(r.get("forward_speed_body_lengths_s")) for r in body if r.get("gait_contacts") == "trot" and _alive(r)]
@@ -137,6 +168,13 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     add("swing clearance", f"≥ {100 * CLEARANCE_MIN:g} cm, every leg, every stepping cell",
         f"{ok} of {len(step)} cells; lowest foot's median peak {_fmt(100 * min(finite), 1) if finite else '—'} cm",
         bool(step) and ok == len(step))
+    sm = contact_in_stance_by_gait(body)
+    add("feet down in their phases' stance", "reported: of each foot's ground time, the share in its "
+        "phase's stance (1 = only then, 0.5 = unrelated, < 0.5 = inverted)",
+        ", ".join(f"{g} {_fmt(med)} ({_fmt(lo)}-{_fmt(hi)})" for g, (med, lo, hi) in sm.items())
+        or ("no named gait" if any(k.startswith("contact_in_stance_") for r in body for k in r)
+            else "not in these rows (a sweep stored before this measure)"),
+        None)
     d = duty_outside(body)
     add("contact duty factors in animal ranges", "walk > 0.5, trot 0.35-0.6, bound and pronk < 0.5",
         f"{_fmt(100 * (1 - d), 0)} % of named contact cells inside", d == 0.0)

@@ -116,6 +116,22 @@ def swing_clearance(t: np.ndarray, in_contact: np.ndarray, height: np.ndarray,
     return out
 
 
+def contact_in_stance(t: np.ndarray, in_contact: np.ndarray, stance: np.ndarray,
+                      window: tuple[float, float]) -> np.ndarray:
+    """Per leg: of the time its foot is on the ground in the window, the fraction during which its
+    phase is in stance (sin theta < 0), from (time, legs) flags; NaN for a foot that is never down.
+    1: the foot is down only in its phase's stance (a short, ballistic contact inside it as well);
+    a foot unrelated to its phase gives the stance duty (0.5 for a foot that never lifts, with the
+    phase's half-cycle stance); below 0.5: inverted, the foot down while its phase swings. A gait
+    read from touchdowns can be the CPG's gait with every foot inverted, since relative phases do not
+    see a common half-cycle shift."""
+    c = np.asarray(in_contact, dtype=bool)
+    down = window_mean(t, c.astype(float), window)
+    both = window_mean(t, (c & np.asarray(stance, dtype=bool)).astype(float), window)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(down > 0, both / np.where(down > 0, down, 1.0), np.nan)
+
+
 def touchdowns_per_stride(touchdowns: Sequence[np.ndarray], stride_frequency: float,
                           window: tuple[float, float]) -> np.ndarray:
     """Per leg: touchdowns in the window [a, b) per stride of the reference (window span x stride

@@ -223,6 +223,8 @@ def _figures(out: Path, cfg: CompareConfig, legs: tuple[str, ...], reduced: list
                                  f"{cfg.body}: speed (reduced v; body in body lengths / s)")
     figures.relative_phase_figure(out / "phases.png", {"reduced": (reduced, "phase_"), "embodied": (body, "phase_cpg_")},
                                   "omega", legs, f"{cfg.body}: relative phases")
+    figures.contact_in_stance_figure(out / "stance.png", body, "omega", legs,
+                                f"embodied {cfg.body}: are the feet down in their phases' stance?")
     figures.cot_figure(out / "cot.png", body, "forward_speed_m_s", "cost_of_transport",
                        f"embodied {cfg.body}: cost of transport by gait")
 
@@ -302,7 +304,8 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
               f"Peak reduced v {pv['reduced']['v']:.3f} at ω_m {pv['reduced']['omega']:g} ({pv['reduced']['gait']}); "
               f"peak body speed {pv['embodied']['forward_speed_body_lengths_s']:.3f} body lengths/s at ω_m "
               f"{pv['embodied']['omega']:g} ({pv['embodied']['gait']}).", "", "![speed](speed.png)", "",
-              "![phases](phases.png)", "", "## Cost of transport (Hoyt & Taylor: a minimum inside each gait)", "",
+              "![phases](phases.png)", "", "![feet down in their phases' stance](stance.png)", "",
+              "## Cost of transport (Hoyt & Taylor: a minimum inside each gait)", "",
               "| gait | points | speed at min (m/s) | min CoT | minimum inside the gait's range |", "|---|---|---|---|---|"]
     for c in s["cot_minima"]:
         inside = {True: "yes", False: "no (at an end)", None: "too few points"}[c["interior"]]

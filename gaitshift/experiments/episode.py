@@ -798,6 +798,7 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
         "duty_factor_contacts": [_f(v_) for v_ in metrics_mod.duty_factor(tw, con, window)],
         "touchdowns_per_stride": [_f(v_) for v_ in metrics_mod.touchdowns_per_stride(td, f_cpg, window)],
         "swing_clearance_m": [_f(v_) for v_ in metrics_mod.swing_clearance(tw, con, traj["sole_height"][w], window)],
+        "contact_in_stance": [_f(v_) for v_ in metrics_mod.contact_in_stance(tw, con, metrics_mod.in_stance(th), window)],
         "flight_fraction_cpg": _f(metrics_mod.flight_fraction(tw, metrics_mod.in_stance(th), window)),
         "flight_fraction_contacts": _f(metrics_mod.flight_fraction(tw, con, window)),
         "stride_frequency_hz": _f(f_cpg),

@@ -14,6 +14,8 @@ up/down pairs at once. The score is what the embodied issues judge a body by:
               animal duty range)
             - clearance_weight (0.25) x (fraction of stepping cells with a foot that lands less than
               once a stride or lifts less than 1 cm)
+            - inverted_weight (0) x (fraction of named stepping cells whose feet invert their
+              phases: down while the phase swings, fidelity.feet_inverted)
             - (fraction of points that fell or diverged)
             - speed_weight (0) x (the trot's shortfall from 1 body length/s, as a fraction)
 
@@ -191,6 +193,11 @@ class FitConfig:
     clearance_weight: float = 0.25
     """Score weight of the fraction of stepping cells with a foot that does not step clear
     (``fidelity.feet_short``: fewer than 0.9 touchdowns a stride, or swing peaks below 1 cm)."""
+    inverted_weight: float = 0.0
+    """Score weight of the fraction of named stepping cells whose feet invert their phases
+    (``fidelity.feet_inverted``). 0 by default: the packaged body's slow bound is inverted
+    (docs/embodied.md 12.12), and a weight rewards a candidate for turning such a bound into an
+    unnamed cell, which the agreement already counts."""
     batch: int = 4
     """Candidates proposed and swept together: their lanes step in the same batches (each on its own
     MjModel), each with the numbers it gives alone."""
@@ -211,7 +218,7 @@ class FitConfig:
         if self.validation_seed in (self.seed, self.holdout_seed):
             raise GaitshiftError("--validation-seed must differ from --seed and --holdout-seed (its replicates "
                                  "are new starts)")
-        for name in ("speed_weight", "duty_weight", "clearance_weight"):
+        for name in ("speed_weight", "duty_weight", "clearance_weight", "inverted_weight"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise GaitshiftError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
@@ -417,10 +424,11 @@ def trot_speed(body: Sequence[dict[str, Any]]) -> float:
 
 
 def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], speed_weight: float = 0.0,
-          duty_weight: float = 0.25, clearance_weight: float = 0.25) -> dict[str, float]:
+          duty_weight: float = 0.25, clearance_weight: float = 0.25, inverted_weight: float = 0.0) -> dict[str, float]:
     """The fit's measures of one candidate's rows (all replicates; lane // 2 names a replicate).
     ``duty_weight`` weighs the fraction of named contact gaits with a foot outside fidelity.ANIMAL_DUTY;
     ``clearance_weight`` the fraction of stepping cells with a foot that does not step clear;
+    ``inverted_weight`` the fraction of named stepping cells whose feet invert their phases;
     ``speed_weight`` > 0 also takes off that weight x the trot's shortfall from fidelity.TROT_SPEED_BL (as
     a fraction of it)."""
     reps = sorted({int(r["lane"]) // 2 for r in body})
@@ -432,14 +440,15 @@ def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], spe
     frac = match["fraction"] if math.isfinite(match["fraction"]) else 0.0
     duty = fidelity.duty_outside(body)
     short = fidelity.feet_short(body)
+    inverted = fidelity.feet_inverted(body)
     v_trot = trot_speed(body)
     slow = max(0.0, 1.0 - v_trot / fidelity.TROT_SPEED_BL)
     return {"score": float(np.mean(contact)) + 0.25 * frac - duty_weight * duty - clearance_weight * short
-            - bad - speed_weight * slow,
+            - inverted_weight * inverted - bad - speed_weight * slow,
             "trot_speed_bl_s": v_trot,
             "agreement_contacts": float(np.mean(contact)), "agreement_contacts_min": float(np.min(contact)),
             "agreement_cpg": float(np.mean(cpg)), "contacts_match_cpg": frac, "duty_outside": duty,
-            "feet_short": short, "fall_fraction": bad}
+            "feet_short": short, "feet_inverted": inverted, "fall_fraction": bad}
 
 
 def candidate_lanes(cfg: FitConfig, candidates: Sequence[Candidate]) -> list[Lane]:
@@ -493,7 +502,7 @@ def _evaluate_batch(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Se
     out = []
     for j in range(len(candidates)):
         own = [dict(r, lane=int(r["lane"]) - per * j) for r in rows if per * j <= int(r["lane"]) < per * (j + 1)]
-        out.append((score(reduced, own, cfg.speed_weight, cfg.duty_weight, cfg.clearance_weight), own))
+        out.append((score(reduced, own, cfg.speed_weight, cfg.duty_weight, cfg.clearance_weight, cfg.inverted_weight), own))
     return out
 
 
@@ -567,9 +576,9 @@ def _claim(out: Path, cfg: FitConfig) -> None:
                        sort_keys=True, default=str)
     path = out / "fit_identity.json"
     if path.exists():
-        # a folder from before clearance was measured scored it 0
+        # a folder from before clearance (or inversion) was measured scored it 0
         # (and one from before --loop swept its down lanes fresh)
-        held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "clearance_weight": 0.0,
+        held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "clearance_weight": 0.0, "inverted_weight": 0.0,
                      "validate_top": None, "validation_seed": None, "loop": False}, **json.loads(path.read_text()))
         if json.dumps(held, sort_keys=True, default=str) != ident:
             raise GaitshiftError(f"{out} holds a different fit (another body, knob, grid or seed); "
@@ -702,10 +711,11 @@ LOOP_NOTE = " (a loop: each down sweep continues from its up sweep)"
 def _report(out: Path, cfg: FitConfig, s: dict[str, Any]) -> None:
     def row(name: str, m: dict[str, float] | None) -> str:
         if not m:
-            return f"| {name} | – | – | – | – | – | – | – | – |"
+            return f"| {name} | – | – | – | – | – | – | – | – | – |"
         return (f"| {name} | {m['score']:.3f} | {m['agreement_contacts']:.2f} (min {m['agreement_contacts_min']:.2f}) | "
                 f"{m['agreement_cpg']:.2f} | {m['contacts_match_cpg']:.2f} | {m.get('duty_outside', math.nan):.2f} | "
-                f"{m.get('feet_short', math.nan):.2f} | {m.get('trot_speed_bl_s', math.nan):.2f} | "
+                f"{m.get('feet_short', math.nan):.2f} | {m.get('feet_inverted', math.nan):.2f} | "
+                f"{m.get('trot_speed_bl_s', math.nan):.2f} | "
                 f"{m['fall_fraction']:.2f} |")
     lines = [f"# gaitshift fit {cfg.body}", "",
              f"{s['trials']} trials (Optuna TPE, seed {cfg.seed}); grid ω_m {cfg.start:g}–{cfg.stop:g} by "
@@ -713,8 +723,8 @@ def _report(out: Path, cfg: FitConfig, s: dict[str, Any]) -> None:
              f"({cfg.slow_duration:g} s below 0.9). Held-out: {cfg.replicates} new replicates (seed "
              f"{cfg.holdout_seed}).", "",
              "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | "
-             "duty outside animal range | feet not stepping clear | trot speed (BL/s) | falls |",
-             "|---|---|---|---|---|---|---|---|---|",
+             "duty outside animal range | feet not stepping clear | feet inverted | trot speed (BL/s) | falls |",
+             "|---|---|---|---|---|---|---|---|---|---|",
              row(f"best (trial {s['best_trial']}), training", s["train"]),
              row("best, held-out", s["holdout"]),
              row("packaged body, training", s["baseline_train"]),

@@ -250,6 +250,31 @@ def compare_speed_figure(path: str | os.PathLike, reduced: Sequence[dict[str, An
     _save(fig, path)
 
 
+def contact_in_stance_figure(path: str | os.PathLike, body: Sequence[dict[str, Any]], param: str, legs: Sequence[str],
+                        title: str) -> None:
+    """The legs' mean contact in stance (metrics.contact_in_stance: of a foot's ground time, the share
+    in its phase's stance) against the swept axis, up (red) and down (green), points by contact gait:
+    1 = feet down only in stance, 0.5 (dashed) = unrelated, below = inverted."""
+    fig, ax = _subplots(figsize=(7, 3.6))
+    for d, color, marker in (("up", "tab:red", "o"), ("down", "tab:green", "s")):
+        rs = sorted((r for r in body if r["direction"] == d), key=lambda r: float(r[param]))
+        pts = [(float(r[param]), float(np.mean([float(r[f"contact_in_stance_{leg}"]) for leg in legs])), r["gait_contacts"])
+               for r in rs if all(r.get(f"contact_in_stance_{leg}") not in (None, "", "None", "nan") for leg in legs)]
+        if not pts:
+            continue
+        x, y, g = np.array([p[0] for p in pts]), np.array([p[1] for p in pts]), [p[2] for p in pts]
+        ax.plot(x, y, color=color, lw=1, label=f"{param} {'increasing' if d == 'up' else 'decreasing'}")
+        _gait_scatter(ax, x, y, g, s=14 if d == "up" else 22, marker=marker, zorder=3,
+                      edgecolors="none" if d == "up" else "k", linewidths=0.4)
+    ax.axhline(0.5, color="0.5", ls="--", lw=0.8)
+    handles, labels = ax.get_legend_handles_labels()
+    uniq = dict(zip(labels, handles))
+    ax.legend(uniq.values(), uniq.keys(), fontsize=7, ncol=2, loc="lower right")
+    ax.set_ylim(0, 1); ax.set_xlabel(param); ax.set_ylabel("ground time in the phase's stance")
+    ax.set_title(title)
+    _save(fig, path)
+
+
 def relative_phase_figure(path: str | os.PathLike, tables: dict[str, tuple[Sequence[dict[str, Any]], str]],
                           param: str, legs: Sequence[str], title: str) -> None:
     """Relative phase of each leg against the first, per model ({name: (rows, column prefix)})."""
