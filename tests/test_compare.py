@@ -38,8 +38,13 @@ def test_report_numbers_are_recomputed_from_the_tables(comparison):
     report = (out / "report.md").read_text()
     assert f"**{stored['agreement']:.2f}**" in report and f"**{stored['agreement_contacts']:.2f}**" in report
     assert all(f"]({name})" in report for name in diagrams)
-    for name in ("gaits.png", "speed.png", "phases.png", "cot.png"):
+    for name in ("gaits.png", "speed.png", "phases.png", "stance.png", "cot.png"):
         assert (out / name).stat().st_size > 5000
+    # every body cell carries each foot's contact in stance, a fraction of its ground time
+    legs = ("LF", "RF", "LH", "RH")
+    vals = [float(r[f"contact_in_stance_{leg}"]) for r in body for leg in legs if r[f"contact_in_stance_{leg}"] not in ("", "nan")]
+    assert vals and all(0.0 <= v <= 1.0 for v in vals)
+    assert "feet down in their phases' stance" in report and "](stance.png)" in report
 
 
 def test_every_seed_has_its_tables_and_measures(comparison):
