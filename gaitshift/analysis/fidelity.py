@@ -85,28 +85,31 @@ def feet_short(body: Sequence[Row]) -> float:
     return sum(not (_lands(r) and _clears(r)) for r in step) / len(step) if step else 0.0
 
 
-def feet_inverted(body: Sequence[Row]) -> float:
-    """Fraction of the stepping cells with a named contact gait in which the legs' mean contact in
-    stance (metrics.contact_in_stance) is below INVERTED_BELOW: feet that are down while their phases swing
-    (0 where no such cell, or where the rows predate the column)."""
-    cells = []
+def _named_contact_in_stance(body: Sequence[Row]) -> list[tuple[str, float]]:
+    """(contact gait, legs' mean contact in stance) of the stepping cells with a named gait (walk ...
+    pronk) that carry the column (metrics.contact_in_stance; rows stored before it have none)."""
+    out = []
     for r in stepping_cells(body):
         legs = [v for v in _legs(r, "contact_in_stance_") if math.isfinite(v)]
         if r.get("gait_contacts") in GAITS[1:] and legs:
-            cells.append(sum(legs) / len(legs))
-    return sum(m < INVERTED_BELOW for m in cells) / len(cells) if cells else 0.0
+            out.append((r["gait_contacts"], sum(legs) / len(legs)))
+    return out
+
+
+def feet_inverted(body: Sequence[Row]) -> float:
+    """Fraction of the stepping cells with a named contact gait whose legs' mean contact in stance is
+    below INVERTED_BELOW: feet that are down while their phases swing (0 where no such cell)."""
+    cells = _named_contact_in_stance(body)
+    return sum(m < INVERTED_BELOW for _, m in cells) / len(cells) if cells else 0.0
 
 
 def contact_in_stance_by_gait(body: Sequence[Row]) -> dict[str, tuple[float, float, float]]:
-    """Per named contact gait of the stepping cells: the median, lowest and highest over its cells
-    of the legs' mean contact in stance (metrics.contact_in_stance). Rows without the column are skipped."""
+    """Per named contact gait: the median, lowest and highest over its cells of the legs' mean
+    contact in stance."""
+    cells = _named_contact_in_stance(body)
     out: dict[str, tuple[float, float, float]] = {}
     for g in GAITS[1:]:
-        vals = []
-        for r in stepping_cells(body):
-            legs = [v for v in _legs(r, "contact_in_stance_") if math.isfinite(v)]
-            if r.get("gait_contacts") == g and legs:
-                vals.append(sum(legs) / len(legs))
+        vals = [m for gg, m in cells if gg == g]
         if vals:
             out[g] = (float(statistics.median(vals)), min(vals), max(vals))
     return out

@@ -224,7 +224,7 @@ def _figures(out: Path, cfg: CompareConfig, legs: tuple[str, ...], reduced: list
     figures.relative_phase_figure(out / "phases.png", {"reduced": (reduced, "phase_"), "embodied": (body, "phase_cpg_")},
                                   "omega", legs, f"{cfg.body}: relative phases")
     figures.contact_in_stance_figure(out / "stance.png", body, "omega", legs,
-                                f"embodied {cfg.body}: are the feet down in their phases' stance?")
+                                     f"embodied {cfg.body}: are the feet down in their phases' stance?")
     figures.cot_figure(out / "cot.png", body, "forward_speed_m_s", "cost_of_transport",
                        f"embodied {cfg.body}: cost of transport by gait")
 

@@ -424,7 +424,8 @@ def trot_speed(body: Sequence[dict[str, Any]]) -> float:
 
 
 def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], speed_weight: float = 0.0,
-          duty_weight: float = 0.25, clearance_weight: float = 0.25, inverted_weight: float = 0.0) -> dict[str, float]:
+          duty_weight: float = 0.25, clearance_weight: float = 0.25,
+          inverted_weight: float = 0.0) -> dict[str, float]:
     """The fit's measures of one candidate's rows (all replicates; lane // 2 names a replicate).
     ``duty_weight`` weighs the fraction of named contact gaits with a foot outside fidelity.ANIMAL_DUTY;
     ``clearance_weight`` the fraction of stepping cells with a foot that does not step clear;
@@ -502,7 +503,8 @@ def _evaluate_batch(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Se
     out = []
     for j in range(len(candidates)):
         own = [dict(r, lane=int(r["lane"]) - per * j) for r in rows if per * j <= int(r["lane"]) < per * (j + 1)]
-        out.append((score(reduced, own, cfg.speed_weight, cfg.duty_weight, cfg.clearance_weight, cfg.inverted_weight), own))
+        out.append((score(reduced, own, cfg.speed_weight, cfg.duty_weight, cfg.clearance_weight,
+                          cfg.inverted_weight), own))
     return out
 
 
@@ -578,8 +580,9 @@ def _claim(out: Path, cfg: FitConfig) -> None:
     if path.exists():
         # a folder from before clearance (or inversion) was measured scored it 0
         # (and one from before --loop swept its down lanes fresh)
-        held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "clearance_weight": 0.0, "inverted_weight": 0.0,
-                     "validate_top": None, "validation_seed": None, "loop": False}, **json.loads(path.read_text()))
+        held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "clearance_weight": 0.0,
+                     "inverted_weight": 0.0, "validate_top": None, "validation_seed": None, "loop": False},
+                    **json.loads(path.read_text()))
         if json.dumps(held, sort_keys=True, default=str) != ident:
             raise GaitshiftError(f"{out} holds a different fit (another body, knob, grid or seed); "
                                  "use a new --out, or the same settings to resume it")

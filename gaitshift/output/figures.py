@@ -250,8 +250,8 @@ def compare_speed_figure(path: str | os.PathLike, reduced: Sequence[dict[str, An
     _save(fig, path)
 
 
-def contact_in_stance_figure(path: str | os.PathLike, body: Sequence[dict[str, Any]], param: str, legs: Sequence[str],
-                        title: str) -> None:
+def contact_in_stance_figure(path: str | os.PathLike, body: Sequence[dict[str, Any]], param: str,
+                             legs: Sequence[str], title: str) -> None:
     """The legs' mean contact in stance (metrics.contact_in_stance: of a foot's ground time, the share
     in its phase's stance) against the swept axis, up (red) and down (green), points by contact gait:
     1 = feet down only in stance, 0.5 (dashed) = unrelated, below = inverted."""
