@@ -128,8 +128,7 @@ def contact_in_stance(t: np.ndarray, in_contact: np.ndarray, stance: np.ndarray,
     c = np.asarray(in_contact, dtype=bool)
     down = window_mean(t, c.astype(float), window)
     both = window_mean(t, (c & np.asarray(stance, dtype=bool)).astype(float), window)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(down > 0, both / np.where(down > 0, down, 1.0), np.nan)
+    return np.divide(both, down, out=np.full_like(down, np.nan), where=down > 0)
 
 
 def touchdowns_per_stride(touchdowns: Sequence[np.ndarray], stride_frequency: float,

@@ -782,6 +782,7 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
     f_cpg = float(metrics_mod.stride_frequency(tw, th, window))
     period = 1.0 / f_cpg if f_cpg > 0 else 0.0
     con = gait_mod.footfall_contacts(traj["contact"][w], dt, period)
+    stance = metrics_mod.in_stance(th)
     td = [gait_mod.touchdowns(tw, con[:, i]) for i in range(spec.n_legs)]
     g_cpg = gait_mod.classify(cpg_onsets, legs)
     g_con = gait_mod.classify(td, legs)
@@ -794,12 +795,12 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
         "window_strides_s": [_f(window[0]), _f(window[1])],
         "gait_cpg": g_cpg.gait, "gait_contacts": g_con.gait,
         "gait_cpg_detail": _gait_summary(g_cpg), "gait_contacts_detail": _gait_summary(g_con),
-        "duty_factor_cpg": [_f(v_) for v_ in metrics_mod.duty_factor(tw, metrics_mod.in_stance(th), window)],
+        "duty_factor_cpg": [_f(v_) for v_ in metrics_mod.duty_factor(tw, stance, window)],
         "duty_factor_contacts": [_f(v_) for v_ in metrics_mod.duty_factor(tw, con, window)],
         "touchdowns_per_stride": [_f(v_) for v_ in metrics_mod.touchdowns_per_stride(td, f_cpg, window)],
         "swing_clearance_m": [_f(v_) for v_ in metrics_mod.swing_clearance(tw, con, traj["sole_height"][w], window)],
-        "contact_in_stance": [_f(v_) for v_ in metrics_mod.contact_in_stance(tw, con, metrics_mod.in_stance(th), window)],
-        "flight_fraction_cpg": _f(metrics_mod.flight_fraction(tw, metrics_mod.in_stance(th), window)),
+        "contact_in_stance": [_f(v_) for v_ in metrics_mod.contact_in_stance(tw, con, stance, window)],
+        "flight_fraction_cpg": _f(metrics_mod.flight_fraction(tw, stance, window)),
         "flight_fraction_contacts": _f(metrics_mod.flight_fraction(tw, con, window)),
         "stride_frequency_hz": _f(f_cpg),
         "stride_frequency_contacts_hz": _f(metrics_mod.stride_frequency_from_onsets(td)),

@@ -708,9 +708,6 @@ def _config_dict(cfg: FitConfig) -> dict[str, Any]:
     return d
 
 
-LOOP_NOTE = " (a loop: each down sweep continues from its up sweep)"
-
-
 def _report(out: Path, cfg: FitConfig, s: dict[str, Any]) -> None:
     def row(name: str, m: dict[str, float] | None) -> str:
         if not m:
@@ -722,7 +719,7 @@ def _report(out: Path, cfg: FitConfig, s: dict[str, Any]) -> None:
                 f"{m['fall_fraction']:.2f} |")
     lines = [f"# gaitshift fit {cfg.body}", "",
              f"{s['trials']} trials (Optuna TPE, seed {cfg.seed}); grid ω_m {cfg.start:g}–{cfg.stop:g} by "
-             f"{cfg.step:g}, up and down{LOOP_NOTE if cfg.loop else ''}, {cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
+             f"{cfg.step:g}, up and down{' (a loop: each down sweep continues from its up sweep)' if cfg.loop else ''}, {cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
              f"({cfg.slow_duration:g} s below 0.9). Held-out: {cfg.replicates} new replicates (seed "
              f"{cfg.holdout_seed}).", "",
              "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | "
