@@ -680,7 +680,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 def cmd_modes(args: argparse.Namespace) -> int:
     import math as _m
     from .experiments.episode import make_config
-    from .experiments.calibration import measure_modes
+    from .experiments.calibration import lift_transmission, measure_modes
     from .models.body import load_model
     from .models.names import SPECS, model_path
     from .output.files import dumps
@@ -704,15 +704,19 @@ def cmd_modes(args: argparse.Namespace) -> int:
         k, g = springs[name]
         rows.append({"mode": name, "omega_n_rad_s": mode.omega_n, "omega_n_model": mode.omega_n / sigma,
                      "zeta": mode.zeta, "fit_residual": mode.rms_residual,
-                     "spring_sqrt_k": _m.sqrt(k), "spring_zeta": g / (2 * _m.sqrt(k))})
+                     "spring_sqrt_k": _m.sqrt(k), "spring_zeta": g / (2 * _m.sqrt(k)),
+                     "lift_transmission": lift_transmission(model, SPECS[args.model], name)})
     if args.json:
         print(dumps({"model": args.model, "sigma": sigma, "method": args.method, "modes": rows}))
         return 0
     print(f"{args.model} trunk modes ({args.method}), mapped with sigma = {sigma:g} 1/s")
-    print(f"{'mode':6} {'omega_n rad/s':>13} {'omega_n/sigma':>13} {'zeta':>6} {'spring sqrt(k)':>15} {'spring zeta':>12}")
+    print(f"{'mode':6} {'omega_n rad/s':>13} {'omega_n/sigma':>13} {'zeta':>6} {'spring sqrt(k)':>15} {'spring zeta':>12} "
+          f"{'lift reached':>12}")
     for r in rows:
         print(f"{r['mode']:6} {r['omega_n_rad_s']:13.2f} {r['omega_n_model']:13.2f} {r['zeta']:6.2f} "
-              f"{r['spring_sqrt_k']:15.2f} {r['spring_zeta']:12.2f}")
+              f"{r['spring_sqrt_k']:15.2f} {r['spring_zeta']:12.2f} {r['lift_transmission']:12.2f}")
+    print("lift reached: the share of the mode's lift pattern (the calibration's) that the legs reach in the air; "
+          "the springs leave it 1")
     return 0
 
 

@@ -81,7 +81,7 @@ CASES = [
     (RUN, "--set", st.one_of(UNKNOWN_NAME, st.sampled_from(
         ["omega=2", "duration=3", "seed=1", "model=biped", "sigma=-1", "m=nan", "gain_roll=1e300",
          "hip_mode=sideways", "transient=1.5", "noequals", "=3", "record=maybe", "sigma=1e5",
-         "lift_feedforward=1.5", "lift_feedforward=-0.1"]))),
+         "lift_feedforward=1.5", "lift_feedforward=-0.1", "pitch_reflex=-1"]))),
     (RUN + ["--fps", "30", "--width", "320", "--height", "240", "--video"], "sub/dir/v.mp4 --camera", TEXT),
     (REDUCED, "--omega", st.one_of(NEGATIVE, HUGE, NOT_NUMBER)),
     (REDUCED, "--dt", st.one_of(NON_POSITIVE, NOT_NUMBER, st.sampled_from(["1e-9", "0.03", "0.007"]))),

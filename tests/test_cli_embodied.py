@@ -71,6 +71,8 @@ def test_modes_reports_the_body_beside_the_springs(capsys):
     assert 0.3 < modes["roll"]["zeta"] < 1.0
     assert modes["roll"]["fit_residual"] < 0.2
     assert modes["pitch"]["omega_n_model"] > 1.2 * modes["roll"]["omega_n_model"]
+    # the pitch tendon, stiff in the bound's pattern, pushes its lifts back (the algebra: test_embodied)
+    assert modes["pitch"]["lift_transmission"] < modes["roll"]["lift_transmission"] < modes["twist"]["lift_transmission"]
 
 
 def test_config_json_loads_back_bit_for_bit(tmp_path, capsys):

@@ -64,6 +64,17 @@ def test_controller_takes_every_setting_from_the_config():
     for (c, b), (c0, b0) in zip(p.lift_coupling, rows):
         assert c == c0 and b == tuple(cfg.lift_feedforward * v for v in b0)
     assert make_config(cfg, lift_feedforward=0.0).controller_params(model, [4, 5, 6, 7]).lift_coupling == ()
+    # the pitch reflex: R rad of hip per rad of pitch, passed on per unit of g_y = K_pitch pitch (the
+    # gain in force, scaled by the lift factor at this omega), so the hip offset is -R pitch; off by default
+    assert (q0 := make_config(model="quadruped")).pitch_reflex == 0.0 and \
+        q0.controller_params(model, [4, 5, 6, 7]).pitch_reflex == 0.0
+    reflexed = make_config(cfg, pitch_reflex=1.5)
+    assert reflexed.controller_params(model, [4, 5, 6, 7]).pitch_reflex * reflexed.gains().k_pitch == \
+        pytest.approx(-1.5, rel=1e-12)
+    with pytest.raises(GaitshiftError, match="gain_pitch"):
+        make_config(cfg, pitch_reflex=1.5, gain_pitch=0.0).controller_params(model, [4, 5, 6, 7])
+    with pytest.raises(GaitshiftError, match="no g_y"):
+        make_config(model="biped", pitch_reflex=0.5)
     with pytest.raises(TypeError):  # no competing defaults to fall back on
         ControllerParams(omega_m=1.5)
 

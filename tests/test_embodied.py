@@ -320,6 +320,35 @@ def test_biped_roll_mode_matches_the_reduced_spring():
     assert mode.zeta == pytest.approx(p.gamma_x / (2 * math.sqrt(p.k_x)), abs=0.1)
 
 
+def test_lift_transmission_matches_the_suspension_algebra():
+    """With the body in the air, a lift command c settles where the servos balance the tendons:
+    (kp I + sum_t k_t c_t c_t^T) q = kp c. The simulated share of each mode's pattern equals that
+    linear solve (numpy, from the model's own tendon coefficients and gains) to 1e-3 (the settle
+    leaves < 1e-5 m of 0.02), and for the packaged body's orthogonal tendons it is kp / (kp + 4 k):
+    roll 1372 / (1372 + 300) = 0.82, pitch 1372 / (1372 + 2880) = 0.32 (the bound's fore-hind lift
+    difference keeps a third of its command), twist 1 (no twist stiffness: the trot's lifts whole)."""
+    from gaitshift.experiments.calibration import _LIFT_PATTERNS, lift_transmission
+
+    model = mujoco.MjModel.from_xml_path(str(model_path("quadruped")))
+    legs = SPECS["quadruped"].leg_names
+    joints = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{leg}_lift") for leg in legs]
+    kp = np.array([model.actuator_gainprm[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{leg}_lift"), 0]
+                   for leg in legs])
+    stiffness = np.diag(kp)
+    for t in range(model.ntendon):
+        c = np.zeros(len(legs))
+        for w in range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t]):
+            c[joints.index(int(model.wrap_objid[w]))] += model.wrap_prm[w]
+        stiffness += model.tendon_stiffness[t] * np.outer(c, c)
+    for mode, pattern in _LIFT_PATTERNS["quadruped"].items():
+        command = np.asarray(pattern, dtype=float)
+        d = 2 * command - 1
+        expected = d @ np.linalg.solve(stiffness, kp * command) / (d @ command)
+        assert lift_transmission(model, SPECS["quadruped"], mode) == pytest.approx(expected, abs=1e-3)
+    assert lift_transmission(model, SPECS["quadruped"], "pitch") == pytest.approx(1372 / (1372 + 4 * 720), abs=1e-3)
+    assert lift_transmission(model, SPECS["quadruped"], "twist") == pytest.approx(1.0, abs=1e-3)
+
+
 def test_biped_feet_fit_a_biped():
     """Each foot is no longer than half the leg and no wider than the hip spacing, the feet do
     not overlap, and standing, only the feet touch the floor (no hidden supports)."""
@@ -423,17 +452,19 @@ def test_missing_or_malformed_model_file(tmp_path):
         run_episode(EpisodeConfig(model_file=str(empty), duration=0.1))
 
 
-@pytest.mark.parametrize("feedback, hip_mode, push, clear, feedforward", [
-    ("trunk", "gated", 0.0, 0.0, 0.0), ("tegotae", "gated", 0.0, 0.0, 0.0), ("trunk", "phase", 0.0, 0.0, 0.0),
-    ("trunk", "hop_gated", 0.0, 0.0, 0.0), ("trunk", "gated", 0.3, 0.0, 0.0), ("trunk", "gated", 0.0, 0.4, 0.0),
-    ("trunk", "gated", 0.2, 0.1, 0.0), ("trunk", "gated", 0.2, 0.1, 0.7)])
-def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clear, feedforward):
+@pytest.mark.parametrize("feedback, hip_mode, push, clear, feedforward, reflex", [
+    ("trunk", "gated", 0.0, 0.0, 0.0, 0.0), ("tegotae", "gated", 0.0, 0.0, 0.0, 0.0),
+    ("trunk", "phase", 0.0, 0.0, 0.0, 0.0), ("trunk", "hop_gated", 0.0, 0.0, 0.0, 0.0),
+    ("trunk", "gated", 0.3, 0.0, 0.0, 0.0), ("trunk", "gated", 0.0, 0.4, 0.0, 0.0),
+    ("trunk", "gated", 0.2, 0.1, 0.0, 0.0), ("trunk", "gated", 0.2, 0.1, 0.7, 0.0),
+    ("trunk", "gated", 0.2, 0.1, 0.0, 0.6)])
+def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clear, feedforward, reflex):
     """The numba kernel and the plain-Python update give the same phases, hip targets, contact
     flags and ctrl over 300 random control periods (1e-12: same operations, same order), with and
-    without the stance push, the swing-clearance term and the lift feed-forward."""
+    without the stance push, the swing-clearance term, the lift feed-forward and the pitch reflex."""
     rng = np.random.default_rng(5)
     p = dataclasses.replace(_params(omega=2.0, feedback=feedback, hip_mode=hip_mode, lift_feedforward=feedforward),
-                            stance_push=push, swing_clear=clear)
+                            stance_push=push, swing_clear=clear, pitch_reflex=reflex)
     assert bool(p.lift_coupling) == (feedforward > 0)
     theta0 = list(rng.uniform(0, 2 * np.pi, 4))
     ref = CPGController(QUADRUPED, p, theta0, weight=104.0)
@@ -455,6 +486,28 @@ def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clea
     np.testing.assert_allclose(fast.hip, ref.hip, rtol=0, atol=1e-12)
     assert fast.contact == ref.contact
     np.testing.assert_allclose(fast.loads, ref.loads, rtol=0, atol=1e-12)
+
+
+def test_pitch_reflex_moves_only_the_loaded_hips_against_the_pitch():
+    """With the reflex R, a loaded leg's hip target is the reflex-off target - R pitch (pitch =
+    g_y / K_pitch, here nose down, so the loaded feet move back); the unloaded legs' hips, every lift
+    target and the phases are the reflex-off controller's."""
+    cfg = EpisodeConfig(omega=2.0)
+    model = load_model(model_path("quadruped"))
+    r = 1.2
+    k_pitch = cfg.gains().k_pitch
+    off = cfg.controller_params(model, [4, 5, 6, 7])
+    on = dataclasses.replace(cfg, pitch_reflex=r).controller_params(model, [4, 5, 6, 7])
+    theta0, feet, g = [0.3, 2.0, 4.0, 5.5], [80.0, 0.0, 80.0, 0.0], (0.05, -0.1, -0.02)
+    pitch = g[1] / k_pitch
+    assert pitch > 0  # nose down
+    ctrl = {}
+    for name, p in (("off", off), ("on", on)):
+        c = CPGController(QUADRUPED, p, list(theta0), weight=104.0)
+        ctrl[name] = np.zeros(8)
+        c.update_reference(*g, feet, 0.01, ctrl[name], [0, 1, 2, 3], [4, 5, 6, 7], [0.0] * 4)
+    np.testing.assert_allclose(ctrl["on"][[0, 2]] - ctrl["off"][[0, 2]], -r * pitch, rtol=1e-12)
+    assert_array_equal(ctrl["on"][[1, 3, 4, 5, 6, 7]], ctrl["off"][[1, 3, 4, 5, 6, 7]])
 
 
 def test_the_quadrupeds_look_changes_no_number(tmp_path):

@@ -120,7 +120,7 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     assert config.model_file == str(out / "best" / "body.xml")
     # the gains are the body's own calibration, not fitted
     gains = calibrate_gains(load_model(config.model_file), SPECS["quadruped"], lift_height=config.lift_height,
-                            lift_feedforward=config.lift_feedforward)
+                            lift_feedforward=config.lift_feedforward, pitch_reflex=config.pitch_reflex)
     assert (config.gain_roll, config.gain_pitch, config.gain_twist) == (gains.k_roll, gains.k_pitch, gains.k_twist)
     result = episode.run_episode(dataclasses.replace(config, omega=2.0, duration=2.0))
     assert result.metrics["gait_cpg"] is not None

@@ -80,7 +80,7 @@ def test_static_lift_signs_quadruped(quad, pattern, unloaded):
     a = 0.4  # 2.5 cm: twice the calibration lift, all feet still down
     c = EpisodeConfig(model="quadruped")  # the gains are calibrated at this H and feed-forward
     roll, pitch, twist = static_attitude(quad, QUADRUPED, [a * p for p in pattern], lift_height=c.lift_height,
-                                         lift_feedforward=c.lift_feedforward)
+                                         lift_feedforward=c.lift_feedforward, pitch_reflex=c.pitch_reflex)
     k = DEFAULT_GAINS["quadruped"]
     g = (k.k_roll * roll, k.k_pitch * pitch, k.k_twist * twist)
     n = _loads(g, (A_X, A_Y, A_PSI))
@@ -104,7 +104,8 @@ def test_calibration_reproduces_default_gains(quad, biped):
     """The stored gains are what calibrate_gains gives on the packaged bodies (to rounding)."""
     for model, spec in ((quad, QUADRUPED), (biped, BIPED)):
         c = EpisodeConfig(model=spec.kind)
-        g = calibrate_gains(model, spec, lift_height=c.lift_height, lift_feedforward=c.lift_feedforward)
+        g = calibrate_gains(model, spec, lift_height=c.lift_height, lift_feedforward=c.lift_feedforward,
+                            pitch_reflex=c.pitch_reflex)
         d = DEFAULT_GAINS[spec.kind]
         assert g.k_roll == pytest.approx(d.k_roll, abs=0.01)
         if spec.kind == "quadruped":

@@ -20,6 +20,8 @@ Joint targets (embodied-notes sections 3-4):
   in contact during the lift half it holds; in the air it swings forward at swing_rate r (up to
   +fwd_limit A). Fore legs in contact get an extra backward offset fore_push. A is hip_amplitude
   scaled by min(1, amp_omega_ref / omega) so fast gaits do not buck. Other hip modes: HIP_MODES.
+  The pitch reflex (pitch_reflex, off unless set) adds pitch_reflex * g_y to each loaded leg's hip
+  target, so the stance legs lean against the trunk's pitch.
 """
 from __future__ import annotations
 
@@ -89,6 +91,10 @@ class ControllerParams:
     """Swing-foot clearance term: in swing the lift target adds swing_clear times how far the hip
     has dropped below its reach (the leg's length to the sole), so a foot does not land early
     because the trunk corner above it sags; 0: off."""
+    pitch_reflex: float
+    """Hip target added per unit of g_y on each loaded leg (rad): -R / K_pitch for a reflex of R rad
+    of hip per rad of trunk pitch (``EpisodeConfig.pitch_reflex``), so a nose-down trunk moves the
+    loaded feet back. 0: off."""
     lift_coupling: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = ()
     """The lift feed-forward: per suspension tendon (c, b), already scaled by the episode's
     ``lift_feedforward``; each lift target gets b_i (c . targets) added (``models.body.
@@ -163,6 +169,7 @@ class CPGController:
         self._gated = params.hip_mode == "gated"
         self._mode_code = _HIP_CODE[params.hip_mode]
         self._push = params.fore_push
+        self._pitch_reflex = params.pitch_reflex
         self._lift = params.lift_height * lift_factor(params.lift_omega_ref, om)
         self._stance_push, self._swing_clear = params.stance_push, params.swing_clear
         if len(params.lift_coupling) > _k.FF_TENDONS or any(len(c) != n or len(b) != n for c, b in params.lift_coupling):
@@ -213,6 +220,7 @@ class CPGController:
         p[_k.P_GATED], p[_k.P_PUSH], p[_k.P_LIFT] = self._mode_code, self._push, self._lift
         p[_k.P_STANCE_PUSH], p[_k.P_SWING_CLEAR] = self._stance_push, self._swing_clear
         p[_k.P_FEEDFORWARD] = float(bool(self._coupling))
+        p[_k.P_PITCH_REFLEX] = self._pitch_reflex
         for t, (c, b) in enumerate(self._coupling):
             row = _k.P_FF_ROWS + 2 * _k.FF_LEGS * t
             p[row:row + self.n] = c
@@ -257,6 +265,7 @@ class CPGController:
         back, fwd = self._rate * dt, self._swing_rate * self._rate * dt
         lo, hi, amp = self._lo, self._hi, self._amp
         gated, hop, push, fore = self._gated, self._hop, self._push, self._fore
+        reflex = self._pitch_reflex
         lift = self.lift_scale * self._lift
         sin, cos = math.sin, math.cos
         hip, contact = self.hip, self.contact
@@ -289,6 +298,8 @@ class CPGController:
                     h = hi
             hip[i] = h
             ctrl[hip_act[i]] = h - push if (c and fore[i]) else h
+            if c and reflex != 0.0:
+                ctrl[hip_act[i]] += reflex * g_y
             if s > 0.0:
                 q = lift * s
                 if self._swing_clear > 0.0:

@@ -15,11 +15,12 @@ from gaitshift.reduced.oscillator import leg_load, phase_rate
 
 # layout of the constant parameter vector passed to the kernel
 P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, P_RATE, \
-    P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT, P_STANCE_PUSH, P_SWING_CLEAR, P_FEEDFORWARD = range(18)
+    P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT, P_STANCE_PUSH, P_SWING_CLEAR, P_FEEDFORWARD, \
+    P_PITCH_REFLEX = range(19)
 # the lift feed-forward (controllers.cpg.ControllerParams.lift_coupling): up to FF_TENDONS tendons,
 # each a row of FF_LEGS coefficients c then a row of FF_LEGS weights b; 0 where unused
 FF_TENDONS, FF_LEGS = 4, 4
-P_FF_ROWS = P_FEEDFORWARD + 1
+P_FF_ROWS = P_PITCH_REFLEX + 1
 N_PARAMS = P_FF_ROWS + 2 * FF_TENDONS * FF_LEGS
 # P_GATED holds the hip mode's code: HIP_PHASE, HIP_GATED or HIP_HOP_GATED (cpg.HIP_MODES)
 HIP_PHASE, HIP_GATED, HIP_HOP_GATED = 0.0, 1.0, 2.0
@@ -93,6 +94,9 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
                 hh = p[P_HI]
         hip[i] = hh
         ctrl[hip_act[i]] = hh - p[P_PUSH] if (c and fore[i]) else hh
+        if c and p[P_PITCH_REFLEX] != 0.0:
+            # the pitch reflex: a loaded leg's hip leans against the trunk's pitch (g_y = K pitch)
+            ctrl[hip_act[i]] += p[P_PITCH_REFLEX] * g_y
         # lift: H sin theta in swing, plus swing_clear times how far the hip has dropped below its
         # reach (drop, m); in stance the leg extends by stance_push H |sin theta|
         if s > 0.0:

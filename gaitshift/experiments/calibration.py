@@ -4,6 +4,7 @@ models room, which only describes the bodies and reads their state (``models/bod
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import mujoco
@@ -22,10 +23,12 @@ CALIBRATION_LIFT = 0.2
 
 
 def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float], *,
-                    lift_height: float, lift_feedforward: float,
+                    lift_height: float, lift_feedforward: float, pitch_reflex: float,
                     settle_s: float = 3.0) -> tuple[float, float, float]:
     """(roll, pitch, twist) after holding lift targets ``lifts`` * H from the home pose, through
-    the controller's lift feed-forward of ``lift_feedforward`` (the map a gait's targets go through)."""
+    the controller's lift feed-forward of ``lift_feedforward`` (the map a gait's targets go through)
+    and with its pitch reflex of ``pitch_reflex`` rad per rad on every hip (the calibration's lifts
+    keep every foot down, so every leg is loaded)."""
     from ..controllers.cpg import coupled_targets
     from .episode import lift_coupling
     data = mujoco.MjData(model)
@@ -34,22 +37,30 @@ def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float], *
     targets = coupled_targets([a * lift_height for a in lifts], lift_coupling(model, body.lift_act, lift_feedforward))
     for i, q in enumerate(targets):
         data.ctrl[body.lift_act[i]] = q
-    mujoco.mj_step(model, data, nstep=int(round(settle_s / model.opt.timestep)))
+    n = int(round(settle_s / model.opt.timestep))
+    if pitch_reflex == 0.0:
+        mujoco.mj_step(model, data, nstep=n)
+    else:
+        for _ in range(n):
+            data.ctrl[body.hip_act] = -pitch_reflex * body.pitch()
+            mujoco.mj_step(model, data)
     return body.roll(), body.pitch(), body.twist()
 
 
 def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, *, lift_height: float,
-                    lift_feedforward: float) -> TrunkGains:
+                    lift_feedforward: float, pitch_reflex: float) -> TrunkGains:
     """Gains that make the body's static response to small lift patterns equal the springs' g = F/k
-    (the patterns commanded through the lift feed-forward the episode will use). Both settings are
-    the episode's (``EpisodeConfig``): no default here could match every body."""
+    (the patterns commanded through the lift feed-forward the episode will use, its pitch reflex
+    on). All three settings are the episode's (``EpisodeConfig``): no default here could match
+    every body."""
     from gaitshift.reduced.biped import BipedParams
     from gaitshift.reduced.quadruped import QuadrupedParams
 
     a = CALIBRATION_LIFT
 
     def attitude(lifts: list[float]) -> tuple[float, float, float]:
-        return static_attitude(model, spec, lifts, lift_height=lift_height, lift_feedforward=lift_feedforward)
+        return static_attitude(model, spec, lifts, lift_height=lift_height, lift_feedforward=lift_feedforward,
+                               pitch_reflex=pitch_reflex)
 
     if spec.kind == "quadruped":
         p = QuadrupedParams()
@@ -162,6 +173,38 @@ def lift_step_response(model: mujoco.MjModel, spec: BodySpec, mode: str,
         mujoco.mj_step(model, data)
         x[k] = read()
     return t, x
+
+
+def lift_transmission(model: mujoco.MjModel, spec: BodySpec, mode: str, lift: float = 0.02) -> float:
+    """Share of a mode's commanded lift pattern that its legs reach, the body held in the air
+    (gravity off, no contact): d.(q - q0) / d.(commanded), d = +1 on the pattern's lifted legs and
+    -1 on the others (q0: the lifts with nothing commanded).
+
+    1 where only the legs' servos act on that pattern. A suspension tendon stiff in the mode pushes
+    the legs back: with servo gain kp and a tendon of stiffness k whose coefficients are d, the
+    pattern reaches kp / (kp + |d|^2 k). The reduced springs act on the trunk only and leave the
+    legs' forcing whole, so this is how much of Eq. (2)'s forcing of that mode the body's gait
+    commands deliver; the static calibration's gains absorb it at rest, but not the gait's lift."""
+    m = copy.copy(model)              # the caller's model keeps its gravity
+    m.opt.gravity[:] = 0.0
+    data = mujoco.MjData(m)
+    key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
+    body = Body(m, data, spec, TrunkGains(1.0, 1.0, 1.0))
+    adr = [int(m.jnt_qposadr[m.actuator_trnid[a, 0]]) for a in body.lift_act]
+    root_z = int(m.jnt_qposadr[m.body_jntadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, spec.root_body)]]) + 2
+    pattern = np.asarray(_LIFT_PATTERNS[spec.kind][mode], dtype=float)
+    d = 2.0 * pattern - 1.0
+
+    def settled(command: np.ndarray) -> np.ndarray:
+        mujoco.mj_resetDataKeyframe(m, data, key)
+        data.qpos[root_z] += 1.0      # clear of the floor
+        data.ctrl[:] = 0.0
+        data.ctrl[body.lift_act] = command
+        mujoco.mj_step(m, data, nstep=int(round(4.0 / m.opt.timestep)))
+        return data.qpos[adr].copy()
+
+    q0, q1 = settled(0.0 * pattern), settled(lift * pattern)
+    return float(d @ (q1 - q0) / (d @ (lift * pattern)))
 
 
 def measure_modes(model: mujoco.MjModel, spec: BodySpec,

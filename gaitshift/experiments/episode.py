@@ -175,6 +175,14 @@ class EpisodeConfig:
     biped 0: no tendon couples its lifts. The static calibration moves with it, so the
     gains must be recalibrated for any other value, 0 included (``calibrate_gains(..., lift_feedforward=)``;
     ``fit`` does)."""
+    pitch_reflex: float = per_body(quadruped=0.0, biped=0.0)
+    """The pitch reflex, R rad of hip target per rad of trunk pitch on each loaded leg: a nose-down
+    trunk moves the loaded feet back, so the stance legs give the trunk a pitch stiffness that does
+    not act through the swinging legs, as the pitch suspension tendon does (docs/embodied.md 12.13;
+    an attitude control through the stance hips, as in Raibert's hopping machines). It reads the
+    pitch the CPG reads, g_y / gain_pitch. 0: off (the packaged bodies). The static calibration
+    runs with it, so the gains must be recalibrated for any other value (``calibrate_gains(...,
+    pitch_reflex=)``; ``fit`` does)."""
     start_ramp: float = 1.0
     """s over which the foot lift ramps from 0 to H on a fresh start (not on a continuation):
     seeded random phases can put every foot into swing at t = 0, and a biped dropped that way
@@ -240,6 +248,16 @@ class EpisodeConfig:
     def omega_rad_s(self) -> float:
         return self.sigma * self.omega
 
+    def _pitch_reflex_per_g_y(self) -> float:
+        """The controller's hip offset per unit of g_y: -R / K_pitch, K_pitch the gain in force here."""
+        if self.pitch_reflex == 0.0:
+            return 0.0
+        k = self.gains().k_pitch
+        if k == 0.0:
+            raise GaitshiftError(f"pitch_reflex {self.pitch_reflex:g} reads the pitch through gain_pitch, "
+                                 "which is 0; calibrate the gains (calibrate_gains) or set pitch_reflex=0")
+        return -self.pitch_reflex / k
+
     def controller_params(self, model: mujoco.MjModel, lift_act: list[int]) -> ControllerParams:
         """The controller's constants for this config on ``model`` (whose lift servos are
         ``lift_act``): the lift feed-forward is read from the body's own tendons."""
@@ -248,6 +266,7 @@ class EpisodeConfig:
                                 fore_push=self.fore_push, hip_mode=self.hip_mode,
                                 amp_omega_ref=self.amp_omega_ref, lift_omega_ref=self.lift_omega_ref,
                                 stance_push=self.stance_push, swing_clear=self.swing_clear,
+                                pitch_reflex=self._pitch_reflex_per_g_y(),
                                 lift_coupling=lift_coupling(model, lift_act, self.lift_feedforward))
 
 
@@ -269,6 +288,7 @@ NOT_APPLICABLE: dict[str, dict[str, tuple[tuple[Any, ...], str]]] = {
     "biped": {"gain_pitch": ((0.0,), "Eq. (3)-(4) have no g_y"), "gain_twist": ((0.0,), "Eq. (3)-(4) have no psi"),
               "fore_push": ((0.0,), "it has no fore legs"),
               "lift_feedforward": ((0.0,), "no suspension tendon couples its lifts"),
+              "pitch_reflex": ((0.0,), "Eq. (3)-(4) have no g_y"),
               "trunk_filter": (("off", "roll"), "it has no pitch or twist channel")},
 }
 """Settings that mean nothing for a body, with the values they may hold: a user who sets one is
@@ -292,6 +312,7 @@ RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "lift_omega_ref": (0.0, True, math.inf, True), "start_ramp": (0.0, True, math.inf, True),
     "stance_push": (0.0, True, 1.0, True), "swing_clear": (0.0, True, math.inf, True),
     "lift_feedforward": (0.0, True, 1.0, True), "transient": (0.0, True, 1.0, False),
+    "pitch_reflex": (0.0, True, math.inf, True),
 }
 UNBOUNDED = ("duration",)
 """Numbers exempt from MAX_SETTING (an episode's length has its own size limits)."""

@@ -386,7 +386,7 @@ def make_candidate(cfg: FitConfig, values: dict[str, float], folder: Path) -> Ca
     config_fields = {k.parts[1]: float(values[k.path]) for k in cfg.space if k.parts[0] == "config"}
     base = episode.make_config(model=cfg.body, feedback=cfg.feedback, **config_fields)
     gains = calibrate_gains(load_model(str(xml_path)), SPECS[cfg.body], lift_height=base.lift_height,
-                            lift_feedforward=base.lift_feedforward)
+                            lift_feedforward=base.lift_feedforward, pitch_reflex=base.pitch_reflex)
     overrides = dict(config_fields, model_file=str(xml_path), feedback=cfg.feedback,
                      gain_roll=gains.k_roll, gain_pitch=gains.k_pitch, gain_twist=gains.k_twist)
     episode.make_config(**overrides, model=cfg.body)  # every value valid before any simulation
