@@ -72,7 +72,7 @@ def test_controller_takes_every_setting_from_the_config():
     assert reflexed.controller_params(model, [4, 5, 6, 7]).pitch_reflex * reflexed.gains().k_pitch == \
         pytest.approx(-1.5, rel=1e-12)
     with pytest.raises(GaitshiftError, match="gain_pitch"):
-        make_config(cfg, pitch_reflex=1.5, gain_pitch=0.0).controller_params(model, [4, 5, 6, 7])
+        make_config(cfg, pitch_reflex=1.5, gain_pitch=0.0)  # refused before any model loads
     with pytest.raises(GaitshiftError, match="no g_y"):
         make_config(model="biped", pitch_reflex=0.5)
     with pytest.raises(TypeError):  # no competing defaults to fall back on

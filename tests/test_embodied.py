@@ -501,13 +501,14 @@ def test_pitch_reflex_moves_only_the_loaded_hips_against_the_pitch():
     theta0, feet, g = [0.3, 2.0, 4.0, 5.5], [80.0, 0.0, 80.0, 0.0], (0.05, -0.1, -0.02)
     pitch = g[1] / k_pitch
     assert pitch > 0  # nose down
-    ctrl = {}
+    ctrl, cpg = {}, {}
     for name, p in (("off", off), ("on", on)):
-        c = CPGController(QUADRUPED, p, list(theta0), weight=104.0)
+        cpg[name] = CPGController(QUADRUPED, p, list(theta0), weight=104.0)
         ctrl[name] = np.zeros(8)
-        c.update_reference(*g, feet, 0.01, ctrl[name], [0, 1, 2, 3], [4, 5, 6, 7], [0.0] * 4)
+        cpg[name].update_reference(*g, feet, 0.01, ctrl[name], [0, 1, 2, 3], [4, 5, 6, 7], [0.0] * 4)
     np.testing.assert_allclose(ctrl["on"][[0, 2]] - ctrl["off"][[0, 2]], -r * pitch, rtol=1e-12)
     assert_array_equal(ctrl["on"][[1, 3, 4, 5, 6, 7]], ctrl["off"][[1, 3, 4, 5, 6, 7]])
+    assert cpg["on"].theta == cpg["off"].theta and cpg["on"].hip == cpg["off"].hip  # an offset, not a state
 
 
 def test_the_quadrupeds_look_changes_no_number(tmp_path):

@@ -27,10 +27,12 @@ CASES = [
     dict(model="quadruped", omega=2.0, duration=2.0, seed=1, feedback="tegotae"),
     dict(model="biped", omega=3.0, duration=3.0, seed=0),
     dict(model="quadruped", omega=1.5, duration=6.0, seed=0, hip_amplitude=5.0, lift_height=0.5),  # falls
+    dict(model="quadruped", omega=3.0, duration=2.0, seed=1, pitch_reflex=1.0),
 ]
 
 
-@pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c['model']}-{c['omega']}-{c.get('feedback', 'trunk')}")
+@pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c['model']}-{c['omega']}-{c.get('feedback', 'trunk')}"
+                                                      f"{'-reflex' if c.get('pitch_reflex') else ''}")
 def test_a_batch_of_one_is_the_plain_loop(case):
     """Fresh start, then a continued segment: every array, metric and end state is identical."""
     cfg = ep.make_config(**case)
@@ -44,7 +46,7 @@ def test_a_batch_of_one_is_the_plain_loop(case):
 
 
 def test_a_batch_of_n_gives_each_member_its_own_numbers():
-    """Different omega, seeds, durations, feedback, a filter, a fall and a continuation stepped
+    """Different omega, seeds, durations, feedback, a filter, the pitch reflex, a fall and a continuation stepped
     together on two threads: each equals the same episode alone. The fall stops that simulation
     only."""
     quad = [ep.make_config(**c) for c in CASES if c["model"] == "quadruped"]
@@ -54,7 +56,7 @@ def test_a_batch_of_n_gives_each_member_its_own_numbers():
     together = run_batch(configs, states, nthread=2)
     for cfg, st, res in zip(configs, states, together):
         _same(run_batch([cfg], [st], nthread=1)[0], res)
-    assert [r.metrics["fell"] for r in together] == [False, False, False, True, False]
+    assert [r.metrics["fell"] for r in together] == [False, False, False, True, False, False]
     assert together[3].trajectory["time"][-1] == together[3].metrics["fall_time"] < 6.0
 
 
@@ -189,3 +191,19 @@ def test_bodies_with_other_parameters_step_together(tmp_path):
     heavy.write_text(spec.to_xml())
     with pytest.raises(Exception, match="one body with other parameters"):
         run_batch([base, dataclasses.replace(base, model_file=str(heavy))])
+
+
+def test_a_stale_compiled_cache_is_refused():
+    """The engine's cached compiled code freezes a stamp of the kernel, oscillator and body sources
+    it inlines: sources edited since (a stamp that no longer matches) are refused with the fix."""
+    from gaitshift.errors import GaitshiftError
+    from gaitshift.experiments import engine
+
+    engine.check_compiled_sources()              # today's sources: the compiled stamp matches
+    engine.check_compiled_sources.cache_clear()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(engine, "_source_stamp", lambda: engine._compiled_stamp() + 1)
+        with pytest.raises(GaitshiftError, match="delete its cache files"):
+            engine.check_compiled_sources()
+    engine.check_compiled_sources.cache_clear()
+    engine.check_compiled_sources()

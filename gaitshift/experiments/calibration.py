@@ -27,8 +27,9 @@ def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float], *
                     settle_s: float = 3.0) -> tuple[float, float, float]:
     """(roll, pitch, twist) after holding lift targets ``lifts`` * H from the home pose, through
     the controller's lift feed-forward of ``lift_feedforward`` (the map a gait's targets go through)
-    and with its pitch reflex of ``pitch_reflex`` rad per rad on every hip (the calibration's lifts
-    keep every foot down, so every leg is loaded)."""
+    and with its pitch reflex of ``pitch_reflex`` rad per rad on every hip. The calibration's small
+    lifts keep every foot down; the controller's contact threshold would count the twist pattern's
+    two lifted legs as unloaded, but that pattern barely pitches the trunk."""
     from ..controllers.cpg import coupled_targets
     from .episode import lift_coupling
     data = mujoco.MjData(model)
@@ -183,8 +184,10 @@ def lift_transmission(model: mujoco.MjModel, spec: BodySpec, mode: str, lift: fl
     1 where only the legs' servos act on that pattern. A suspension tendon stiff in the mode pushes
     the legs back: with servo gain kp and a tendon of stiffness k whose coefficients are d, the
     pattern reaches kp / (kp + |d|^2 k). The reduced springs act on the trunk only and leave the
-    legs' forcing whole, so this is how much of Eq. (2)'s forcing of that mode the body's gait
-    commands deliver; the static calibration's gains absorb it at rest, but not the gait's lift."""
+    legs' forcing whole, so this is how much of Eq. (2)'s forcing of that mode a lift command
+    delivers (the raw command, without the controller's lift feed-forward, which adds back
+    lift_feedforward times the tendon's share); the static calibration's gains absorb it at rest,
+    but not the gait's lift."""
     m = copy.copy(model)              # the caller's model keeps its gravity
     m.opt.gravity[:] = 0.0
     data = mujoco.MjData(m)

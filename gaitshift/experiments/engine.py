@@ -28,6 +28,7 @@ shared between simulations but the threads and, unless each has its own (a fit's
 numba caches the compiled period and callback beside this file and does not notice edits to what
 they call or freeze (``controllers/kernel.py``, ``models/body.USERDATA_SLOTS``, the offsets and
 warning numbers here): after editing those, delete ``__pycache__/*.nbi`` / ``*.nbc`` here.
+``check_compiled_sources`` (run by ``run_batch``) refuses a cache older than those three files.
 """
 from __future__ import annotations
 
@@ -54,6 +55,36 @@ from .episode import BAD_STATE_WARNINGS
 from ..models.names import SPECS
 
 RUNNING, DONE, FELL, DIVERGED = 0, 1, 2, 3
+
+# numba's cache of this file does not notice edits to the sources its compiled code inlines: a
+# stamp of those sources is frozen into a cached function and checked once per process, so a stale
+# cache is an error naming the fix, not a batch that silently runs the old kernel
+_INLINED_SOURCES = ("controllers/kernel.py", "reduced/oscillator.py", "models/body.py")
+_SOURCE_STAMP = 0
+"""Set by ``check_compiled_sources`` before ``_compiled_stamp`` is first compiled."""
+
+
+def _source_stamp() -> int:
+    import zlib
+    from pathlib import Path
+    root = Path(__file__).resolve().parent.parent
+    return zlib.crc32(b"".join((root / p).read_bytes() for p in _INLINED_SOURCES))
+
+
+@njit(cache=True)
+def _compiled_stamp() -> int:
+    return _SOURCE_STAMP
+
+
+@functools.cache
+def check_compiled_sources() -> None:
+    """Raise if the cached compiled engine was built from other kernel, oscillator or body sources."""
+    global _SOURCE_STAMP
+    _SOURCE_STAMP = _source_stamp()
+    if _compiled_stamp() != _SOURCE_STAMP:
+        raise GaitshiftError("numba's cache of gaitshift/experiments/engine.py predates edits to "
+                             f"{', '.join(_INLINED_SOURCES)}: delete its cache files (engine.*.nbi, engine.*.nbc "
+                             "in gaitshift/experiments/__pycache__, or under NUMBA_CACHE_DIR) and run again")
 
 
 @njit(cache=True, nogil=True)
@@ -380,6 +411,7 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
     the CLI's worker processes), else "c" where the callback can run on this MuJoCo.
     """
     from . import episode as ep
+    check_compiled_sources()
     if stepping == "auto":
         stepping = os.environ.get("GAITSHIFT_STEPPING", "auto")
     if stepping not in ("auto", "c", "python"):

@@ -180,9 +180,11 @@ class EpisodeConfig:
     trunk moves the loaded feet back, so the stance legs give the trunk a pitch stiffness that does
     not act through the swinging legs, as the pitch suspension tendon does (docs/embodied.md 12.13;
     an attitude control through the stance hips, as in Raibert's hopping machines). It reads the
-    pitch the CPG reads, g_y / gain_pitch. 0: off (the packaged bodies). The static calibration
-    runs with it, so the gains must be recalibrated for any other value (``calibrate_gains(...,
-    pitch_reflex=)``; ``fit`` does)."""
+    pitch from the g_y the CPG reads, g_y / K_pitch with K_pitch the gain in force at that omega
+    (``gains``; g_y low-passed where trunk_filter includes pitch), and the static calibration, which
+    runs with it, from the trunk itself: the two agree at rest. 0: off (the packaged bodies). The
+    gains must be recalibrated for any other value (``calibrate_gains(..., pitch_reflex=)``; ``fit``
+    does)."""
     start_ramp: float = 1.0
     """s over which the foot lift ramps from 0 to H on a fresh start (not on a continuation):
     seeded random phases can put every foot into swing at t = 0, and a biped dropped that way
@@ -210,6 +212,11 @@ class EpisodeConfig:
             if getattr(self, name) not in allowed:
                 raise GaitshiftError(f"{name} = {getattr(self, name)!r} does not apply to the {self.model} ({why}); "
                                      f"leave it at {' or '.join(repr(a) for a in allowed)}")
+        if self.pitch_reflex != 0.0 and self.gain_pitch == 0.0:
+            raise GaitshiftError(
+                f"pitch_reflex {self.pitch_reflex:g} reads the trunk's pitch through gain_pitch, which is 0: "
+                f"set gain_pitch to the gain calibrate_gains gives with pitch_reflex={self.pitch_reflex:g} "
+                "(--set gain_pitch=...), or pitch_reflex=0")
         updates = self.duration / self.control_period
         if updates < MIN_CONTROL_UPDATES * (1 - 1e-9):
             raise GaitshiftError(
@@ -249,14 +256,9 @@ class EpisodeConfig:
         return self.sigma * self.omega
 
     def _pitch_reflex_per_g_y(self) -> float:
-        """The controller's hip offset per unit of g_y: -R / K_pitch, K_pitch the gain in force here."""
-        if self.pitch_reflex == 0.0:
-            return 0.0
-        k = self.gains().k_pitch
-        if k == 0.0:
-            raise GaitshiftError(f"pitch_reflex {self.pitch_reflex:g} reads the pitch through gain_pitch, "
-                                 "which is 0; calibrate the gains (calibrate_gains) or set pitch_reflex=0")
-        return -self.pitch_reflex / k
+        """The controller's hip offset per unit of g_y: -R / K_pitch, K_pitch the gain in force at
+        this omega (``gains``; nonzero wherever R is, __post_init__)."""
+        return -self.pitch_reflex / self.gains().k_pitch if self.pitch_reflex != 0.0 else 0.0
 
     def controller_params(self, model: mujoco.MjModel, lift_act: list[int]) -> ControllerParams:
         """The controller's constants for this config on ``model`` (whose lift servos are
