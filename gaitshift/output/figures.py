@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -105,22 +105,29 @@ def _gait_scatter(ax: Axes, x: np.ndarray, y: np.ndarray, gaits: Sequence[str], 
         ax.scatter(x[sel], y[sel], c=GAIT_COLORS.get(g, "k"), label=display_name(g), **kw)
 
 
+def _up_down_by_gait(ax: Axes, rows: Sequence[dict[str, Any]], param: str,
+                     value: Callable[[dict[str, Any]], float | None], gait_key: str, **legend: Any) -> None:
+    """value(row) against the swept parameter, up (red line) and down (green), points by the row's
+    gait_key; rows whose value is None are left out; one legend entry per label."""
+    for direction, color, marker in (("up", "tab:red", "o"), ("down", "tab:green", "s")):
+        rs = sorted((r for r in rows if r["direction"] == direction), key=lambda r: float(r[param]))
+        pts = [(float(r[param]), y, r[gait_key]) for r in rs if (y := value(r)) is not None]
+        if not pts:
+            continue
+        x, y = np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
+        ax.plot(x, y, color=color, lw=1, label=f"{param} {'increasing' if direction == 'up' else 'decreasing'}")
+        _gait_scatter(ax, x, y, [p[2] for p in pts], s=14 if direction == "up" else 22, marker=marker,
+                      zorder=3, edgecolors="none" if direction == "up" else "k", linewidths=0.4)
+    handles, labels = ax.get_legend_handles_labels()
+    uniq = dict(zip(labels, handles))
+    ax.legend(uniq.values(), uniq.keys(), ncol=2, **legend)
+
+
 def speed_figure(path: str | os.PathLike, rows: Sequence[dict[str, Any]], param: str, title: str,
                  ylabel: str = "mean speed v") -> None:
     """Fig. 4 style: v against the swept parameter, up (red line) and down (green), points by gait."""
     fig, ax = _subplots(figsize=(7, 4))
-    for direction, color, marker in (("up", "tab:red", "o"), ("down", "tab:green", "s")):
-        rs = sorted((r for r in rows if r["direction"] == direction), key=lambda r: float(r[param]))
-        if not rs:
-            continue
-        x = np.array([float(r[param]) for r in rs])
-        v = np.array([float(r["v"]) for r in rs])
-        ax.plot(x, v, color=color, lw=1, label=f"{param} {'increasing' if direction == 'up' else 'decreasing'}")
-        _gait_scatter(ax, x, v, [r["gait"] for r in rs], s=14 if direction == "up" else 22, marker=marker,
-                      zorder=3, edgecolors="none" if direction == "up" else "k", linewidths=0.4)
-    handles, labels = ax.get_legend_handles_labels()
-    uniq = dict(zip(labels, handles))
-    ax.legend(uniq.values(), uniq.keys(), fontsize=8, ncol=2)
+    _up_down_by_gait(ax, rows, param, lambda r: float(r["v"]), "gait", fontsize=8)
     ax.set_xlabel(param); ax.set_ylabel(ylabel); ax.set_title(title)
     _save(fig, path)
 
@@ -255,21 +262,13 @@ def contact_in_stance_figure(path: str | os.PathLike, body: Sequence[dict[str, A
     """The legs' mean contact in stance (metrics.contact_in_stance: of a foot's ground time, the share
     in its phase's stance) against the swept axis, up (red) and down (green), points by contact gait:
     1 = feet down only in stance, 0.5 (dashed) = unrelated, below = inverted."""
+    def mean(r: dict[str, Any]) -> float | None:
+        vals = [r.get(f"contact_in_stance_{leg}") for leg in legs]
+        return None if any(v in (None, "", "None", "nan") for v in vals) else float(np.mean([float(v) for v in vals]))
+
     fig, ax = _subplots(figsize=(7, 3.6))
-    for d, color, marker in (("up", "tab:red", "o"), ("down", "tab:green", "s")):
-        rs = sorted((r for r in body if r["direction"] == d), key=lambda r: float(r[param]))
-        pts = [(float(r[param]), float(np.mean([float(r[f"contact_in_stance_{leg}"]) for leg in legs])), r["gait_contacts"])
-               for r in rs if all(r.get(f"contact_in_stance_{leg}") not in (None, "", "None", "nan") for leg in legs)]
-        if not pts:
-            continue
-        x, y, g = np.array([p[0] for p in pts]), np.array([p[1] for p in pts]), [p[2] for p in pts]
-        ax.plot(x, y, color=color, lw=1, label=f"{param} {'increasing' if d == 'up' else 'decreasing'}")
-        _gait_scatter(ax, x, y, g, s=14 if d == "up" else 22, marker=marker, zorder=3,
-                      edgecolors="none" if d == "up" else "k", linewidths=0.4)
+    _up_down_by_gait(ax, body, param, mean, "gait_contacts", fontsize=7, loc="lower right")
     ax.axhline(0.5, color="0.5", ls="--", lw=0.8)
-    handles, labels = ax.get_legend_handles_labels()
-    uniq = dict(zip(labels, handles))
-    ax.legend(uniq.values(), uniq.keys(), fontsize=7, ncol=2, loc="lower right")
     ax.set_ylim(0, 1); ax.set_xlabel(param); ax.set_ylabel("ground time in the phase's stance")
     ax.set_title(title)
     _save(fig, path)
