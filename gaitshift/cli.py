@@ -679,8 +679,8 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 def cmd_modes(args: argparse.Namespace) -> int:
     import math as _m
+    from .experiments.calibration import calibrate_gains, lift_transmission, measure_modes
     from .experiments.episode import make_config
-    from .experiments.calibration import lift_transmission, measure_modes
     from .models.body import load_model
     from .models.names import SPECS, model_path
     from .output.files import dumps
@@ -690,24 +690,35 @@ def cmd_modes(args: argparse.Namespace) -> int:
         raise GaitshiftError(f"unknown model {args.model!r}; valid: {', '.join(SPECS)}")
     if args.model_file is not None and not Path(args.model_file).is_file():
         raise GaitshiftError(f"--model-file {args.model_file!r} does not exist")
+    # the settings the time mapping and the calibration read (sigma, H, feed-forward, pitch reflex),
+    # checked before anything loads; the config's gains are what run / compare would use
+    config = make_config(model=args.model, **_episode_settings(args.set, {"model": "the model argument",
+                                                                         "model_file": "--model-file"}))
     model = load_model(args.model_file or str(model_path(args.model)))
-    sigma = make_config(model=args.model).sigma
+    spec = SPECS[args.model]
+    sigma = config.sigma
     if args.model == "quadruped":
         q = QuadrupedParams()
         springs = {"roll": (q.k_x, q.gamma_x), "pitch": (q.k_y, q.gamma_y), "twist": (q.k_psi, q.gamma_psi)}
     else:
         b = BipedParams()
         springs = {"roll": (b.k_x, b.gamma_x)}
-    modes = measure_modes(model, SPECS[args.model], args.method)
+    cal = calibrate_gains(model, spec, lift_height=config.lift_height, lift_feedforward=config.lift_feedforward,
+                          pitch_reflex=config.pitch_reflex)
+    modes = measure_modes(model, spec, args.method)
     rows = []
     for name, mode in modes.items():
         k, g = springs[name]
         rows.append({"mode": name, "omega_n_rad_s": mode.omega_n, "omega_n_model": mode.omega_n / sigma,
                      "zeta": mode.zeta, "fit_residual": mode.rms_residual,
                      "spring_sqrt_k": _m.sqrt(k), "spring_zeta": g / (2 * _m.sqrt(k)),
-                     "lift_transmission": lift_transmission(model, SPECS[args.model], name)})
+                     "lift_transmission": lift_transmission(model, spec, name)})
+    names = ("gain_roll", "gain_pitch", "gain_twist") if args.model == "quadruped" else ("gain_roll",)
+    calibrated = dict(zip(("gain_roll", "gain_pitch", "gain_twist"), (cal.k_roll, cal.k_pitch, cal.k_twist)))
+    gains = {"calibrated": {n: calibrated[n] for n in names}, "config": {n: getattr(config, n) for n in names},
+             "set": " ".join(f"--set {n}={calibrated[n]:.4f}" for n in names)}
     if args.json:
-        print(dumps({"model": args.model, "sigma": sigma, "method": args.method, "modes": rows}))
+        print(dumps({"model": args.model, "sigma": sigma, "method": args.method, "modes": rows, "gains": gains}))
         return 0
     print(f"{args.model} trunk modes ({args.method}), mapped with sigma = {sigma:g} 1/s")
     print(f"{'mode':6} {'omega_n rad/s':>13} {'omega_n/sigma':>13} {'zeta':>6} {'spring sqrt(k)':>15} {'spring zeta':>12} "
@@ -717,6 +728,10 @@ def cmd_modes(args: argparse.Namespace) -> int:
               f"{r['spring_sqrt_k']:15.2f} {r['spring_zeta']:12.2f} {r['lift_transmission']:12.2f}")
     print("lift reached: the share of the mode's lift pattern (the calibration's) that the legs reach in the air; "
           "the springs leave it 1")
+    print(f"read-out gains calibrated on this body (H {100 * config.lift_height:g} cm, lift feed-forward "
+          f"{config.lift_feedforward:g}, pitch reflex {config.pitch_reflex:g}): "
+          + ", ".join(f"{n} {calibrated[n]:.4f} (the config's {getattr(config, n):.4f})" for n in names))
+    print(f"run, sweep and compare read these with: {gains['set']}")
     return 0
 
 
@@ -796,7 +811,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--config", metavar="JSON", help="embodied: fixed settings from the config.json of a run or a fit "
                    "(--set overrides it; the swept parameter, duration and seed come from the sweep)")
     s.add_argument("--model-file", help="embodied: an MJCF to use instead of the packaged body (same names; "
-                   "its read-out gains from --config or --set, e.g. a fit's best/config.json)")
+                   "its read-out gains from --config or --set: a fit's best/config.json, or the --set line "
+                   "`gaitshift modes BODY --model-file FILE` prints)")
     s.add_argument("--perturbation", type=_number("--perturbation", lo=0, hi=10), default=1e-2,
                    help="std of the Gaussian kick added to each point's start state")
     s.add_argument("--out", required=True, help="output folder (sweep.csv, sweep.json, store/)")
@@ -830,7 +846,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--control-period", type=_number("--control-period", lo=0, lo_open=True),
                    default=RUN_PARSER_DEFAULTS["control_period"],
                    help="s; a whole multiple of the model's timestep")
-    e.add_argument("--model-file", help="an MJCF to use instead of the packaged body (same names)")
+    e.add_argument("--model-file", help="an MJCF to use instead of the packaged body (same names; its "
+                   "read-out gains from --config or --set, e.g. the --set line `gaitshift modes BODY --model-file FILE` "
+                   "prints)")
     e.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="episode settings (gains, σ, ...)")
     e.add_argument("--config", metavar="JSON", help="start from the config.json of a run or a fit "
                    "(options and --set given here override it)")
@@ -853,6 +871,9 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--method", choices=("lift_step", "torque_impulse"), default="lift_step",
                     help="lift_step (the CPG's forcing channel) or torque_impulse")
     mo.add_argument("--model-file", help="an MJCF to use instead of the packaged body")
+    mo.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="episode settings the time mapping and the gains' calibration read (sigma, "
+                         "lift_height, lift_feedforward, pitch_reflex)")
     mo.add_argument("--json", action="store_true", help="print one JSON object")
     mo.set_defaults(func=cmd_modes)
 
@@ -865,7 +886,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--config", metavar="JSON", help="body settings from the config.json of a run or a fit "
                    "(--set overrides it)")
     c.add_argument("--model-file", help="an MJCF to use instead of the packaged body (same names; its read-out "
-                   "gains from --config or --set, e.g. a fit's best/config.json)")
+                   "gains from --config or --set: a fit's best/config.json, or the --set line `gaitshift modes "
+                   "BODY --model-file FILE` prints)")
     _add_sweep_run_options(c)
     for action in c._actions:  # compare: by default the body runs the reduced run's model time
         if action.dest in ("duration", "slow_duration"):

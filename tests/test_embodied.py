@@ -511,6 +511,32 @@ def test_pitch_reflex_moves_only_the_loaded_hips_against_the_pitch():
     assert cpg["on"].theta == cpg["off"].theta and cpg["on"].hip == cpg["off"].hip  # an offset, not a state
 
 
+def test_swing_clearance_shrinks_in_slow_strides_only():
+    """With swing_clear_omega_ref w, a swinging leg's clearance term is swing_clear x min(1, omega / w)
+    x its hip's drop: at omega = w / 2 half the reference-off term, at omega >= w all of it; the
+    stance legs' targets, the hips and the phases do not change."""
+    from gaitshift.controllers.cpg import swing_clear_factor
+    assert swing_clear_factor(0.0, 3.0) == 1.0 and swing_clear_factor(10.0, 12.0) == 1.0
+    assert swing_clear_factor(10.0, 4.0) == 0.4
+    model = load_model(model_path("quadruped"))
+    theta0, feet, g = [0.3, 2.0, 4.0, 5.5], [0.0, 0.0, 80.0, 80.0], (0.05, -0.1, -0.02)  # LF, RF swing
+    drop = [0.02, 0.03, 0.01, 0.01]
+    for omega_m, share in ((1.0, 0.5), (2.5, 1.0)):
+        cfg = EpisodeConfig(omega=omega_m, swing_clear=0.3, lift_feedforward=0.0)  # targets as commanded
+        w = 2.0 * cfg.omega_rad_s if share < 1.0 else 0.5 * cfg.omega_rad_s
+        ctrl, cpg = {}, {}
+        for name, ref in (("off", 0.0), ("on", w), ("none", 0.0)):
+            c = dataclasses.replace(cfg, swing_clear_omega_ref=ref, swing_clear=0.0 if name == "none" else 0.3)
+            cpg[name] = CPGController(QUADRUPED, c.controller_params(model, [4, 5, 6, 7]), list(theta0), weight=104.0)
+            ctrl[name] = np.zeros(8)
+            cpg[name].update_reference(*g, feet, 0.01, ctrl[name], [0, 1, 2, 3], [4, 5, 6, 7], drop)
+        term_off = ctrl["off"][[4, 5]] - ctrl["none"][[4, 5]]
+        np.testing.assert_allclose(term_off, [0.3 * 0.02, 0.3 * 0.03], rtol=1e-12)
+        np.testing.assert_allclose(ctrl["on"][[4, 5]] - ctrl["none"][[4, 5]], share * term_off, rtol=1e-12)
+        assert_array_equal(ctrl["on"][[0, 1, 2, 3, 6, 7]], ctrl["off"][[0, 1, 2, 3, 6, 7]])
+        assert cpg["on"].theta == cpg["off"].theta and cpg["on"].hip == cpg["off"].hip
+
+
 def test_the_quadrupeds_look_changes_no_number(tmp_path):
     """The drawn-only geoms (class "look": head, tail, rounded trunk) have no mass and no contact: an
     episode of the packaged body equals, array for array, one of the same body without them."""

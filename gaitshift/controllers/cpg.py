@@ -13,7 +13,8 @@ inputs are held (zero-order hold) and each phase is advanced by one RK4 step in 
 Joint targets (embodied-notes sections 3-4):
 - lift: H * sin theta in swing (sin theta > 0): the CPG decides lift-off; plus swing_clear times
   the hip's drop below its reach (the trunk corner sags while its foot is up, which landed the
-  foot early); in stance stance_push * H * sin theta (the leg extends; 0 = it holds its length).
+  foot early; scaled by min(1, omega / swing_clear_omega_ref) where that reference is set); in
+  stance stance_push * H * sin theta (the leg extends; 0 = it holds its length).
 - hip: contact-gated. A foot is "in contact" when its load exceeds
   max(contact_min * standing load, contact_mean * mean load). With r = 2 A omega / pi: in contact
   during the stance half (sin theta < 0) the hip target moves backward at r (down to -back_limit A);
@@ -57,6 +58,15 @@ def lift_factor(lift_omega_ref: float, omega: float) -> float:
     return lift_omega_ref / omega
 
 
+def swing_clear_factor(swing_clear_omega_ref: float, omega: float) -> float:
+    """min(1, omega / swing_clear_omega_ref): the swing-clearance term shrinks in slow strides, where
+    a foot that lands on its sagging corner catches the trunk instead of landing early in a fast
+    swing (``EpisodeConfig.swing_clear_omega_ref``). 1 where the reference is 0 (off)."""
+    if swing_clear_omega_ref <= 0.0 or omega >= swing_clear_omega_ref:
+        return 1.0
+    return omega / swing_clear_omega_ref
+
+
 @dataclass(frozen=True, kw_only=True)
 class ControllerParams:
     """Controller constants (SI units unless stated). The settings a user can change come from
@@ -91,6 +101,9 @@ class ControllerParams:
     """Swing-foot clearance term: in swing the lift target adds swing_clear times how far the hip
     has dropped below its reach (the leg's length to the sole), so a foot does not land early
     because the trunk corner above it sags; 0: off."""
+    swing_clear_omega_ref: float
+    """rad/s below which swing_clear shrinks as omega / swing_clear_omega_ref (0: never; see
+    ``swing_clear_factor``)."""
     pitch_reflex: float
     """Hip target added per unit of g_y on each loaded leg (rad): -R / K_pitch for a reflex of R rad
     of hip per rad of trunk pitch (``EpisodeConfig.pitch_reflex``), so a nose-down trunk moves the
@@ -171,7 +184,8 @@ class CPGController:
         self._push = params.fore_push
         self._pitch_reflex = params.pitch_reflex
         self._lift = params.lift_height * lift_factor(params.lift_omega_ref, om)
-        self._stance_push, self._swing_clear = params.stance_push, params.swing_clear
+        self._stance_push = params.stance_push
+        self._swing_clear = params.swing_clear * swing_clear_factor(params.swing_clear_omega_ref, om)
         if len(params.lift_coupling) > _k.FF_TENDONS or any(len(c) != n or len(b) != n for c, b in params.lift_coupling):
             raise GaitshiftError(f"lift_coupling needs at most {_k.FF_TENDONS} (c, b) rows of {n} legs")
         self._coupling = params.lift_coupling

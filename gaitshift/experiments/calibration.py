@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..errors import GaitshiftError
 from ..models.body import Body, TrunkGains
 from ..models.names import BodySpec
 
@@ -57,6 +58,10 @@ def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, *, lift_height: float
     from gaitshift.reduced.biped import BipedParams
     from gaitshift.reduced.quadruped import QuadrupedParams
 
+    if not lift_height > 0.0:
+        # the gains are per unit of sin(theta), i.e. per lift of H: a body that does not lift has none
+        raise GaitshiftError(f"lift_height {lift_height:g} m: the gains are calibrated per lift of H, "
+                             "so it must be > 0 (--set lift_height=...)")
     a = CALIBRATION_LIFT
 
     def attitude(lifts: list[float]) -> tuple[float, float, float]:

@@ -167,6 +167,14 @@ class EpisodeConfig:
     times how far the hip sits below its reach, so a foot does not land early because the trunk
     corner above it sags. Quadruped 0.312 (fit): larger values (0.5-1) let the trunk fall onto the
     lifted corners (7 of 24 sweep points fell at 1); biped 0."""
+    swing_clear_omega_ref: float = per_body(quadruped=0.0, biped=0.0)
+    """rad/s below which the swing-clearance term shrinks as omega / swing_clear_omega_ref (0: never;
+    ``controllers.cpg.swing_clear_factor``). The term keeps a swinging foot off a trunk corner that
+    sags under it, so a fast swing does not land early; in a slow stride that foot has time to land on
+    the corner and catch the trunk, and the whole term lets the trunk tip further onto each lifted
+    corner, the lean that holds the quadruped's low end one-sided (docs/embodied.md 12.14). 0 in the
+    packaged bodies: with it the quadruped walks by its feet at omega_m 0.8, where the reduced model
+    trots, and agrees with it less (12.14)."""
     lift_feedforward: float = per_body(quadruped=0.014, biped=0.0)
     """Fraction (0-1) of the suspension tendons' spring force on the commanded lifts that the lift
     targets cancel (``models.body.suspension_rows``): a bound's lift pattern stretches the pitch
@@ -268,6 +276,7 @@ class EpisodeConfig:
                                 fore_push=self.fore_push, hip_mode=self.hip_mode,
                                 amp_omega_ref=self.amp_omega_ref, lift_omega_ref=self.lift_omega_ref,
                                 stance_push=self.stance_push, swing_clear=self.swing_clear,
+                                swing_clear_omega_ref=self.swing_clear_omega_ref,
                                 pitch_reflex=self._pitch_reflex_per_g_y(),
                                 lift_coupling=lift_coupling(model, lift_act, self.lift_feedforward))
 
@@ -311,7 +320,7 @@ RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "control_period": (0.0, False, math.inf, True), "sigma": (0.0, False, math.inf, True),
     "m": (0.0, True, math.inf, True), "hip_amplitude": (0.0, True, math.inf, True),
     "lift_height": (0.0, True, math.inf, True), "amp_omega_ref": (0.0, True, math.inf, True),
-    "lift_omega_ref": (0.0, True, math.inf, True), "start_ramp": (0.0, True, math.inf, True),
+    "lift_omega_ref": (0.0, True, math.inf, True), "swing_clear_omega_ref": (0.0, True, math.inf, True), "start_ramp": (0.0, True, math.inf, True),
     "stance_push": (0.0, True, 1.0, True), "swing_clear": (0.0, True, math.inf, True),
     "lift_feedforward": (0.0, True, 1.0, True), "transient": (0.0, True, 1.0, False),
     "pitch_reflex": (0.0, True, math.inf, True),
