@@ -677,6 +677,11 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+MODES_SETTINGS = ("sigma", "lift_height", "lift_feedforward", "pitch_reflex", "gain_roll", "gain_pitch", "gain_twist")
+"""The --set names `modes` reads: the time mapping's sigma, what the calibration commands, and the
+config's gains shown beside the calibrated ones (a pitch reflex needs a gain_pitch)."""
+
+
 def cmd_modes(args: argparse.Namespace) -> int:
     import math as _m
     from .experiments.calibration import calibrate_gains, lift_transmission, measure_modes
@@ -690,10 +695,17 @@ def cmd_modes(args: argparse.Namespace) -> int:
         raise GaitshiftError(f"unknown model {args.model!r}; valid: {', '.join(SPECS)}")
     if args.model_file is not None and not Path(args.model_file).is_file():
         raise GaitshiftError(f"--model-file {args.model_file!r} does not exist")
-    # the settings the time mapping and the calibration read (sigma, H, feed-forward, pitch reflex),
-    # checked before anything loads; the config's gains are what run / compare would use
-    config = make_config(model=args.model, **_episode_settings(args.set, {"model": "the model argument",
-                                                                         "model_file": "--model-file"}))
+    # the settings the time mapping and the calibration read, and the gains to set beside the
+    # calibrated ones; checked before anything loads (any other setting would be ignored: refused)
+    settings = _episode_settings(args.set, {"model": "the model argument", "model_file": "--model-file"})
+    for name in settings:
+        if name not in MODES_SETTINGS:
+            raise GaitshiftError(f"--set {name}=... does not change what modes measures; it reads "
+                                 f"{', '.join(MODES_SETTINGS)}")
+    config = make_config(model=args.model, **settings)
+    if not config.lift_height > 0.0:
+        raise GaitshiftError(f"lift_height {config.lift_height:g}: the gains are calibrated per lift of H; "
+                             "use --set lift_height=... > 0")
     model = load_model(args.model_file or str(model_path(args.model)))
     spec = SPECS[args.model]
     sigma = config.sigma
@@ -714,9 +726,14 @@ def cmd_modes(args: argparse.Namespace) -> int:
                      "spring_sqrt_k": _m.sqrt(k), "spring_zeta": g / (2 * _m.sqrt(k)),
                      "lift_transmission": lift_transmission(model, spec, name)})
     names = ("gain_roll", "gain_pitch", "gain_twist") if args.model == "quadruped" else ("gain_roll",)
-    calibrated = dict(zip(("gain_roll", "gain_pitch", "gain_twist"), (cal.k_roll, cal.k_pitch, cal.k_twist)))
-    gains = {"calibrated": {n: calibrated[n] for n in names}, "config": {n: getattr(config, n) for n in names},
-             "set": " ".join(f"--set {n}={calibrated[n]:.4f}" for n in names)}
+    calibrated = {n: float(f"{v:.6g}") for n, v in zip(("gain_roll", "gain_pitch", "gain_twist"),
+                                                        (cal.k_roll, cal.k_pitch, cal.k_twist)) if n in names}
+    try:  # what run / compare will be given must be a config they accept
+        make_config(config, **calibrated)
+    except GaitshiftError as exc:
+        raise GaitshiftError(f"the gains calibrated on {args.model_file or 'the packaged body'} are not usable: {exc}") from None
+    gains = {"calibrated": calibrated, "config": {n: getattr(config, n) for n in names},
+             "set": " ".join(f"--set {n}={calibrated[n]:.6g}" for n in names)}
     if args.json:
         print(dumps({"model": args.model, "sigma": sigma, "method": args.method, "modes": rows, "gains": gains}))
         return 0
@@ -730,7 +747,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
           "the springs leave it 1")
     print(f"read-out gains calibrated on this body (H {100 * config.lift_height:g} cm, lift feed-forward "
           f"{config.lift_feedforward:g}, pitch reflex {config.pitch_reflex:g}): "
-          + ", ".join(f"{n} {calibrated[n]:.4f} (the config's {getattr(config, n):.4f})" for n in names))
+          + ", ".join(f"{n} {calibrated[n]:.6g} (the config's {getattr(config, n):.6g})" for n in names))
     print(f"run, sweep and compare read these with: {gains['set']}")
     return 0
 
@@ -873,7 +890,7 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--model-file", help="an MJCF to use instead of the packaged body")
     mo.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="episode settings the time mapping and the gains' calibration read (sigma, "
-                         "lift_height, lift_feedforward, pitch_reflex)")
+                         "lift_height, lift_feedforward, pitch_reflex) and the config's gains shown beside them")
     mo.add_argument("--json", action="store_true", help="print one JSON object")
     mo.set_defaults(func=cmd_modes)
 

@@ -136,7 +136,8 @@ CASES = [
     (["modes", "quadruped"], "--method", TEXT),
     (["modes", "quadruped"], "--model-file", st.just("/nonexistent/body.xml")),
     (["modes", "quadruped"], "--set", st.one_of(UNKNOWN_NAME, st.sampled_from(
-        ["pitch_reflex=-1", "lift_height=0", "sigma=nan", "model=biped", "model_file=x.xml"]))),
+        ["pitch_reflex=-1", "lift_height=0", "sigma=nan", "model=biped", "model_file=x.xml", "omega=2",
+         "swing_clear_omega_ref=5"]))),
     (["modes", "biped"], "--set", st.just("pitch_reflex=0.5")),
 ]
 
@@ -159,7 +160,8 @@ def _no_work():
         raise _Ran("work started")
     targets = [(executor, "run_sweep"), (executor, "run_sweeps"), (compare, "run_sweep"), (compare, "run_sweeps"),
                (episode, "run_episode"),
-               (simulate, "run_single"), (reproduce, "reproduce"), (body, "measure_modes")]
+               (simulate, "run_single"), (reproduce, "reproduce"), (body, "measure_modes"),
+               (body, "calibrate_gains"), (body, "static_attitude")]
     saved = [(m, n, getattr(m, n)) for m, n in targets]
     for m, n in targets:
         setattr(m, n, ran)

@@ -73,16 +73,24 @@ def test_modes_reports_the_body_beside_the_springs(capsys):
     assert modes["pitch"]["omega_n_model"] > 1.2 * modes["roll"]["omega_n_model"]
     # the pitch tendon, stiff in the bound's pattern, pushes its lifts back (the algebra: test_embodied)
     assert modes["pitch"]["lift_transmission"] < modes["roll"]["lift_transmission"] < modes["twist"]["lift_transmission"]
-    # the gains calibrated on the packaged body are its defaults (stored to 4 digits: 1e-3 relative)
-    gains = out["gains"]
-    for name, value in gains["calibrated"].items():
-        assert value == pytest.approx(gains["config"][name], rel=1e-3), name
+    # the gains calibrated on the packaged body are its defaults, stored to 3 decimals (half a unit
+    # of the last one); the biped has Eq. (3)-(4)'s roll gain only (stored to 2 decimals)
+    for body, tol in (("quadruped", 5e-4), ("biped", 5e-3)):
+        if body == "biped":
+            assert main(["modes", "biped", "--json"]) == 0
+            out = json.loads(capsys.readouterr().out)
+        gains = out["gains"]
+        want = {"gain_roll", "gain_pitch", "gain_twist"} if body == "quadruped" else {"gain_roll"}
+        assert set(gains["calibrated"]) == set(gains["config"]) == want
+        for name, value in gains["calibrated"].items():
+            assert value == pytest.approx(gains["config"][name], abs=tol), (body, name)
 
 
 def test_modes_calibrates_the_gains_of_a_body_of_your_own(tmp_path, capsys):
     """`modes --model-file` gives the gains run / compare need for that body: those of
-    calibrate_gains on it with the config's H, feed-forward and reflex (--set), and a --set line
-    that make_config reads back to the same values (to the 4 decimals it prints)."""
+    calibrate_gains on it with the config's H, feed-forward and reflex (--set, here not the
+    defaults), and a --set line that make_config reads back to exactly the values reported (6
+    significant digits of the calibration: 5e-6 relative)."""
     import mujoco
 
     from gaitshift.experiments.calibration import calibrate_gains
@@ -93,19 +101,19 @@ def test_modes_calibrates_the_gains_of_a_body_of_your_own(tmp_path, capsys):
     assert xml.count(old) == 1
     body = tmp_path / "stiffer_pitch.xml"
     body.write_text(xml.replace(old, 'name="susp_pitch" stiffness="1500"'))
-    assert main(["modes", "quadruped", "--model-file", str(body), "--set", "lift_feedforward=0", "--json"]) == 0
+    assert main(["modes", "quadruped", "--model-file", str(body), "--set", "lift_feedforward=0",
+                 "--set", "lift_height=0.06", "--json"]) == 0
     gains = json.loads(capsys.readouterr().out)["gains"]
     want = calibrate_gains(mujoco.MjModel.from_xml_path(str(body)), SPECS["quadruped"],
-                           lift_height=make_config().lift_height, lift_feedforward=0.0, pitch_reflex=0.0)
+                           lift_height=0.06, lift_feedforward=0.0, pitch_reflex=0.0)
     got = gains["calibrated"]
     assert (got["gain_roll"], got["gain_pitch"], got["gain_twist"]) == pytest.approx(
-        (want.k_roll, want.k_pitch, want.k_twist), rel=1e-9)
+        (want.k_roll, want.k_pitch, want.k_twist), rel=5e-6)
     # a stiffer pitch tendon turns the trunk less per lift: a larger pitch gain than the packaged one
     assert abs(got["gain_pitch"]) > 1.2 * abs(gains["config"]["gain_pitch"])
     words = gains["set"].split()
     cfg = make_config(**parse_settings(dict(w.split("=") for w in words[1::2])))
-    assert (cfg.gain_roll, cfg.gain_pitch, cfg.gain_twist) == pytest.approx(
-        (got["gain_roll"], got["gain_pitch"], got["gain_twist"]), abs=5e-5)
+    assert (cfg.gain_roll, cfg.gain_pitch, cfg.gain_twist) == (got["gain_roll"], got["gain_pitch"], got["gain_twist"])
 
 
 def test_config_json_loads_back_bit_for_bit(tmp_path, capsys):

@@ -452,19 +452,21 @@ def test_missing_or_malformed_model_file(tmp_path):
         run_episode(EpisodeConfig(model_file=str(empty), duration=0.1))
 
 
-@pytest.mark.parametrize("feedback, hip_mode, push, clear, feedforward, reflex", [
-    ("trunk", "gated", 0.0, 0.0, 0.0, 0.0), ("tegotae", "gated", 0.0, 0.0, 0.0, 0.0),
-    ("trunk", "phase", 0.0, 0.0, 0.0, 0.0), ("trunk", "hop_gated", 0.0, 0.0, 0.0, 0.0),
-    ("trunk", "gated", 0.3, 0.0, 0.0, 0.0), ("trunk", "gated", 0.0, 0.4, 0.0, 0.0),
-    ("trunk", "gated", 0.2, 0.1, 0.0, 0.0), ("trunk", "gated", 0.2, 0.1, 0.7, 0.0),
-    ("trunk", "gated", 0.2, 0.1, 0.0, 0.6)])
-def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clear, feedforward, reflex):
+@pytest.mark.parametrize("feedback, hip_mode, push, clear, feedforward, reflex, clear_ref", [
+    ("trunk", "gated", 0.0, 0.0, 0.0, 0.0, 0.0), ("tegotae", "gated", 0.0, 0.0, 0.0, 0.0, 0.0),
+    ("trunk", "phase", 0.0, 0.0, 0.0, 0.0, 0.0), ("trunk", "hop_gated", 0.0, 0.0, 0.0, 0.0, 0.0),
+    ("trunk", "gated", 0.3, 0.0, 0.0, 0.0, 0.0), ("trunk", "gated", 0.0, 0.4, 0.0, 0.0, 0.0),
+    ("trunk", "gated", 0.2, 0.1, 0.0, 0.0, 0.0), ("trunk", "gated", 0.2, 0.1, 0.7, 0.0, 0.0),
+    ("trunk", "gated", 0.2, 0.1, 0.0, 0.6, 0.0), ("trunk", "gated", 0.2, 0.4, 0.0, 0.0, 60.0)])
+def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clear, feedforward, reflex, clear_ref):
     """The numba kernel and the plain-Python update give the same phases, hip targets, contact
     flags and ctrl over 300 random control periods (1e-12: same operations, same order), with and
-    without the stance push, the swing-clearance term, the lift feed-forward and the pitch reflex."""
+    without the stance push, the swing-clearance term (and its slow-stride reference, above this
+    omega), the lift feed-forward and the pitch reflex."""
     rng = np.random.default_rng(5)
     p = dataclasses.replace(_params(omega=2.0, feedback=feedback, hip_mode=hip_mode, lift_feedforward=feedforward),
-                            stance_push=push, swing_clear=clear, pitch_reflex=reflex)
+                            stance_push=push, swing_clear=clear, pitch_reflex=reflex, swing_clear_omega_ref=clear_ref)
+    assert clear_ref == 0.0 or p.omega < clear_ref  # the reference case scales the term
     assert bool(p.lift_coupling) == (feedforward > 0)
     theta0 = list(rng.uniform(0, 2 * np.pi, 4))
     ref = CPGController(QUADRUPED, p, theta0, weight=104.0)

@@ -61,23 +61,27 @@ def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, *, lift_height: float
     if not lift_height > 0.0:
         # the gains are per unit of sin(theta), i.e. per lift of H: a body that does not lift has none
         raise GaitshiftError(f"lift_height {lift_height:g} m: the gains are calibrated per lift of H, "
-                             "so it must be > 0 (--set lift_height=...)")
+                             "so the lift height must be > 0")
     a = CALIBRATION_LIFT
 
-    def attitude(lifts: list[float]) -> tuple[float, float, float]:
-        return static_attitude(model, spec, lifts, lift_height=lift_height, lift_feedforward=lift_feedforward,
-                               pitch_reflex=pitch_reflex)
+    def attitude(lifts: list[float], axis: int, mode: str) -> float:
+        angle = static_attitude(model, spec, lifts, lift_height=lift_height, lift_feedforward=lift_feedforward,
+                                pitch_reflex=pitch_reflex)[axis]
+        if not abs(angle) > 1e-9:  # a trunk that does not turn has no gain to read it by
+            raise GaitshiftError(f"the trunk does not {mode} under the calibration's {mode} lift pattern "
+                                 f"({angle:g} rad): check that the lift joints carry the trunk")
+        return angle
 
     if spec.kind == "quadruped":
         p = QuadrupedParams()
-        roll = attitude([a, 0, a, 0])[0]    # left legs up
-        pitch = attitude([a, a, 0, 0])[1]   # fore legs up
-        twist = attitude([a, 0, 0, a])[2]   # LF + RH up
+        roll = attitude([a, 0, a, 0], 0, "roll")    # left legs up
+        pitch = attitude([a, a, 0, 0], 1, "pitch")  # fore legs up
+        twist = attitude([a, 0, 0, a], 2, "twist")  # LF + RH up
         # reduced static deflections: g_x = 2a/k_x, g_y = -2a/k_y, psi = -2a/k_psi
         return TrunkGains(k_roll=(2 * a / p.k_x) / roll, k_pitch=(-2 * a / p.k_y) / pitch,
                           k_twist=(-2 * a / p.k_psi) / twist)
     p = BipedParams()
-    roll = attitude([a, 0])[0]  # left leg up
+    roll = attitude([a, 0], 0, "roll")  # left leg up
     return TrunkGains(k_roll=(a / p.k_x) / roll, k_pitch=0.0, k_twist=0.0)
 
 
