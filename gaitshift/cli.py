@@ -684,7 +684,7 @@ config's gains shown beside the calibrated ones (a pitch reflex needs a gain_pit
 
 def cmd_modes(args: argparse.Namespace) -> int:
     import math as _m
-    from .experiments.calibration import calibrate_gains, lift_transmission, measure_modes
+    from .experiments.calibration import calibrate_gains, check_lift_height, lift_transmission, measure_modes
     from .experiments.episode import make_config
     from .models.body import load_model
     from .models.names import SPECS, model_path
@@ -703,9 +703,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
             raise GaitshiftError(f"--set {name}=... does not change what modes measures; it reads "
                                  f"{', '.join(MODES_SETTINGS)}")
     config = make_config(model=args.model, **settings)
-    if not config.lift_height > 0.0:
-        raise GaitshiftError(f"lift_height {config.lift_height:g}: the gains are calibrated per lift of H; "
-                             "use --set lift_height=... > 0")
+    check_lift_height(config.lift_height)
     model = load_model(args.model_file or str(model_path(args.model)))
     spec = SPECS[args.model]
     sigma = config.sigma
@@ -726,8 +724,8 @@ def cmd_modes(args: argparse.Namespace) -> int:
                      "spring_sqrt_k": _m.sqrt(k), "spring_zeta": g / (2 * _m.sqrt(k)),
                      "lift_transmission": lift_transmission(model, spec, name)})
     names = ("gain_roll", "gain_pitch", "gain_twist") if args.model == "quadruped" else ("gain_roll",)
-    calibrated = {n: float(f"{v:.6g}") for n, v in zip(("gain_roll", "gain_pitch", "gain_twist"),
-                                                        (cal.k_roll, cal.k_pitch, cal.k_twist)) if n in names}
+    values = {"gain_roll": cal.k_roll, "gain_pitch": cal.k_pitch, "gain_twist": cal.k_twist}
+    calibrated = {n: float(f"{values[n]:.6g}") for n in names}  # as the --set line prints them
     try:  # what run / compare will be given must be a config they accept
         make_config(config, **calibrated)
     except GaitshiftError as exc:

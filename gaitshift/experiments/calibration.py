@@ -49,6 +49,13 @@ def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float], *
     return body.roll(), body.pitch(), body.twist()
 
 
+def check_lift_height(lift_height: float) -> None:
+    """The gains are per unit of sin(theta), i.e. per lift of H: a body that does not lift has none."""
+    if not lift_height > 0.0:
+        raise GaitshiftError(f"lift_height {lift_height:g} m: the gains are calibrated per lift of H, "
+                             "so the lift height must be > 0")
+
+
 def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, *, lift_height: float,
                     lift_feedforward: float, pitch_reflex: float) -> TrunkGains:
     """Gains that make the body's static response to small lift patterns equal the springs' g = F/k
@@ -58,10 +65,7 @@ def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, *, lift_height: float
     from gaitshift.reduced.biped import BipedParams
     from gaitshift.reduced.quadruped import QuadrupedParams
 
-    if not lift_height > 0.0:
-        # the gains are per unit of sin(theta), i.e. per lift of H: a body that does not lift has none
-        raise GaitshiftError(f"lift_height {lift_height:g} m: the gains are calibrated per lift of H, "
-                             "so the lift height must be > 0")
+    check_lift_height(lift_height)
     a = CALIBRATION_LIFT
 
     def attitude(lifts: list[float], axis: int, mode: str) -> float:

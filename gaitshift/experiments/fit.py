@@ -719,7 +719,8 @@ def _report(out: Path, cfg: FitConfig, s: dict[str, Any]) -> None:
                 f"{m['fall_fraction']:.2f} |")
     lines = [f"# gaitshift fit {cfg.body}", "",
              f"{s['trials']} trials (Optuna TPE, seed {cfg.seed}); grid ω_m {cfg.start:g}–{cfg.stop:g} by "
-             f"{cfg.step:g}, up and down{' (a loop: each down sweep continues from its up sweep)' if cfg.loop else ''}, {cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
+             f"{cfg.step:g}, up and down{' (a loop: each down sweep continues from its up sweep)' if cfg.loop else ''}, "
+             f"{cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
              f"({cfg.slow_duration:g} s below 0.9). Held-out: {cfg.replicates} new replicates (seed "
              f"{cfg.holdout_seed}).", "",
              "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | "
