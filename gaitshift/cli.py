@@ -784,7 +784,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
                     speed_weight=args.speed_weight, duty_weight=args.duty_weight,
                     clearance_weight=args.clearance_weight, inverted_weight=args.inverted_weight,
                     validate_top=args.validate_top,
-                    validation_seed=args.validation_seed)
+                    validation_seed=args.validation_seed, reference_draws=args.reference_draws)
     per_trial = cfg.trial_seconds
     # the trials, the validation of the best few, then the best and the packaged body held out
     validated = min(cfg.validate_top, cfg.trials)
@@ -943,6 +943,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "there (1: the training best)")
     f.add_argument("--validation-seed", type=_number("--validation-seed", lo=0, hi=MAX_SEED, integer=True),
                    default=2000, help="seed of the validation replicates")
+    f.add_argument("--reference-draws", type=_number("--reference-draws", lo=1, hi=64, integer=True), default=5,
+                   help="the reduced reference is, per cell, the gait most of this many reduced sweeps (seeds "
+                        "0, 1, ...) show (1: seed 0's sweep alone)")
     f.add_argument("--feedback", choices=FEEDBACK_CHOICES, default="trunk", help="feedback of every candidate")
     f.add_argument("--duty-weight", type=_number("--duty-weight", lo=0), default=0.25,
                    help="score weight of the named contact gaits with a foot outside the animal duty range")

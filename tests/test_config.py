@@ -51,13 +51,16 @@ def test_body_defaults_are_the_bodies_own():
 def test_controller_takes_every_setting_from_the_config():
     cfg = make_config(model="quadruped", omega=2.0, sigma=5.0, hip_amplitude=0.07, lift_height=0.03, fore_push=0.01,
                       hip_mode="phase", amp_omega_ref=9.0, lift_omega_ref=8.0, m=1.5, feedback="tegotae",
-                      stance_push=0.2, swing_clear=0.3, swing_clear_omega_ref=12.0, lift_feedforward=0.2)
+                      stance_push=0.2, swing_clear=0.3, swing_clear_omega_ref=12.0, lift_feedforward=0.2,
+                      trot_stride=0.4, trot_stride_from=6.0, trot_stride_to=11.0)
     model = load_model(model_path("quadruped"))
     p = cfg.controller_params(model, [4, 5, 6, 7])
     assert (p.omega_m, p.sigma, p.m, p.feedback, p.hip_amplitude, p.lift_height, p.fore_push, p.hip_mode,
-            p.amp_omega_ref, p.lift_omega_ref, p.stance_push, p.swing_clear, p.swing_clear_omega_ref) == \
-        (2.0, 5.0, 1.5, "tegotae", 0.07, 0.03, 0.01, "phase", 9.0, 8.0, 0.2, 0.3, 12.0)
+            p.amp_omega_ref, p.lift_omega_ref, p.stance_push, p.swing_clear, p.swing_clear_omega_ref,
+            p.trot_stride, p.trot_stride_from, p.trot_stride_to) == \
+        (2.0, 5.0, 1.5, "tegotae", 0.07, 0.03, 0.01, "phase", 9.0, 8.0, 0.2, 0.3, 12.0, 0.4, 6.0, 11.0)
     assert make_config(model="quadruped").swing_clear_omega_ref == 0.0  # off in the packaged body
+    assert make_config(model="biped").trot_stride == 0.0
     # the body's default feed-forward: its fraction of each stiff suspension tendon's rows
     from gaitshift.models.body import suspension_rows
     rows = suspension_rows(model, [4, 5, 6, 7])

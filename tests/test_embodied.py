@@ -452,21 +452,26 @@ def test_missing_or_malformed_model_file(tmp_path):
         run_episode(EpisodeConfig(model_file=str(empty), duration=0.1))
 
 
-@pytest.mark.parametrize("feedback, hip_mode, push, clear, feedforward, reflex, clear_ref", [
-    ("trunk", "gated", 0.0, 0.0, 0.0, 0.0, 0.0), ("tegotae", "gated", 0.0, 0.0, 0.0, 0.0, 0.0),
-    ("trunk", "phase", 0.0, 0.0, 0.0, 0.0, 0.0), ("trunk", "hop_gated", 0.0, 0.0, 0.0, 0.0, 0.0),
-    ("trunk", "gated", 0.3, 0.0, 0.0, 0.0, 0.0), ("trunk", "gated", 0.0, 0.4, 0.0, 0.0, 0.0),
-    ("trunk", "gated", 0.2, 0.1, 0.0, 0.0, 0.0), ("trunk", "gated", 0.2, 0.1, 0.7, 0.0, 0.0),
-    ("trunk", "gated", 0.2, 0.1, 0.0, 0.6, 0.0), ("trunk", "gated", 0.2, 0.4, 0.0, 0.0, 60.0)])
-def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clear, feedforward, reflex, clear_ref):
+@pytest.mark.parametrize("feedback, hip_mode, push, clear, feedforward, reflex, clear_ref, stride", [
+    ("trunk", "gated", 0.0, 0.0, 0.0, 0.0, 0.0, 0.9), ("tegotae", "gated", 0.0, 0.0, 0.0, 0.0, 0.0, 0.9),
+    ("trunk", "phase", 0.0, 0.0, 0.0, 0.0, 0.0, 0.9), ("trunk", "hop_gated", 0.0, 0.0, 0.0, 0.0, 0.0, 0.9),
+    ("trunk", "gated", 0.3, 0.0, 0.0, 0.0, 0.0, 0.9), ("trunk", "gated", 0.0, 0.4, 0.0, 0.0, 0.0, 0.9),
+    ("trunk", "gated", 0.2, 0.1, 0.0, 0.0, 0.0, 0.9), ("trunk", "gated", 0.2, 0.1, 0.7, 0.0, 0.0, 0.9),
+    ("trunk", "gated", 0.2, 0.1, 0.0, 0.6, 0.0, 0.9), ("trunk", "gated", 0.2, 0.4, 0.0, 0.0, 60.0, 0.9),
+    ("trunk", "gated", 0.2, 0.1, 0.0, 0.0, 0.0, 0.0), ("trunk", "phase", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)])
+def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clear, feedforward, reflex, clear_ref,
+                                                  stride):
     """The numba kernel and the plain-Python update give the same phases, hip targets, contact
     flags and ctrl over 300 random control periods (1e-12: same operations, same order), with and
     without the stance push, the swing-clearance term (and its slow-stride reference, above this
-    omega), the lift feed-forward and the pitch reflex."""
+    omega), the lift feed-forward, the pitch reflex and the trot's stride (0.9: the packaged
+    value, 0.8 of it at this omega)."""
     rng = np.random.default_rng(5)
-    p = dataclasses.replace(_params(omega=2.0, feedback=feedback, hip_mode=hip_mode, lift_feedforward=feedforward),
+    p = dataclasses.replace(_params(omega=2.0, feedback=feedback, hip_mode=hip_mode, lift_feedforward=feedforward,
+                                    trot_stride=stride),
                             stance_push=push, swing_clear=clear, pitch_reflex=reflex, swing_clear_omega_ref=clear_ref)
     assert clear_ref == 0.0 or p.omega < clear_ref  # the reference case scales the term
+    assert stride == 0.0 or p.trot_stride_from < p.omega < p.trot_stride_to  # a share of the stride
     assert bool(p.lift_coupling) == (feedforward > 0)
     theta0 = list(rng.uniform(0, 2 * np.pi, 4))
     ref = CPGController(QUADRUPED, p, theta0, weight=104.0)
@@ -537,6 +542,52 @@ def test_swing_clearance_shrinks_in_slow_strides_only():
         np.testing.assert_allclose(ctrl["on"][[4, 5]] - ctrl["none"][[4, 5]], share * term_off, rtol=1e-12)
         assert_array_equal(ctrl["on"][[0, 1, 2, 3, 6, 7]], ctrl["off"][[0, 1, 2, 3, 6, 7]])
         assert cpg["on"].theta == cpg["off"].theta and cpg["on"].hip == cpg["off"].hip
+
+
+def test_trot_stride_lengthens_the_sweep_in_a_trot_only():
+    """c_trot is 1 in a trot's phases, 0 in a bound's, a pronk's and a pace's, 1/4 in a
+    quarter-offset walk; the share rises linearly between the two references. In a trot, a loaded
+    stance leg's hip moves back by (1 + k c_trot) times the stride-off step and passes the
+    stride-off limit (the limits scale too); in a bound every target is the stride-off one, bit for
+    bit; the phases never change."""
+    from gaitshift.controllers.cpg import trot_coordination, trot_stride_factor
+    from gaitshift.controllers import kernel
+    pi = np.pi
+    for th, want in (((0, pi, pi, 0), 1.0), ((0, 0, pi, pi), 0.0), ((0, 0, 0, 0), 0.0), ((0, pi, 0, pi), 0.0),
+                     ((0, pi, 1.5 * pi, 0.5 * pi), 0.25)):
+        assert trot_coordination(*th) == pytest.approx(want, abs=1e-15)
+        assert kernel.trot_coordination(*th) == trot_coordination(*th)
+    assert [trot_stride_factor(10.0, 18.0, w) for w in (5.0, 10.0, 14.0, 18.0, 30.0)] == [0.0, 0.0, 0.5, 1.0, 1.0]
+    model = load_model(model_path("quadruped"))
+    k, feet, g = 0.9, [80.0] * 4, (0.0, 0.0, 0.0)   # every foot loaded, equal loads
+    cfg = EpisodeConfig(omega=2.5, lift_feedforward=0.0)
+    assert cfg.omega_rad_s > cfg.trot_stride_to  # the whole stride
+    amp = cfg.hip_amplitude * min(1.0, cfg.amp_omega_ref / cfg.omega_rad_s)
+    for name, theta0 in (("trot", [4.0, 4.0 - pi, 4.0 - pi, 4.0]), ("bound", [4.0, 4.0, 4.0 - pi, 4.0 - pi])):
+        ctrl, cpg = {}, {}
+        for stride in (0.0, k):
+            p = dataclasses.replace(cfg, trot_stride=stride).controller_params(model, [4, 5, 6, 7])
+            hip0 = [-1.5 * amp + 1e-4] * 4       # at the stride-off back limit (1.5 A), within one step
+            cpg[stride] = CPGController(QUADRUPED, p, list(theta0), weight=104.0, hip0=hip0)
+            ctrl[stride] = np.zeros(8)
+            cpg[stride].update_reference(*g, feet, 0.01, ctrl[stride], [0, 1, 2, 3], [4, 5, 6, 7], [0.0] * 4)
+        assert cpg[k].theta == cpg[0.0].theta
+        th = np.asarray(cpg[k].theta)
+        if name == "bound":
+            assert_array_equal(ctrl[k], ctrl[0.0])
+            continue
+        # the legs in stance (sin < 0) step back; LF and RH share a phase, as do RF and LH
+        stance = [i for i in range(4) if np.sin(th[i]) < 0]
+        assert stance
+        f = 1.0 + k * (1 + np.cos(th[0] - th[3])) * (1 + np.cos(th[1] - th[2])) * (1 - np.cos(th[0] - th[1])) / 8
+        assert f > 1.8
+        back = 2.0 * amp * cfg.omega_rad_s / pi * 0.01
+        for i in stance:
+            assert cpg[0.0].hip[i] == pytest.approx(-1.5 * amp, abs=1e-15)      # clipped at the old limit
+            assert cpg[k].hip[i] == pytest.approx(-1.5 * amp + 1e-4 - f * back, rel=1e-12)  # past it
+    with pytest.raises(GaitshiftError, match="four legs"):
+        CPGController(SPECS["biped"], dataclasses.replace(_params(model="biped"), trot_stride=0.5), [0.0, 3.0],
+                      weight=85.0)
 
 
 def test_the_quadrupeds_look_changes_no_number(tmp_path):

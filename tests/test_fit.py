@@ -164,6 +164,7 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     (["--trials", "5000"], "--allow-large"),
     (["--step", "0"], "--step"),
     (["--inverted-weight", "-1"], "--inverted-weight"),
+    (["--reference-draws", "0"], "--reference-draws"),
     (["--knob", "foot:*_foot:halfwidth=0:0.04:lin"], "PATH=LOW:HIGH"),
     (["--knob", "foot:*_foot:halfwidth=a:b"], "must be numbers"),
     (["--knob", "foot:nosuch:halfwidth=0:0.04"], "no geom named 'nosuch'"),
@@ -176,6 +177,33 @@ def test_fit_command_refuses_bad_input_before_any_work(tmp_path, capsys, args, n
     err = capsys.readouterr().err.strip()
     assert needle in err and "\n" not in err and "Traceback" not in err
     assert not out.exists()
+
+
+def test_reference_is_the_majority_of_reduced_draws_the_same_in_every_fit():
+    """The reference does not move with the fit's seed (scores compare across fits); one draw is
+    seed 0's sweep; with five, every cell shows a gait at least as many draws show as any other,
+    and on the 0.4 grid the draws do disagree at a transitional cell (so the majority matters)."""
+    from collections import Counter
+    from gaitshift.experiments.fit import reference_rows, replicate_lanes
+    from gaitshift.experiments.sweep import continuation
+    from gaitshift.reduced.models import get_model
+    from gaitshift.reduced.simulate import ReducedRunner
+    same = lambda a, b: json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)  # noqa: E731 (NaN phases)
+    base = FitConfig(body="quadruped", step=0.4)
+    assert same(reference_rows(base), reference_rows(dataclasses.replace(base, seed=141)))
+    runner = ReducedRunner(get_model("quadruped"))
+    lanes = replicate_lanes(base.grid, 1, base.loop)
+    draws = [continuation(runner, "omega", lanes, seed=s, progress=False) for s in range(5)]
+    assert same(reference_rows(dataclasses.replace(base, reference_draws=1)), draws[0])
+    ref = reference_rows(base)
+    cell = lambda r: (r["direction"], round(float(r["omega"]), 6))  # noqa: E731
+    per = {cell(r): Counter() for r in ref}
+    for d in draws:
+        for r in d:
+            per[cell(r)][r["gait"]] += 1
+    for r in ref:
+        assert per[cell(r)][r["gait"]] == max(per[cell(r)].values())
+    assert any(len(c) > 1 for c in per.values())
 
 
 @pytest.mark.parametrize("loop", [False, True])

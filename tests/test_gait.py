@@ -189,6 +189,23 @@ def test_transitions_hysteresis_and_agreement():
     assert tr.agreement(rows, other, "w", "w") == pytest.approx(10 / 12)  # both directions at w = 5
 
 
+def test_majority_gaits_reads_each_cell_as_most_draws_do():
+    from gaitshift.analysis import transitions as tr
+    draws = [["trot", "other", "bound", "pronk"],
+             ["trot", "bound", "other", "pronk"],
+             ["trot", "bound", "pronk", "other"]]
+    tables = [[{"direction": "up", "w": float(x), "gait": g, "draw": k} for x, g in enumerate(d)]
+              for k, d in enumerate(draws)]
+    out = tr.majority_gaits(tables, "w")
+    # 2 of 3 where two agree; at w = 2 three gaits tie: the first draw's
+    assert [r["gait"] for r in out] == ["trot", "bound", "bound", "pronk"]
+    # each cell is a draw's own row, the first that shows the majority gait
+    assert [r["draw"] for r in out] == [0, 1, 0, 0]
+    assert tr.majority_gaits(tables[:1], "w") == tables[0]
+    with pytest.raises(ValueError, match="same"):
+        tr.majority_gaits([tables[0], tables[1][:3]], "w")
+
+
 def test_swing_clearance_and_touchdowns_per_stride():
     """Analytic: a foot in the air for the second half of each 1 s stride, its sole at
     h sin(pi (t - k - 0.5) / 0.5) then, peaks at h in each swing; swings cut by the window's ends do

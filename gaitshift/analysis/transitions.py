@@ -84,6 +84,26 @@ def agreement(a: Sequence[Row], b: Sequence[Row], key_a: str, key_b: str, ndigit
     return sum(ga[k] == gb[k] for k in common) / len(common)
 
 
+def majority_gaits(tables: Sequence[Sequence[Row]], param: str, ndigits: int = 6) -> list[Row]:
+    """One table from several sweeps of the same grid: at each (direction, value), the row of the
+    first table whose gait most tables show (a tie goes to the earliest table's gait among the
+    tied), so a transitional cell reads as what the model does in most draws, not in one."""
+    if not tables:
+        raise ValueError("majority_gaits needs at least one table")
+    key = lambda r: (r["direction"], round(float(r[param]), ndigits))  # noqa: E731
+    by = [{key(r): r for r in t} for t in tables]
+    if any(b.keys() != by[0].keys() for b in by[1:]):
+        raise ValueError("majority_gaits: the tables do not sweep the same (direction, value) cells")
+    out = []
+    for r in tables[0]:
+        rows = [b[key(r)] for b in by]
+        gaits = [x["gait"] for x in rows]
+        # max() keeps the first of equal counts: the earliest table's gait among the tied
+        best = max(dict.fromkeys(gaits), key=gaits.count)
+        out.append(next(x for x in rows if x["gait"] == best))
+    return out
+
+
 ABBREVIATIONS = {"stand": "St", "walk": "Wk", "trot": "Tr", "pace": "Pc", "bound": "Bd", "pronk": "Pk",
                  "hop": "Hp", "other": "--", "fell": "F", "diverged": "D"}
 """Two-letter gait names for compact tables ('--': stepping, but no template fits)."""

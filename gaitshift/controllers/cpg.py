@@ -22,7 +22,11 @@ Joint targets (embodied-notes sections 3-4):
   +fwd_limit A). Fore legs in contact get an extra backward offset fore_push. A is hip_amplitude
   scaled by min(1, amp_omega_ref / omega) so fast gaits do not buck. Other hip modes: HIP_MODES.
   The pitch reflex (pitch_reflex, off unless set) adds pitch_reflex * g_y to each loaded leg's hip
-  target, so the stance legs lean against the trunk's pitch.
+  target, so the stance legs lean against the trunk's pitch. The trot's stride (trot_stride, a
+  quadruped only) lengthens the hip sweep (its rates and limits) by 1 + k c_trot(theta): c_trot
+  (``kernel.trot_coordination``) is 1 where the CPG's phases are a trot's and 0 in a bound, a
+  pronk or a pace, and k = trot_stride x ``trot_stride_factor`` rises with the stride frequency, so
+  the trot's stride lengthens with speed, as an animal's does, while the other gaits keep theirs.
 """
 from __future__ import annotations
 
@@ -67,6 +71,24 @@ def swing_clear_factor(swing_clear_omega_ref: float, omega: float) -> float:
     return omega / swing_clear_omega_ref
 
 
+def trot_coordination(t_lf: float, t_rf: float, t_lh: float, t_rh: float) -> float:
+    """Plain-Python twin of ``kernel.trot_coordination``: 1 in a trot's phases, 0 in a bound, a
+    pronk or a pace."""
+    cos = math.cos
+    return (1.0 + cos(t_lf - t_rh)) * (1.0 + cos(t_rf - t_lh)) * (1.0 - cos(t_lf - t_rf)) / 8.0
+
+
+def trot_stride_factor(trot_stride_from: float, trot_stride_to: float, omega: float) -> float:
+    """The trot's stride lengthening as a share of its full value at phase speed omega (rad/s): 0 up
+    to ``trot_stride_from``, rising linearly to 1 at ``trot_stride_to`` and 1 above, so the stride
+    lengthens from the trot's slow end to its fast end (``EpisodeConfig.trot_stride``)."""
+    if omega <= trot_stride_from:
+        return 0.0
+    if omega >= trot_stride_to:
+        return 1.0
+    return (omega - trot_stride_from) / (trot_stride_to - trot_stride_from)
+
+
 @dataclass(frozen=True, kw_only=True)
 class ControllerParams:
     """Controller constants (SI units unless stated). The settings a user can change come from
@@ -104,6 +126,13 @@ class ControllerParams:
     swing_clear_omega_ref: float
     """rad/s below which swing_clear shrinks as omega / swing_clear_omega_ref (0: never; see
     ``swing_clear_factor``)."""
+    trot_stride: float
+    """k: the hip sweep is lengthened by 1 + k x trot_stride_factor x c_trot(theta) (a quadruped
+    only); 0: off."""
+    trot_stride_from: float
+    trot_stride_to: float
+    """rad/s: the lengthening's share rises from 0 at the first to 1 at the second
+    (``trot_stride_factor``)."""
     pitch_reflex: float
     """Hip target added per unit of g_y on each loaded leg (rad): -R / K_pitch for a reflex of R rad
     of hip per rad of trunk pitch (``EpisodeConfig.pitch_reflex``), so a nose-down trunk moves the
@@ -183,6 +212,10 @@ class CPGController:
         self._mode_code = _HIP_CODE[params.hip_mode]
         self._push = params.fore_push
         self._pitch_reflex = params.pitch_reflex
+        if params.trot_stride > 0.0 and n != 4:
+            raise GaitshiftError(f"trot_stride reads a trot from four legs' phases; a {spec.kind} has {n}")
+        self._trot_stride = params.trot_stride * trot_stride_factor(params.trot_stride_from,
+                                                                    params.trot_stride_to, om)
         self._lift = params.lift_height * lift_factor(params.lift_omega_ref, om)
         self._stance_push = params.stance_push
         self._swing_clear = params.swing_clear * swing_clear_factor(params.swing_clear_omega_ref, om)
@@ -235,6 +268,7 @@ class CPGController:
         p[_k.P_STANCE_PUSH], p[_k.P_SWING_CLEAR] = self._stance_push, self._swing_clear
         p[_k.P_FEEDFORWARD] = float(bool(self._coupling))
         p[_k.P_PITCH_REFLEX] = self._pitch_reflex
+        p[_k.P_TROT_STRIDE] = self._trot_stride
         for t, (c, b) in enumerate(self._coupling):
             row = _k.P_FF_ROWS + 2 * _k.FF_LEGS * t
             p[row:row + self.n] = c
@@ -276,8 +310,11 @@ class CPGController:
             raise GaitshiftError("swing_clear > 0 needs the hips' drops (Body.hip_drops)")
         self.advance_phases(self.model_loads(g_x, g_y, psi, foot_loads), dt)
         thresh = max(self._thresh_min, self._contact_mean * sum(foot_loads) / self.n)
-        back, fwd = self._rate * dt, self._swing_rate * self._rate * dt
-        lo, hi, amp = self._lo, self._hi, self._amp
+        f_amp = 1.0
+        if self._trot_stride > 0.0:
+            f_amp = 1.0 + self._trot_stride * trot_coordination(*self.theta)
+        back, fwd = self._rate * dt * f_amp, self._swing_rate * self._rate * dt * f_amp
+        lo, hi, amp = self._lo * f_amp, self._hi * f_amp, self._amp * f_amp
         gated, hop, push, fore = self._gated, self._hop, self._push, self._fore
         reflex = self._pitch_reflex
         lift = self.lift_scale * self._lift

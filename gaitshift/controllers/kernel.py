@@ -16,14 +16,22 @@ from gaitshift.reduced.oscillator import leg_load, phase_rate
 # layout of the constant parameter vector passed to the kernel
 P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, P_RATE, \
     P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT, P_STANCE_PUSH, P_SWING_CLEAR, P_FEEDFORWARD, \
-    P_PITCH_REFLEX = range(19)
+    P_PITCH_REFLEX, P_TROT_STRIDE = range(20)
 # the lift feed-forward (controllers.cpg.ControllerParams.lift_coupling): up to FF_TENDONS tendons,
 # each a row of FF_LEGS coefficients c then a row of FF_LEGS weights b; 0 where unused
 FF_TENDONS, FF_LEGS = 4, 4
-P_FF_ROWS = P_PITCH_REFLEX + 1
+P_FF_ROWS = P_TROT_STRIDE + 1
 N_PARAMS = P_FF_ROWS + 2 * FF_TENDONS * FF_LEGS
 # P_GATED holds the hip mode's code: HIP_PHASE, HIP_GATED or HIP_HOP_GATED (cpg.HIP_MODES)
 HIP_PHASE, HIP_GATED, HIP_HOP_GATED = 0.0, 1.0, 2.0
+
+
+@njit(cache=True, nogil=True)
+def trot_coordination(t_lf: float, t_rf: float, t_lh: float, t_rh: float) -> float:
+    """1 where the phases are a trot's (each diagonal in phase, the fore pair in antiphase), 0 in
+    a bound, a pronk or a pace, 1/4 in a quarter-offset walk: (1 + cos(LF - RH)) (1 + cos(RF - LH))
+    (1 - cos(LF - RF)) / 8, read from the CPG's own phases each control period."""
+    return (1.0 + math.cos(t_lf - t_rh)) * (1.0 + math.cos(t_rf - t_lh)) * (1.0 - math.cos(t_lf - t_rf)) / 8.0
 
 
 @njit(cache=True, nogil=True)
@@ -56,8 +64,15 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
     for i in range(n):
         total += feet[i]
     thresh = max(p[P_THRESH_MIN], p[P_CONTACT_MEAN] * total / n)
-    back = p[P_RATE] * dt
-    fwd = p[P_SWING_RATE] * p[P_RATE] * dt
+    # the trot's stride: the hip sweep (its rates and limits) lengthened by 1 + k c_trot(theta), k
+    # the episode's trot_stride x its speed ramp (cpg.trot_stride_factor); x 1.0 leaves every
+    # number bit-identical where it is off
+    f_amp = 1.0
+    if p[P_TROT_STRIDE] > 0.0 and n == 4:
+        f_amp = 1.0 + p[P_TROT_STRIDE] * trot_coordination(theta[0], theta[1], theta[2], theta[3])
+    back = p[P_RATE] * dt * f_amp
+    fwd = p[P_SWING_RATE] * p[P_RATE] * dt * f_amp
+    lo_lim, hi_lim, amp = p[P_LO] * f_amp, p[P_HI] * f_amp, p[P_AMP] * f_amp
     lift = lift_scale * p[P_LIFT]
     mode = p[P_GATED]
     n_loaded = 0
@@ -70,28 +85,28 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
         c = feet[i] > thresh
         contact[i] = c
         if mode < 0.5:
-            hh = -p[P_AMP] * math.cos(th)
+            hh = -amp * math.cos(th)
         elif mode > 1.5:
             # hop_gated: back while loaded, forward while only this foot is unloaded, hold in flight
             hh = hip[i]
             if c:
                 hh = hh - back
-                if hh < p[P_LO]:
-                    hh = p[P_LO]
+                if hh < lo_lim:
+                    hh = lo_lim
             elif n_loaded > 0:
                 hh = hh + fwd
-                if hh > p[P_HI]:
-                    hh = p[P_HI]
+                if hh > hi_lim:
+                    hh = hi_lim
         elif c:
             hh = hip[i]
             if s < 0.0:
                 hh = hh - back
-                if hh < p[P_LO]:
-                    hh = p[P_LO]
+                if hh < lo_lim:
+                    hh = lo_lim
         else:
             hh = hip[i] + fwd
-            if hh > p[P_HI]:
-                hh = p[P_HI]
+            if hh > hi_lim:
+                hh = hi_lim
         hip[i] = hh
         ctrl[hip_act[i]] = hh - p[P_PUSH] if (c and fore[i]) else hh
         if c and p[P_PITCH_REFLEX] != 0.0:

@@ -183,6 +183,21 @@ class EpisodeConfig:
     biped 0: no tendon couples its lifts. The static calibration moves with it, so the
     gains must be recalibrated for any other value, 0 included (``calibrate_gains(..., lift_feedforward=)``;
     ``fit`` does)."""
+    trot_stride: float = per_body(quadruped=0.9, biped=0.0)
+    """The trot's stride (k): the hip sweep, its rates and its limits, is lengthened by 1 + k s c_trot,
+    c_trot = (1 + cos(LF - RH)) (1 + cos(RF - LH)) (1 - cos(LF - RF)) / 8 read from the CPG's phases
+    each control period (1 in a trot's, 0 in a bound's, a pronk's or a pace's) and s the share
+    ``controllers.cpg.trot_stride_factor`` gives between trot_stride_from and trot_stride_to. So the
+    trot's stride lengthens with its speed, as an animal's does, while the bound and the pronk keep
+    the sweep their bands were fitted with (a wider sweep at every omega lost the trot's slow end
+    and the pronk: docs/embodied.md 12.9, 12.11; one scheduled by omega alone lost the bound going
+    down at omega_m 2.0: 12.16). Quadruped 0.9: the trot reaches 1.05-1.06 body lengths/s
+    (0.64 without) at the same nine-seed agreement (12.16); 0: off. A quadruped only."""
+    trot_stride_from: float = per_body(quadruped=9.72, biped=0.0)
+    trot_stride_to: float = per_body(quadruped=17.82, biped=0.0)
+    """rad/s: the trot's stride lengthening is 0 up to trot_stride_from and full from trot_stride_to.
+    Quadruped 9.72 and 17.82 (omega_m 1.2 and 2.2 at sigma 8.1): from the trot's slow end, where the
+    feet first step clear, to its fast end, where the bound takes over."""
     pitch_reflex: float = per_body(quadruped=0.0, biped=0.0)
     """The pitch reflex, R rad of hip target per rad of trunk pitch on each loaded leg: a nose-down
     trunk moves the loaded feet back, so the stance legs give the trunk a pitch stiffness that does
@@ -225,6 +240,11 @@ class EpisodeConfig:
                 f"pitch_reflex {self.pitch_reflex:g} reads the trunk's pitch through gain_pitch, which is 0: "
                 f"set gain_pitch to the gain calibrate_gains gives with pitch_reflex={self.pitch_reflex:g} "
                 "(--set gain_pitch=...), or pitch_reflex=0")
+        if self.trot_stride > 0.0 and not self.trot_stride_to > self.trot_stride_from:
+            raise GaitshiftError(
+                f"trot_stride_to ({self.trot_stride_to:g} rad/s) must exceed trot_stride_from "
+                f"({self.trot_stride_from:g} rad/s): the trot's stride lengthens between them; "
+                "set both, or trot_stride=0")
         updates = self.duration / self.control_period
         if updates < MIN_CONTROL_UPDATES * (1 - 1e-9):
             raise GaitshiftError(
@@ -277,6 +297,8 @@ class EpisodeConfig:
                                 amp_omega_ref=self.amp_omega_ref, lift_omega_ref=self.lift_omega_ref,
                                 stance_push=self.stance_push, swing_clear=self.swing_clear,
                                 swing_clear_omega_ref=self.swing_clear_omega_ref,
+                                trot_stride=self.trot_stride, trot_stride_from=self.trot_stride_from,
+                                trot_stride_to=self.trot_stride_to,
                                 pitch_reflex=self._pitch_reflex_per_g_y(),
                                 lift_coupling=lift_coupling(model, lift_act, self.lift_feedforward))
 
@@ -300,6 +322,9 @@ NOT_APPLICABLE: dict[str, dict[str, tuple[tuple[Any, ...], str]]] = {
               "fore_push": ((0.0,), "it has no fore legs"),
               "lift_feedforward": ((0.0,), "no suspension tendon couples its lifts"),
               "pitch_reflex": ((0.0,), "Eq. (3)-(4) have no g_y"),
+              "trot_stride": ((0.0,), "a biped does not trot"),
+              "trot_stride_from": ((0.0,), "a biped does not trot"),
+              "trot_stride_to": ((0.0,), "a biped does not trot"),
               "trunk_filter": (("off", "roll"), "it has no pitch or twist channel")},
 }
 """Settings that mean nothing for a body, with the values they may hold: a user who sets one is
@@ -325,6 +350,8 @@ RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "stance_push": (0.0, True, 1.0, True), "swing_clear": (0.0, True, math.inf, True),
     "lift_feedforward": (0.0, True, 1.0, True), "transient": (0.0, True, 1.0, False),
     "pitch_reflex": (0.0, True, math.inf, True),
+    "trot_stride": (0.0, True, math.inf, True), "trot_stride_from": (0.0, True, math.inf, True),
+    "trot_stride_to": (0.0, True, math.inf, True),
 }
 UNBOUNDED = ("duration",)
 """Numbers exempt from MAX_SETTING (an episode's length has its own size limits)."""

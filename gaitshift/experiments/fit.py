@@ -28,7 +28,9 @@ trials are kept, and a half-run round's trials are proposed again in the same or
 their saved points. At the
 end the ``validate_top`` best trials by training score are judged again on validation replicates
 (``validation_seed``) and the best there is the fit's best (the top of many trials on a few
-replicates also picks their luck); it is evaluated once more on held-out replicates (a third seed)
+replicates also picks their luck). Every candidate is judged against one reduced reference, per
+cell the majority of ``reference_draws`` reduced sweeps from fixed seeds (``OUT/reference.csv``),
+so scores compare across fits. The best is evaluated once more on held-out replicates (a third seed)
 beside the packaged body, and written as ``OUT/best/body.xml`` plus ``OUT/best/config.json`` (the EpisodeConfig, in the
 same form as a run's config.json) for ``run --model-file``/``--config``, ``sweep`` and ``compare``.
 """
@@ -48,7 +50,7 @@ import numpy as np
 
 from ..analysis import fidelity
 from ..analysis.compare import by_contacts, contacts_match_cpg
-from ..analysis.transitions import agreement
+from ..analysis.transitions import agreement, gait_table, majority_gaits
 from ..errors import GaitshiftError
 from ..models.body import load_model
 from .calibration import calibrate_gains
@@ -185,6 +187,12 @@ class FitConfig:
     at 0.61, while the body packaged since then was 5th by training and 1st of 8 on validation).
     1: the training best."""
     validation_seed: int = 2000
+    reference_draws: int = 5
+    """The reduced reference every candidate is judged against: at each cell, the gait most of this
+    many reduced sweeps show (seeds 0 ... reference_draws - 1, the same in every fit, so scores
+    compare across fits; a tie goes to the lowest seed's gait). A single draw reads a transitional
+    cell by luck: on the fit's 0.4 grid the reduced model bounds at omega_m 4.6 going up from seed 1
+    and reads 'other' there from seeds 0 and 2 (docs/embodied.md 12.15)."""
     feedback: str = "trunk"
     duty_weight: float = 0.25
     """Score weight of the fraction of named contact gaits with a foot outside the animal duty range."""
@@ -205,7 +213,7 @@ class FitConfig:
     def __post_init__(self) -> None:
         if self.body not in SPACES:
             raise GaitshiftError(f"unknown body {self.body!r}; valid: {', '.join(SPACES)}")
-        for name in ("trials", "replicates", "batch", "validate_top"):
+        for name in ("trials", "replicates", "batch", "validate_top", "reference_draws"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise GaitshiftError(f"--{name.replace('_', '-')} must be a whole number >= 1, got {v!r}")
@@ -409,11 +417,14 @@ def replicate_lanes(values: Sequence[float], replicates: int, loop: bool = False
 
 
 def reference_rows(cfg: FitConfig) -> list[dict[str, Any]]:
-    """The reduced model's gaits on the fit's grid, up and down (what a body is judged against)."""
+    """The reduced model's gaits on the fit's grid, up and down (what a body is judged against):
+    per cell, the majority of ``cfg.reference_draws`` sweeps from seeds 0, 1, ..."""
     from ..reduced.models import get_model
     from ..reduced.simulate import ReducedRunner
     runner = ReducedRunner(get_model(cfg.body))
-    return continuation(runner, "omega", replicate_lanes(cfg.grid, 1, cfg.loop), seed=cfg.seed, progress=False)
+    lanes = replicate_lanes(cfg.grid, 1, cfg.loop)
+    draws = [continuation(runner, "omega", lanes, seed=s, progress=False) for s in range(cfg.reference_draws)]
+    return majority_gaits(draws, "omega")
 
 
 def trot_speed(body: Sequence[dict[str, Any]]) -> float:
@@ -533,6 +544,7 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
         n = len(study.trials)
         study.sampler = optuna.samplers.TPESampler(seed=int(np.random.SeedSequence([cfg.seed, n]).generate_state(1)[0]))
     reduced = reference_rows(cfg)
+    write_csv(out / "reference.csv", reduced)
     # the packaged body first (trial 0), so every study starts from the known point
     if not study.trials:
         study.enqueue_trial({k.path: _default_value(cfg, k) for k in cfg.space}, user_attrs={"baseline": True},
@@ -579,12 +591,14 @@ def _claim(out: Path, cfg: FitConfig) -> None:
     path = out / "fit_identity.json"
     if path.exists():
         # a folder from before clearance (or inversion) was measured scored it 0
-        # (and one from before --loop swept its down lanes fresh)
+        # (and one from before --loop swept its down lanes fresh); one from before reference_draws
+        # was judged against one reduced draw with the fit's seed: no default reads as that
         held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "clearance_weight": 0.0,
                      "inverted_weight": 0.0, "validate_top": None, "validation_seed": None, "loop": False},
                     **json.loads(path.read_text()))
         if json.dumps(held, sort_keys=True, default=str) != ident:
-            raise GaitshiftError(f"{out} holds a different fit (another body, knob, grid or seed); "
+            raise GaitshiftError(f"{out} holds a different fit (another body, knob, grid, seed, score or "
+                                 "reference); "
                                  "use a new --out, or the same settings to resume it")
     else:
         write_text(path, ident)
@@ -669,7 +683,7 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
                "trials": len(complete)}
     write_json(out / "fit.json", {"config": _config_dict(cfg), "versions": versions(), "seed": cfg.seed,
                                   "summary": summary})
-    _report(out, cfg, summary)
+    _report(out, cfg, summary, reduced)
     picked = next((v for v in validation if v["trial"] == best.number), None)
     how = (f" (the best of the {len(validation)} best by training on the validation replicates: score "
            f"{picked['score']:.3f}, contact agreement {picked['agreement_contacts']:.2f})" if picked else "")
@@ -708,7 +722,7 @@ def _config_dict(cfg: FitConfig) -> dict[str, Any]:
     return d
 
 
-def _report(out: Path, cfg: FitConfig, s: dict[str, Any]) -> None:
+def _report(out: Path, cfg: FitConfig, s: dict[str, Any], reduced: Sequence[dict[str, Any]]) -> None:
     def row(name: str, m: dict[str, float] | None) -> str:
         if not m:
             return f"| {name} | – | – | – | – | – | – | – | – | – |"
@@ -722,7 +736,10 @@ def _report(out: Path, cfg: FitConfig, s: dict[str, Any]) -> None:
              f"{cfg.step:g}, up and down{' (a loop: each down sweep continues from its up sweep)' if cfg.loop else ''}, "
              f"{cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
              f"({cfg.slow_duration:g} s below 0.9). Held-out: {cfg.replicates} new replicates (seed "
-             f"{cfg.holdout_seed}).", "",
+             f"{cfg.holdout_seed}). Judged against the reduced model's gaits, per cell the majority of "
+             f"{cfg.reference_draws} reduced sweep{'s' if cfg.reference_draws > 1 else ''} (seeds 0–"
+             f"{cfg.reference_draws - 1}; `reference.csv`):", "",
+             "```", *gait_table(reduced, "omega"), "```", "",
              "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | "
              "duty outside animal range | feet not stepping clear | feet inverted | trot speed (BL/s) | falls |",
              "|---|---|---|---|---|---|---|---|---|---|",
