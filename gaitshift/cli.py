@@ -286,7 +286,7 @@ def _config_file(path: str | None, body: str, drop: Sequence[str] = ()) -> dict[
     if path is None:
         return {}
     import json
-    from .experiments.episode import EpisodeConfig, stored_settings
+    from .experiments.episode import BEFORE_FIELD, EpisodeConfig, stored_settings
     try:
         data = json.loads(Path(path).read_text())
         fields = data["config"]
@@ -307,6 +307,11 @@ def _config_file(path: str | None, body: str, drop: Sequence[str] = ()) -> dict[
     if filled:  # written before every field had a value: say which take today's defaults
         print(f"note: {path} leaves {', '.join(filled)} unset (an older gaitshift's file); "
               f"they take this version's {body} defaults, so its numbers may differ", file=sys.stderr)
+    today = dataclasses.asdict(EpisodeConfig(model=body))
+    before = sorted(k for k in BEFORE_FIELD if k not in fields and k not in drop and BEFORE_FIELD[k] != today[k])
+    if before:  # written before a field whose default changed the numbers: it keeps what it ran with
+        print(f"note: {path} predates {', '.join(before)}; it runs as it was written, with "
+              f"{', '.join(f'{k}={BEFORE_FIELD[k]:g}' for k in before)} (--set to change it)", file=sys.stderr)
     return {k: v for k, v in stored_settings(fields).items() if k not in drop and k != "model"}
 
 
@@ -922,7 +927,7 @@ def build_parser() -> argparse.ArgumentParser:
     f = sub.add_parser("fit", help="search body and controller parameters against the contact-judged measures")
     f.add_argument("body", metavar="{" + ",".join(RUN_MODELS) + "}", help="body")
     f.add_argument("--out", required=True, help="study folder (study.db, trials/, best/body.xml, best/config.json, "
-                   "report.md); rerun the same command to resume")
+                   "reference.csv, report.md); rerun the same command to resume")
     f.add_argument("--trials", type=_number("--trials", lo=1, integer=True), default=60, help="candidates in all")
     f.add_argument("--model-file", help="your own MJCF body (the names of gaitshift/models/names.py)")
     f.add_argument("--knob", action="append", metavar="PATH=LOW:HIGH[:log]",

@@ -61,6 +61,8 @@ def test_controller_takes_every_setting_from_the_config():
         (2.0, 5.0, 1.5, "tegotae", 0.07, 0.03, 0.01, "phase", 9.0, 8.0, 0.2, 0.3, 12.0, 0.4, 6.0, 11.0)
     assert make_config(model="quadruped").swing_clear_omega_ref == 0.0  # off in the packaged body
     assert make_config(model="biped").trot_stride == 0.0
+    q = make_config(model="quadruped")  # the packaged trot's stride (docs/embodied.md 12.16)
+    assert (q.trot_stride, q.trot_stride_from, q.trot_stride_to) == (0.9, 9.72, 17.82)
     # the body's default feed-forward: its fraction of each stiff suspension tendon's rows
     from gaitshift.models.body import suspension_rows
     rows = suspension_rows(model, [4, 5, 6, 7])
@@ -81,6 +83,16 @@ def test_controller_takes_every_setting_from_the_config():
         make_config(model="biped", pitch_reflex=0.5)
     with pytest.raises(TypeError):  # no competing defaults to fall back on
         ControllerParams(omega_m=1.5)
+
+
+def test_trot_stride_settings_are_checked():
+    with pytest.raises(GaitshiftError, match=r"trot_stride_to \(5 rad/s\) must exceed trot_stride_from \(9.72"):
+        make_config(model="quadruped", trot_stride_to=5.0)
+    with pytest.raises(GaitshiftError, match="trot_stride must be a finite number >= 0, got -0.5"):
+        make_config(model="quadruped", trot_stride=-0.5)
+    with pytest.raises(GaitshiftError, match="does not apply to the biped"):
+        make_config(model="biped", trot_stride=0.5)
+    assert make_config(model="quadruped", trot_stride=0.0, trot_stride_to=5.0).trot_stride_to == 5.0  # off
 
 
 def test_a_per_body_default_names_every_body():
@@ -122,6 +134,22 @@ def test_trunk_filter_false_is_off(tmp_path):
     assert json.loads((out / "config.json").read_text())["config"]["trunk_filter"] == "off"
     assert make_config(model="quadruped", trunk_filter=True).trunk_filter == "all"
     assert make_config(model="quadruped", trunk_filter="TRUE").trunk_filter == "all"
+
+
+def test_a_config_json_from_before_the_trots_stride_runs_as_it_was_written(tmp_path, capsys):
+    """A quadruped config.json without trot_stride (written before it was packaged on) runs with it
+    at 0, as its episodes ran, and says so; a new file keeps the packaged 0.9."""
+    new = tmp_path / "new"
+    assert main(["run", "quadruped", "--duration", "0.2", "--out", str(new), "--no-progress"]) == 0
+    stored = json.loads((new / "config.json").read_text())
+    assert stored["config"]["trot_stride"] == 0.9
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps(dict(stored, config={k: v for k, v in stored["config"].items() if k != "trot_stride"})))
+    capsys.readouterr()
+    again = tmp_path / "again"
+    assert main(["run", "quadruped", "--config", str(old), "--out", str(again), "--no-progress"]) == 0
+    assert "predates trot_stride" in capsys.readouterr().err
+    assert json.loads((again / "config.json").read_text())["config"] == dict(stored["config"], trot_stride=0.0)
 
 
 def test_an_old_config_json_with_nulls_loads_as_the_bodys_defaults(tmp_path, capsys):

@@ -195,7 +195,7 @@ def test_trot_range_shows_diagonal_pairing():
     """The README's main job (omega_m 1.5, 20 s, seed 0) is a trot by its CPG phases and by its real
     foot contacts (LF with RH, RF with LH, pairs in antiphase, the classifier's 0.1 cycle), every
     foot lands once per stride and clears the floor by >= 1 cm, the contact duty factors lie in the animal trot range 0.35-0.6
-    (issue 13; measured 0.53-0.57) and it moves forward (measured 0.32 m/s)."""
+    (issue 13; measured 0.53-0.58) and it moves forward (measured 0.35 m/s)."""
     r = run_episode(EpisodeConfig(omega=1.5, duration=20.0, seed=0))
     m = r.metrics
     assert not m["fell"]
@@ -209,7 +209,7 @@ def test_trot_range_shows_diagonal_pairing():
     assert all(0.35 <= f <= 0.6 for f in m["duty_factor_contacts"])
     assert m["forward_speed_m_s"] > 0.15
     # issue 13: every foot lands once a stride and clears the floor by >= 1 cm in swing
-    # (measured: 1.0 touchdowns per stride, medians of the swing peaks 5.7-8.6 cm)
+    # (measured: 1.0 touchdowns per stride, medians of the swing peaks 5.7-8.8 cm)
     assert all(0.9 <= v <= 1.1 for v in m["touchdowns_per_stride"])
     assert all(v >= 0.01 for v in m["swing_clearance_m"])
     # and each foot's ground time lies in its phase's stance (measured 0.83-0.94 of it; a foot

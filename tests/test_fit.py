@@ -153,6 +153,15 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
         run_fit(out, dataclasses.replace(cfg, step=0.5), progress=False, echo=lambda s: None)
     with pytest.raises(GaitshiftError, match="different fit"):  # a loop sweeps its down lanes elsewhere
         run_fit(out, dataclasses.replace(cfg, loop=True), progress=False, echo=lambda s: None)
+    with pytest.raises(GaitshiftError, match="different fit"):  # another reference judges every trial
+        run_fit(out, dataclasses.replace(cfg, reference_draws=3), progress=False, echo=lambda s: None)
+    assert "seeds 0–4" in (out / "report.md").read_text() and (out / "reference.csv").exists()
+    # a folder from before the majority reference: its trials were judged against another one
+    ident = json.loads((out / "fit_identity.json").read_text())
+    del ident["reference_draws"]
+    (out / "fit_identity.json").write_text(json.dumps(ident))
+    with pytest.raises(GaitshiftError, match="before --reference-draws"):
+        run_fit(out, cfg, progress=False, echo=lambda s: None)
 
 
 @pytest.mark.parametrize("args,needle", [
@@ -190,12 +199,12 @@ def test_reference_is_the_majority_of_reduced_draws_the_same_in_every_fit():
     from gaitshift.reduced.simulate import ReducedRunner
     same = lambda a, b: json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)  # noqa: E731 (NaN phases)
     base = FitConfig(body="quadruped", step=0.4)
-    assert same(reference_rows(base), reference_rows(dataclasses.replace(base, seed=141)))
     runner = ReducedRunner(get_model("quadruped"))
     lanes = replicate_lanes(base.grid, 1, base.loop)
     draws = [continuation(runner, "omega", lanes, seed=s, progress=False) for s in range(5)]
     assert same(reference_rows(dataclasses.replace(base, reference_draws=1)), draws[0])
     ref = reference_rows(base)
+    assert same(ref, reference_rows(dataclasses.replace(base, seed=141)))
     cell = lambda r: (r["direction"], round(float(r["omega"]), 6))  # noqa: E731
     per = {cell(r): Counter() for r in ref}
     for d in draws:

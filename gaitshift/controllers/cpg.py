@@ -23,10 +23,11 @@ Joint targets (embodied-notes sections 3-4):
   scaled by min(1, amp_omega_ref / omega) so fast gaits do not buck. Other hip modes: HIP_MODES.
   The pitch reflex (pitch_reflex, off unless set) adds pitch_reflex * g_y to each loaded leg's hip
   target, so the stance legs lean against the trunk's pitch. The trot's stride (trot_stride, a
-  quadruped only) lengthens the hip sweep (its rates and limits) by 1 + k c_trot(theta): c_trot
-  (``kernel.trot_coordination``) is 1 where the CPG's phases are a trot's and 0 in a bound, a
-  pronk or a pace, and k = trot_stride x ``trot_stride_factor`` rises with the stride frequency, so
-  the trot's stride lengthens with speed, as an animal's does, while the other gaits keep theirs.
+  quadruped only) lengthens the hip sweep (its rates, its limits and the phase mode's amplitude) by
+  1 + trot_stride s c_trot(theta): c_trot (``kernel.trot_coordination``) is 1 where the CPG's phases
+  are a trot's and 0 in a bound, a pronk or a pace, and s (``trot_stride_factor``) rises with the
+  stride frequency, so the trot's stride lengthens with speed, as an animal's does, while the other
+  gaits keep theirs.
 """
 from __future__ import annotations
 
@@ -127,8 +128,8 @@ class ControllerParams:
     """rad/s below which swing_clear shrinks as omega / swing_clear_omega_ref (0: never; see
     ``swing_clear_factor``)."""
     trot_stride: float
-    """k: the hip sweep is lengthened by 1 + k x trot_stride_factor x c_trot(theta) (a quadruped
-    only); 0: off."""
+    """The hip sweep is lengthened by 1 + trot_stride x trot_stride_factor x c_trot(theta) (a
+    quadruped only); 0: off."""
     trot_stride_from: float
     trot_stride_to: float
     """rad/s: the lengthening's share rises from 0 at the first to 1 at the second
@@ -213,7 +214,8 @@ class CPGController:
         self._push = params.fore_push
         self._pitch_reflex = params.pitch_reflex
         if params.trot_stride > 0.0 and n != 4:
-            raise GaitshiftError(f"trot_stride reads a trot from four legs' phases; a {spec.kind} has {n}")
+            raise GaitshiftError(f"trot_stride {params.trot_stride:g} reads a trot from four legs' phases and a "
+                                 f"{spec.kind} has {n}: set trot_stride=0")
         self._trot_stride = params.trot_stride * trot_stride_factor(params.trot_stride_from,
                                                                     params.trot_stride_to, om)
         self._lift = params.lift_height * lift_factor(params.lift_omega_ref, om)

@@ -17,6 +17,7 @@ from gaitshift.reduced.oscillator import leg_load, phase_rate
 P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, P_RATE, \
     P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT, P_STANCE_PUSH, P_SWING_CLEAR, P_FEEDFORWARD, \
     P_PITCH_REFLEX, P_TROT_STRIDE = range(20)
+# P_TROT_STRIDE holds trot_stride x its share at this omega (cpg.trot_stride_factor)
 # the lift feed-forward (controllers.cpg.ControllerParams.lift_coupling): up to FF_TENDONS tendons,
 # each a row of FF_LEGS coefficients c then a row of FF_LEGS weights b; 0 where unused
 FF_TENDONS, FF_LEGS = 4, 4
@@ -64,9 +65,9 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
     for i in range(n):
         total += feet[i]
     thresh = max(p[P_THRESH_MIN], p[P_CONTACT_MEAN] * total / n)
-    # the trot's stride: the hip sweep (its rates and limits) lengthened by 1 + k c_trot(theta), k
-    # the episode's trot_stride x its speed ramp (cpg.trot_stride_factor); x 1.0 leaves every
-    # number bit-identical where it is off
+    # the trot's stride: the hip sweep (rates, limits, the phase mode's amplitude) lengthened by
+    # 1 + P_TROT_STRIDE c_trot(theta); x 1.0 leaves every number bit-identical where it is off
+    # (n == 4 is a guard: the controller refuses the stride for other bodies)
     f_amp = 1.0
     if p[P_TROT_STRIDE] > 0.0 and n == 4:
         f_amp = 1.0 + p[P_TROT_STRIDE] * trot_coordination(theta[0], theta[1], theta[2], theta[3])

@@ -191,13 +191,17 @@ class EpisodeConfig:
     trot's stride lengthens with its speed, as an animal's does, while the bound and the pronk keep
     the sweep their bands were fitted with (a wider sweep at every omega lost the trot's slow end
     and the pronk: docs/embodied.md 12.9, 12.11; one scheduled by omega alone lost the bound going
-    down at omega_m 2.0: 12.16). Quadruped 0.9: the trot reaches 1.05-1.06 body lengths/s
-    (0.64 without) at the same nine-seed agreement (12.16); 0: off. A quadruped only."""
+    down at omega_m 2.0: 12.16). Quadruped 0.9, the smallest of those tried (0.7, 0.9, 1.1) whose
+    fastest trot passes 1 body length/s in nine seeds: 1.03-1.07 (0.64 without) at the same nine-seed
+    agreement (12.16); 0: off. A quadruped only. Above about 1.5 the packaged body's back limit,
+    -1.5 A (1 + trot_stride), passes the hips' ctrlrange (0.6 rad), where MuJoCo clamps the target."""
     trot_stride_from: float = per_body(quadruped=9.72, biped=0.0)
     trot_stride_to: float = per_body(quadruped=17.82, biped=0.0)
     """rad/s: the trot's stride lengthening is 0 up to trot_stride_from and full from trot_stride_to.
-    Quadruped 9.72 and 17.82 (omega_m 1.2 and 2.2 at sigma 8.1): from the trot's slow end, where the
-    feet first step clear, to its fast end, where the bound takes over."""
+    Quadruped 9.72 and 17.82 (omega_m 1.2 and 2.2 at sigma 8.1): from one cell above the trot's first
+    (1.0) to its last, where the bound takes over (with the whole lengthening at every omega the
+    slow trot is lost, 12.16). In rad/s, as the other references: a body at another sigma keeps them
+    at the same stride frequencies."""
     pitch_reflex: float = per_body(quadruped=0.0, biped=0.0)
     """The pitch reflex, R rad of hip target per rad of trunk pitch on each loaded leg: a nose-down
     trunk moves the loaded feet back, so the stance legs give the trunk a pitch stiffness that does
@@ -421,12 +425,19 @@ def parse_settings(texts: Mapping[str, str]) -> dict[str, Any]:
     return out
 
 
+BEFORE_FIELD: dict[str, Any] = {"trot_stride": 0.0}
+"""Fields a config.json written before them lacks, with the value its episodes ran with, where
+today's default differs: such a file reproduces its own numbers (the trot's stride, packaged since
+docs/embodied.md 12.16, was not there before)."""
+
+
 def stored_settings(stored: Mapping[str, Any]) -> dict[str, Any]:
     """The settings of a config.json's "config" object: null means the body's default (files
-    written before every field had a value left the body-dependent ones null); unknown names are
-    an error."""
+    written before every field had a value left the body-dependent ones null); a field the file
+    predates takes the value it ran with (``BEFORE_FIELD``); unknown names are an error."""
     _check_names(stored, "setting in the file")
-    return {k: v for k, v in stored.items() if v is not None}
+    return {**{k: v for k, v in BEFORE_FIELD.items() if k not in stored},
+            **{k: v for k, v in stored.items() if v is not None}}
 
 
 def _check_names(values: Mapping[str, Any], what: str) -> None:

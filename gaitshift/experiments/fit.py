@@ -596,6 +596,10 @@ def _claim(out: Path, cfg: FitConfig) -> None:
         held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "clearance_weight": 0.0,
                      "inverted_weight": 0.0, "validate_top": None, "validation_seed": None, "loop": False},
                     **json.loads(path.read_text()))
+        if "reference_draws" not in held:
+            raise GaitshiftError(f"{out} holds a fit from before --reference-draws (its trials were judged "
+                                 "against one reduced sweep drawn with the fit's seed), which no setting "
+                                 "resumes; use a new --out")
         if json.dumps(held, sort_keys=True, default=str) != ident:
             raise GaitshiftError(f"{out} holds a different fit (another body, knob, grid, seed, score or "
                                  "reference); "
@@ -737,8 +741,9 @@ def _report(out: Path, cfg: FitConfig, s: dict[str, Any], reduced: Sequence[dict
              f"{cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
              f"({cfg.slow_duration:g} s below 0.9). Held-out: {cfg.replicates} new replicates (seed "
              f"{cfg.holdout_seed}). Judged against the reduced model's gaits, per cell the majority of "
-             f"{cfg.reference_draws} reduced sweep{'s' if cfg.reference_draws > 1 else ''} (seeds 0–"
-             f"{cfg.reference_draws - 1}; `reference.csv`):", "",
+             f"{cfg.reference_draws} reduced sweep{'s' if cfg.reference_draws > 1 else ''} ("
+             f"{'seeds 0–' + str(cfg.reference_draws - 1) if cfg.reference_draws > 1 else 'seed 0'}; "
+             "`reference.csv`):", "",
              "```", *gait_table(reduced, "omega"), "```", "",
              "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | "
              "duty outside animal range | feet not stepping clear | feet inverted | trot speed (BL/s) | falls |",
