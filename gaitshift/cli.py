@@ -789,11 +789,13 @@ def cmd_fit(args: argparse.Namespace) -> int:
                     speed_weight=args.speed_weight, duty_weight=args.duty_weight,
                     clearance_weight=args.clearance_weight, inverted_weight=args.inverted_weight,
                     validate_top=args.validate_top,
-                    validation_seed=args.validation_seed, reference_draws=args.reference_draws)
+                    validation_seed=args.validation_seed, reference_draws=args.reference_draws,
+                    validation_replicates=args.validation_replicates)
     per_trial = cfg.trial_seconds
     # the trials, the validation of the best few, then the best and the packaged body held out
     validated = min(cfg.validate_top, cfg.trials)
-    total = per_trial * (cfg.trials + (validated if validated > 1 else 0) + 2)
+    judged = per_trial * cfg.judging.replicates / cfg.replicates
+    total = per_trial * cfg.trials + judged * ((validated if validated > 1 else 0) + 2)
     check_body(cfg)
     check_size(f"the fit: {cfg.trials} trials x {per_trial:,.0f} s of body time", total, "fit_sim_s",
                args.allow_large, unit=" s", eta_s=total / EMBODIED_REALTIME / max(1, args.workers or 1))
@@ -948,6 +950,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "there (1: the training best)")
     f.add_argument("--validation-seed", type=_number("--validation-seed", lo=0, hi=MAX_SEED, integer=True),
                    default=2000, help="seed of the validation replicates")
+    f.add_argument("--validation-replicates", type=_number("--validation-replicates", lo=0, hi=64, integer=True),
+                   default=0, help="replicates of the validation and of the held-out judgement (0: --replicates); "
+                                   "more pick less luck")
     f.add_argument("--reference-draws", type=_number("--reference-draws", lo=1, hi=64, integer=True), default=5,
                    help="the reduced reference is, per cell, the gait most of this many reduced sweeps (seeds "
                         "0, 1, ...) show (1: seed 0's sweep alone)")

@@ -145,6 +145,15 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     assert sorted(v["trial"] for v in again["validation"]) == [0, 1, 2] and "validation replicates" in lines[0]
     ids = [json.loads(p.read_text())["seed"] for p in (out / "validation").glob("*/store/identity.json")]
     assert set(ids) == {cfg.validation_seed, 2001}
+    # more replicates to judge by: the validation and the held-out judgement run that many (their own
+    # stores), the trials keep theirs
+    more = run_fit(out, dataclasses.replace(cfg, trials=3, validation_replicates=2), progress=False,
+                   echo=lambda s: None)
+    ids = [json.loads(p.read_text()) for p in (out / "validation").glob("*/store/identity.json")]
+    assert sorted(i["replicates"] for i in ids) == [1, 1, 1, 2]  # the earlier three, and this one
+    assert sorted({int(r["lane"]) for r in read_csv(out / "best" / "holdout_sweep.csv")}) == [0, 1, 2, 3]
+    assert "2 new replicates" in (out / "report.md").read_text() and len(more["validation"]) == 3
+    assert len(read_csv(out / "trials.csv")) == 3
     plain = run_fit(out, dataclasses.replace(cfg, trials=3, validate_top=1), progress=False, echo=lines.append)
     scores = {int(r["trial"]): float(r["score"]) for r in read_csv(out / "trials.csv")}
     assert plain["validation"] == [] and plain["best_trial"] == max(scores, key=lambda k: (scores[k], -k))
@@ -174,6 +183,7 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     (["--step", "0"], "--step"),
     (["--inverted-weight", "-1"], "--inverted-weight"),
     (["--reference-draws", "0"], "--reference-draws"),
+    (["--validation-replicates", "-1"], "--validation-replicates"),
     (["--knob", "foot:*_foot:halfwidth=0:0.04:lin"], "PATH=LOW:HIGH"),
     (["--knob", "foot:*_foot:halfwidth=a:b"], "must be numbers"),
     (["--knob", "foot:nosuch:halfwidth=0:0.04"], "no geom named 'nosuch'"),

@@ -30,7 +30,8 @@ end the ``validate_top`` best trials by training score are judged again on valid
 (``validation_seed``) and the best there is the fit's best (the top of many trials on a few
 replicates also picks their luck). Every candidate is judged against one reduced reference, per
 cell the majority of ``reference_draws`` reduced sweeps from fixed seeds (``OUT/reference.csv``),
-so scores compare across fits. The best is evaluated once more on held-out replicates (a third seed)
+so scores compare across fits; ``validation_replicates`` judges the validation and the held-out
+replicates on more replicates than training. The best is evaluated once more on held-out replicates (a third seed)
 beside the packaged body, and written as ``OUT/best/body.xml`` plus ``OUT/best/config.json`` (the EpisodeConfig, in the
 same form as a run's config.json) for ``run --model-file``/``--config``, ``sweep`` and ``compare``.
 """
@@ -187,6 +188,10 @@ class FitConfig:
     at 0.61, while the body packaged since then was 5th by training and 1st of 8 on validation).
     1: the training best."""
     validation_seed: int = 2000
+    validation_replicates: int = 0
+    """Replicates of the validation and of the held-out judgement (0: ``replicates``, as training).
+    More than training picks less luck: two replicates of one held-out seed have ranked a best above
+    the packaged body that then agreed less on nine compare seeds (docs/embodied.md 12.14, 12.16)."""
     reference_draws: int = 5
     """The reduced reference every candidate is judged against: at each cell, the gait most of this
     many reduced sweeps show (seeds 0 ... reference_draws - 1, the same in every fit, so scores
@@ -213,6 +218,10 @@ class FitConfig:
     def __post_init__(self) -> None:
         if self.body not in SPACES:
             raise GaitshiftError(f"unknown body {self.body!r}; valid: {', '.join(SPACES)}")
+        if isinstance(self.validation_replicates, bool) or not isinstance(self.validation_replicates, int) \
+                or self.validation_replicates < 0:
+            raise GaitshiftError(f"--validation-replicates must be a whole number >= 0 (0: --replicates), "
+                                 f"got {self.validation_replicates!r}")
         for name in ("trials", "replicates", "batch", "validate_top", "reference_draws"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -272,6 +281,11 @@ class FitConfig:
         spec = runner_spec(self, "serial", 1)
         return sum(spec.seconds(w, self.slowest_sigma) for lane in replicate_lanes(self.grid, self.replicates)
                    for w in lane.values)
+
+    @property
+    def judging(self) -> FitConfig:
+        """This config with the validation's and the held-out judgement's replicates."""
+        return dataclasses.replace(self, replicates=self.validation_replicates or self.replicates)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -586,15 +600,16 @@ def _claim(out: Path, cfg: FitConfig) -> None:
     their defaults."""
     import json
     # trials, batch and the validation choose among the trials, they move no trial's numbers
-    ident = json.dumps(dict(_config_dict(cfg), trials=None, batch=None, validate_top=None, validation_seed=None),
-                       sort_keys=True, default=str)
+    ident = json.dumps(dict(_config_dict(cfg), trials=None, batch=None, validate_top=None, validation_seed=None,
+                            validation_replicates=None), sort_keys=True, default=str)
     path = out / "fit_identity.json"
     if path.exists():
         # a folder from before clearance (or inversion) was measured scored it 0
         # (and one from before --loop swept its down lanes fresh); one from before reference_draws
         # was judged against one reduced draw with the fit's seed: no default reads as that
         held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "clearance_weight": 0.0,
-                     "inverted_weight": 0.0, "validate_top": None, "validation_seed": None, "loop": False},
+                     "inverted_weight": 0.0, "validate_top": None, "validation_seed": None, "loop": False,
+                     "validation_replicates": None},
                     **json.loads(path.read_text()))
         if "reference_draws" not in held:
             raise GaitshiftError(f"{out} holds a fit from before --reference-draws (its trials were judged "
@@ -673,9 +688,11 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
                                {k.path: _default_value(cfg, k) for k in cfg.space}, out / "baseline")
     # keyed by the two bodies: a resumed fit with another best judges it in a store of its own
     pair = [Path(c.xml_path).read_bytes() for c in (cand, base_cand)]
-    holdout_store = out / "holdout" / _folder_of([hashlib.sha1(b).hexdigest() for b in pair]) / "store"
+    reps = cfg.judging.replicates
+    holdout_store = out / "holdout" / _folder_of([hashlib.sha1(b).hexdigest() for b in pair]
+                                                 + ([f"reps{reps}"] if reps != cfg.replicates else [])) / "store"
     (held, held_rows), (base_held, _) = evaluate(
-        cfg, [cand, base_cand], reduced, holdout_store, cfg.holdout_seed,
+        cfg.judging, [cand, base_cand], reduced, holdout_store, cfg.holdout_seed,
         executor=executor, workers=workers, scheduler=scheduler)
     write_csv(out / "best" / "holdout_sweep.csv", held_rows)
     best_config = episode.make_config(model=cfg.body, **cand.overrides)
@@ -712,8 +729,11 @@ def _validated_best(out: Path, cfg: FitConfig, complete: Sequence[Any], reduced:
     # each trial's own folder: the same body and gains as in training, not a second copy
     cands = [make_candidate(cfg, dict(t.params), out / "trials" / f) for t, f in zip(ranked, folders)]
     # keyed by the seed too: a resumed fit may judge the same trials on other replicates
-    store = out / "validation" / _folder_of([f"seed{cfg.validation_seed}", *folders]) / "store"
-    judged = evaluate(cfg, cands, reduced, store, cfg.validation_seed, executor=executor, workers=workers,
+    # (and by the replicate count where it differs from training's, so earlier stores keep their key)
+    reps = cfg.judging.replicates
+    key = [f"seed{cfg.validation_seed}", *folders] + ([f"reps{reps}"] if reps != cfg.replicates else [])
+    store = out / "validation" / _folder_of(key) / "store"
+    judged = evaluate(cfg.judging, cands, reduced, store, cfg.validation_seed, executor=executor, workers=workers,
                       scheduler=scheduler)
     rows = [{"trial": t.number, "train_score": t.value, **m} for t, (m, _) in zip(ranked, judged)]
     pick = max(range(len(ranked)), key=lambda i: (rows[i]["score"], -i))
@@ -739,7 +759,7 @@ def _report(out: Path, cfg: FitConfig, s: dict[str, Any], reduced: Sequence[dict
              f"{s['trials']} trials (Optuna TPE, seed {cfg.seed}); grid ω_m {cfg.start:g}–{cfg.stop:g} by "
              f"{cfg.step:g}, up and down{' (a loop: each down sweep continues from its up sweep)' if cfg.loop else ''}, "
              f"{cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
-             f"({cfg.slow_duration:g} s below 0.9). Held-out: {cfg.replicates} new replicates (seed "
+             f"({cfg.slow_duration:g} s below 0.9). Held-out: {cfg.judging.replicates} new replicates (seed "
              f"{cfg.holdout_seed}). Judged against the reduced model's gaits, per cell the majority of "
              f"{cfg.reference_draws} reduced sweep{'s' if cfg.reference_draws > 1 else ''} ("
              f"{'seeds 0–' + str(cfg.reference_draws - 1) if cfg.reference_draws > 1 else 'seed 0'}; "
@@ -754,7 +774,7 @@ def _report(out: Path, cfg: FitConfig, s: dict[str, Any], reduced: Sequence[dict
              row("packaged body, held-out", s["baseline_holdout"]), ""]
     if s.get("validation"):
         lines += [f"The best is, of the {len(s['validation'])} best trials by training score, the best on "
-                  f"{cfg.replicates} validation replicates (seed {cfg.validation_seed}):", "",
+                  f"{cfg.judging.replicates} validation replicates (seed {cfg.validation_seed}):", "",
                   "| trial | training score | validation score | agreement (contacts) | duty outside | feet short |",
                   "|---|---|---|---|---|---|"]
         lines += [f"| {v['trial']}{' (best)' if v['trial'] == s['best_trial'] else ''} | {v['train_score']:.3f} | "
