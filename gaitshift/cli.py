@@ -632,7 +632,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     # a --config file is the base; options given on the command line and --set override it
     flags = {"omega": args.omega, "duration": args.duration, "seed": args.seed, "feedback": args.feedback,
              "control_period": args.control_period, "model_file": args.model_file}
-    base = _config_file(args.config, args.model)
+    base = _config_file(args.config, args.model, tuple(overrides))
     given = {k: v for k, v in flags.items() if not base or v != RUN_PARSER_DEFAULTS[k]}
     cfg = make_config(model=args.model, **{**flags, **base, **given, **overrides})
     sizes = cfg.preflight()  # model file, control period: before any folder or simulation
@@ -759,8 +759,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import CompareConfig, matched_durations, run_compare
     executor = args.executor or "local"
     _check_workers(args, executor)
-    overrides = _model_file(args, {**_config_file(args.config, args.body, tuple(SWEEP_DECIDED) + ("omega",)),
-                                   **_episode_settings(args.set, {"model_file": "--model-file"} if args.model_file else None)})
+    settings_given = _episode_settings(args.set, {"model_file": "--model-file"} if args.model_file else None)
+    overrides = _model_file(args, {**_config_file(args.config, args.body,
+                                                  tuple(SWEEP_DECIDED) + ("omega",) + tuple(settings_given)),
+                                   **settings_given})
     settings = _run_settings(args)
     duration, slow = matched_durations(args.body, overrides, settings)
     cfg = CompareConfig(body=args.body, param=args.param, start=args.start, stop=args.stop, step=args.step,

@@ -147,8 +147,11 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     assert set(ids) == {cfg.validation_seed, 2001}
     # more replicates to judge by: the validation and the held-out judgement run that many (their own
     # stores), the trials keep theirs
+    rounds = sorted(p.name for p in (out / "rounds").iterdir())
+    before = read_csv(out / "trials.csv")
     more = run_fit(out, dataclasses.replace(cfg, trials=3, validation_replicates=2), progress=False,
                    echo=lambda s: None)
+    assert sorted(p.name for p in (out / "rounds").iterdir()) == rounds and read_csv(out / "trials.csv") == before
     ids = [json.loads(p.read_text()) for p in (out / "validation").glob("*/store/identity.json")]
     assert sorted(i["replicates"] for i in ids) == [1, 1, 1, 2]  # the earlier three, and this one
     assert sorted({int(r["lane"]) for r in read_csv(out / "best" / "holdout_sweep.csv")}) == [0, 1, 2, 3]

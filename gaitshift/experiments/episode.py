@@ -193,8 +193,10 @@ class EpisodeConfig:
     and the pronk: docs/embodied.md 12.9, 12.11; one scheduled by omega alone lost the bound going
     down at omega_m 2.0: 12.16). Quadruped 0.9, the smallest of those tried (0.7, 0.9, 1.1) whose
     fastest trot passes 1 body length/s in nine seeds: 1.03-1.07 (0.64 without) at the same nine-seed
-    agreement (12.16); 0: off. A quadruped only. Above about 1.5 the packaged body's back limit,
-    -1.5 A (1 + trot_stride), passes the hips' ctrlrange (0.6 rad), where MuJoCo clamps the target."""
+    agreement (12.16); 0: off. A quadruped only. Above about 1.4 (fore legs, with their push) to 1.5
+    the packaged body's back limit, -1.5 A (1 + trot_stride), passes the hips' ctrlrange (0.6 rad),
+    where MuJoCo clamps the target. A config.json without it (written before it) runs with it at 0
+    (``BEFORE_FIELD``)."""
     trot_stride_from: float = per_body(quadruped=9.72, biped=0.0)
     trot_stride_to: float = per_body(quadruped=17.82, biped=0.0)
     """rad/s: the trot's stride lengthening is 0 up to trot_stride_from and full from trot_stride_to.

@@ -30,8 +30,8 @@ end the ``validate_top`` best trials by training score are judged again on valid
 (``validation_seed``) and the best there is the fit's best (the top of many trials on a few
 replicates also picks their luck). Every candidate is judged against one reduced reference, per
 cell the majority of ``reference_draws`` reduced sweeps from fixed seeds (``OUT/reference.csv``),
-so scores compare across fits; ``validation_replicates`` judges the validation and the held-out
-replicates on more replicates than training. The best is evaluated once more on held-out replicates (a third seed)
+so scores compare across fits; ``validation_replicates`` sets how many replicates the validation and
+the held-out judgement use (0: as training). The best is evaluated once more on held-out replicates (a third seed)
 beside the packaged body, and written as ``OUT/best/body.xml`` plus ``OUT/best/config.json`` (the EpisodeConfig, in the
 same form as a run's config.json) for ``run --model-file``/``--config``, ``sweep`` and ``compare``.
 """
@@ -182,8 +182,8 @@ class FitConfig:
     holdout_seed: int = 1000
     """Seeds the held-out replicates the best candidate is judged on at the end."""
     validate_top: int = 8
-    """The best ``validate_top`` training trials are judged again on ``replicates`` new replicates
-    (``validation_seed``) and the best there is the fit's best: picking the top of many trials on a
+    """The best ``validate_top`` training trials are judged again on new replicates
+    (``validation_replicates`` of them, ``validation_seed``) and the best there is the fit's best: picking the top of many trials on a
     few replicates also picks their luck (docs/embodied.md 12.7: a training best of 0.69 held out
     at 0.61, while the body packaged since then was 5th by training and 1st of 8 on validation).
     1: the training best."""
@@ -595,8 +595,8 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
 
 def _claim(out: Path, cfg: FitConfig) -> None:
     """A fit folder holds one fit: resuming with another body, space, grid, seed or score is
-    refused (``trials`` may grow, and ``batch``, ``validate_top`` and ``validation_seed`` change:
-    none moves a trial's numbers). A folder from before the score's weights were settings reads as
+    refused (``trials`` may grow, and ``batch``, ``validate_top``, ``validation_seed`` and
+    ``validation_replicates`` change: none moves a trial's numbers). A folder from before the score's weights were settings reads as
     their defaults."""
     import json
     # trials, batch and the validation choose among the trials, they move no trial's numbers
