@@ -218,15 +218,11 @@ class FitConfig:
     def __post_init__(self) -> None:
         if self.body not in SPACES:
             raise GaitshiftError(f"unknown body {self.body!r}; valid: {', '.join(SPACES)}")
-        if isinstance(self.validation_replicates, bool) or not isinstance(self.validation_replicates, int) \
-                or self.validation_replicates < 0:
-            raise GaitshiftError(f"--validation-replicates must be a whole number >= 0 (0: --replicates), "
-                                 f"got {self.validation_replicates!r}")
         for name in ("trials", "replicates", "batch", "validate_top", "reference_draws"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise GaitshiftError(f"--{name.replace('_', '-')} must be a whole number >= 1, got {v!r}")
-        for name in ("seed", "holdout_seed", "validation_seed"):
+        for name in ("seed", "holdout_seed", "validation_seed", "validation_replicates"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise GaitshiftError(f"--{name.replace('_', '-')} must be a whole number >= 0, got {v!r}")
@@ -281,6 +277,13 @@ class FitConfig:
         spec = runner_spec(self, "serial", 1)
         return sum(spec.seconds(w, self.slowest_sigma) for lane in replicate_lanes(self.grid, self.replicates)
                    for w in lane.values)
+
+    @property
+    def judging_key(self) -> list[str]:
+        """What a validation or held-out store's folder name adds for ``judging``: the replicate
+        count where it differs from training's (so stores made before the option keep their key)."""
+        reps = self.judging.replicates
+        return [f"reps{reps}"] if reps != self.replicates else []
 
     @property
     def judging(self) -> FitConfig:
@@ -688,9 +691,8 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
                                {k.path: _default_value(cfg, k) for k in cfg.space}, out / "baseline")
     # keyed by the two bodies: a resumed fit with another best judges it in a store of its own
     pair = [Path(c.xml_path).read_bytes() for c in (cand, base_cand)]
-    reps = cfg.judging.replicates
     holdout_store = out / "holdout" / _folder_of([hashlib.sha1(b).hexdigest() for b in pair]
-                                                 + ([f"reps{reps}"] if reps != cfg.replicates else [])) / "store"
+                                                 + cfg.judging_key) / "store"
     (held, held_rows), (base_held, _) = evaluate(
         cfg.judging, [cand, base_cand], reduced, holdout_store, cfg.holdout_seed,
         executor=executor, workers=workers, scheduler=scheduler)
@@ -729,10 +731,7 @@ def _validated_best(out: Path, cfg: FitConfig, complete: Sequence[Any], reduced:
     # each trial's own folder: the same body and gains as in training, not a second copy
     cands = [make_candidate(cfg, dict(t.params), out / "trials" / f) for t, f in zip(ranked, folders)]
     # keyed by the seed too: a resumed fit may judge the same trials on other replicates
-    # (and by the replicate count where it differs from training's, so earlier stores keep their key)
-    reps = cfg.judging.replicates
-    key = [f"seed{cfg.validation_seed}", *folders] + ([f"reps{reps}"] if reps != cfg.replicates else [])
-    store = out / "validation" / _folder_of(key) / "store"
+    store = out / "validation" / _folder_of([f"seed{cfg.validation_seed}", *folders, *cfg.judging_key]) / "store"
     judged = evaluate(cfg.judging, cands, reduced, store, cfg.validation_seed, executor=executor, workers=workers,
                       scheduler=scheduler)
     rows = [{"trial": t.number, "train_score": t.value, **m} for t, (m, _) in zip(ranked, judged)]
