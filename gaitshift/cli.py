@@ -280,9 +280,11 @@ SWEEP_DECIDED = {"duration": "--duration / --slow-duration", "seed": "--seed", "
                  "model": "the model argument"}
 
 
-def _config_file(path: str | None, body: str, drop: Sequence[str] = ()) -> dict[str, Any]:
+def _config_file(path: str | None, body: str, drop: Sequence[str] = (), own_body: bool = False) -> dict[str, Any]:
     """The EpisodeConfig fields of a config.json written by `run` or `fit` (its "config" object),
-    without ``drop`` and without nulls (an older file's "the body's default"); {} without --config. A missing, unreadable or foreign file is one line."""
+    without ``drop`` and without nulls (an older file's "the body's default"); {} without --config. A missing, unreadable or foreign file is one line.
+    Unless the command names its own body (``own_body``: --model-file), a file whose body's MJCF has
+    changed since it was written (its "body_sha256") is run, with a note that its numbers will differ."""
     if path is None:
         return {}
     import json
@@ -312,7 +314,38 @@ def _config_file(path: str | None, body: str, drop: Sequence[str] = ()) -> dict[
     if before:  # written before a field whose default changed the numbers: it keeps what it ran with
         print(f"note: {path} predates {', '.join(before)}; it runs as it was written, with "
               f"{', '.join(f'{k}={BEFORE_FIELD[k]:g}' for k in before)} (--set to change it)", file=sys.stderr)
+    if not own_body:
+        _note_changed_body(path, data, fields, body)
     return {k: v for k, v in stored_settings(fields).items() if k not in drop and k != "model"}
+
+
+def _note_changed_body(path: str, data: dict[str, Any], fields: dict[str, Any], body: str) -> None:
+    """A config.json replayed on a body other than the one it ran on says so: by its body_sha256, or,
+    in a file from before outputs carried it, by read-out gains other than the packaged body's (the
+    gains are calibrated per body, so new packaged gains mean a new packaged body)."""
+    from .experiments.episode import EpisodeConfig, body_digest
+    from .models.body import DEFAULT_GAINS
+    model_file = fields.get("model_file")
+    which = model_file or f"the packaged {body}.xml"
+    stored = data.get("body_sha256")
+    if isinstance(stored, str):
+        try:
+            now = body_digest(EpisodeConfig(model=body, model_file=model_file))
+        except GaitshiftError:
+            raise GaitshiftError(f"--config {path!r} ran on model_file {model_file!r}, which cannot be read; "
+                                 "give the body with --model-file") from None
+        if now != stored:
+            print(f"note: {path} ran on another version of {which} (sha256 {stored[:12]}, now {now[:12]}): "
+                  "its numbers will differ; --model-file with that version reproduces them", file=sys.stderr)
+        return
+    if model_file is None:
+        packaged = DEFAULT_GAINS[body]
+        own = {"gain_roll": packaged.k_roll, "gain_pitch": packaged.k_pitch, "gain_twist": packaged.k_twist}
+        moved = [k for k, v in own.items() if isinstance(fields.get(k), (int, float)) and fields[k] != v]
+        if moved:
+            print(f"note: {path} names no body (written before outputs carried body_sha256) and holds read-out "
+                  f"gains other than the packaged {body}'s ({', '.join(f'{k} {fields[k]:g}, now {own[k]:g}' for k in moved)}): "
+                  f"if it ran on an earlier packaged {body}.xml, its numbers will differ", file=sys.stderr)
 
 
 def _model_file(args: argparse.Namespace, overrides: dict[str, Any]) -> dict[str, Any]:
@@ -336,7 +369,8 @@ def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[floa
                **({second[0]: "the map (--map-from/--map-to/--map-step)"} if second else {}),
                **({"model_file": "--model-file"} if args.model_file else {})}
     overrides = _episode_settings(args.set, decided)
-    overrides = _model_file(args, {**_config_file(args.config, body, tuple(decided) + tuple(overrides)), **overrides})
+    overrides = _model_file(args, {**_config_file(args.config, body, tuple(decided) + tuple(overrides),
+                                                  own_body=args.model_file is not None), **overrides})
     sweepable = [n for n in NUMERIC_FIELDS if n not in NOT_APPLICABLE.get(body, {})]
     for name in (param,) + ((second[0],) if second else ()):
         if name not in sweepable:
@@ -632,7 +666,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     # a --config file is the base; options given on the command line and --set override it
     flags = {"omega": args.omega, "duration": args.duration, "seed": args.seed, "feedback": args.feedback,
              "control_period": args.control_period, "model_file": args.model_file}
-    base = _config_file(args.config, args.model, tuple(overrides))
+    base = _config_file(args.config, args.model, tuple(overrides), own_body=args.model_file is not None)
     given = {k: v for k, v in flags.items() if not base or v != RUN_PARSER_DEFAULTS[k]}
     cfg = make_config(model=args.model, **{**flags, **base, **given, **overrides})
     sizes = cfg.preflight()  # model file, control period: before any folder or simulation
@@ -761,7 +795,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     _check_workers(args, executor)
     settings_given = _episode_settings(args.set, {"model_file": "--model-file"} if args.model_file else None)
     overrides = _model_file(args, {**_config_file(args.config, args.body,
-                                                  tuple(SWEEP_DECIDED) + ("omega",) + tuple(settings_given)),
+                                                  tuple(SWEEP_DECIDED) + ("omega",) + tuple(settings_given),
+                                                  own_body=args.model_file is not None),
                                    **settings_given})
     settings = _run_settings(args)
     duration, slow = matched_durations(args.body, overrides, settings)

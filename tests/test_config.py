@@ -152,6 +152,44 @@ def test_a_config_json_from_before_the_trots_stride_runs_as_it_was_written(tmp_p
     assert json.loads((again / "config.json").read_text())["config"] == dict(stored["config"], trot_stride=0.0)
 
 
+def test_a_config_json_names_its_body_and_says_when_that_body_has_changed(tmp_path, capsys):
+    """config.json carries the sha256 of the MJCF it ran; replayed after the packaged body changed, it
+    runs with a note that its numbers will differ (not with --model-file, which names the body)."""
+    import hashlib
+    from gaitshift.models.names import model_path
+    new = tmp_path / "new"
+    assert main(["run", "quadruped", "--duration", "0.2", "--out", str(new), "--no-progress"]) == 0
+    stored = json.loads((new / "config.json").read_text())
+    assert stored["body_sha256"] == hashlib.sha256(model_path("quadruped").read_bytes()).hexdigest()
+    capsys.readouterr()
+    assert main(["run", "quadruped", "--config", str(new / "config.json"), "--out", str(tmp_path / "same"),
+                 "--no-progress"]) == 0
+    assert "another version" not in capsys.readouterr().err
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps(dict(stored, body_sha256="0" * 64)))
+    assert main(["run", "quadruped", "--config", str(old), "--out", str(tmp_path / "again"), "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "ran on another version of the packaged quadruped.xml (sha256 000000000000" in err
+    mine = tmp_path / "mine.xml"
+    mine.write_bytes(model_path("quadruped").read_bytes())
+    assert main(["run", "quadruped", "--config", str(old), "--model-file", str(mine), "--out", str(tmp_path / "own"),
+                 "--no-progress"]) == 0
+    assert "another version" not in capsys.readouterr().err
+    # a file from before outputs carried the digest: the packaged body's gains of then give it away
+    older = tmp_path / "older.json"
+    older.write_text(json.dumps({"config": dict(stored["config"], gain_twist=-7.309), "versions": stored["versions"],
+                                 "seed": 0}))
+    assert main(["run", "quadruped", "--config", str(older), "--out", str(tmp_path / "older"), "--no-progress"]) == 0
+    assert "gain_twist -7.309, now -6.219" in capsys.readouterr().err
+    # a body file that has gone: one line, before any folder
+    (gone := tmp_path / "gone.json").write_text(json.dumps(dict(stored, config=dict(stored["config"],
+                                                                                  model_file=str(tmp_path / "x.xml")))))
+    assert main(["compare", "quadruped", "--config", str(gone), "--from", "1", "--to", "1.2", "--step", "0.2",
+                 "--out", str(tmp_path / "cmp")]) == 2
+    err = capsys.readouterr().err
+    assert "ran on model_file" in err and err.count("\n") == 1 and not (tmp_path / "cmp").exists()
+
+
 def test_an_old_config_json_with_nulls_loads_as_the_bodys_defaults(tmp_path, capsys):
     """A config.json written before issue 8 (body-dependent fields null) reruns to the same numbers
     as the body's defaults, renders, and a rerun into its folder is not refused as another run."""

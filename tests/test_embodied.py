@@ -448,8 +448,9 @@ def test_missing_or_malformed_model_file(tmp_path):
     empty = tmp_path / "empty.xml"
     empty.write_text('<mujoco><worldbody><geom name="g" size=".1"/></worldbody>'
                      '<keyframe><key name="home"/></keyframe></mujoco>')
-    with pytest.raises(GaitshiftError, match="named"):
+    with pytest.raises(GaitshiftError, match="lacks body 'fore', body 'hind', body 'LF_thigh'") as e:
         run_episode(EpisodeConfig(model_file=str(empty), duration=0.1))
+    assert "joint 'twist'" in str(e.value) and "keyframe" not in str(e.value)  # the one it has is not named
 
 
 @pytest.mark.parametrize("feedback, hip_mode, push, clear, feedforward, reflex, clear_ref, stride", [

@@ -1,6 +1,7 @@
 """``gaitshift fit``: knobs reach the MJCF, gains are recalibrated per candidate, studies resume,
 a user's MJCF that lacks a name is told which."""
 import dataclasses
+import hashlib
 import json
 
 import mujoco
@@ -60,7 +61,7 @@ def test_a_user_model_without_touch_sensors_is_told_what_it_lacks(tmp_path):
     stripped = xml[:start] + xml[xml.index("</sensor>") + len("</sensor>"):]
     path = tmp_path / "mine.xml"
     path.write_text(stripped)
-    with pytest.raises(GaitshiftError, match="lacks sensor 'LF_touch'"):
+    with pytest.raises(GaitshiftError, match="lacks sensor .LF_touch."):
         check_body(FitConfig(**dict(TINY, model_file=str(path))))
 
 
@@ -115,9 +116,11 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     # trial 0 is the packaged body: its knobs hold the packaged values
     first = read_csv(out / "trials.csv")[0]
     assert float(first["tendon:susp_roll:stiffness"]) == pytest.approx(75.0)
-    stored = json.loads((out / "best" / "config.json").read_text())["config"]
+    best = json.loads((out / "best" / "config.json").read_text())
+    stored = best["config"]
     config = episode.make_config(**stored)
     assert config.model_file == str(out / "best" / "body.xml")
+    assert best["body_sha256"] == hashlib.sha256((out / "best" / "body.xml").read_bytes()).hexdigest()
     # the gains are the body's own calibration, not fitted
     gains = calibrate_gains(load_model(config.model_file), SPECS["quadruped"], lift_height=config.lift_height,
                             lift_feedforward=config.lift_feedforward, pitch_reflex=config.pitch_reflex)
@@ -354,3 +357,22 @@ def test_candidates_are_held_for_the_same_model_time(tmp_path):
     # simulated_s is counted in whole control periods of 10 ms
     assert [float(r["simulated_s"]) for r in rows] == [pytest.approx(2 * cfg.segment_duration, abs=0.01)] * len(rows)
     assert FitConfig(**TINY).slowest_sigma == ref and FitConfig(**TINY).trial_seconds == pytest.approx(8.0)
+
+
+@pytest.mark.parametrize("command", [["run", "quadruped", "--duration", "0.5"], ["modes", "quadruped"],
+                                     ["fit", "quadruped", "--trials", "1"]])
+def test_every_command_names_everything_a_user_model_lacks(tmp_path, capsys, command):
+    """A user's MJCF without the twist joint and without the home keyframe: run, modes and fit each say
+    both in one line (exit 2) before anything is made."""
+    from gaitshift.cli import main
+    xml = model_path("quadruped").read_text().replace('name="twist"', 'name="waist"')
+    start = xml.index("<keyframe>")
+    xml = xml[:start] + xml[xml.index("</keyframe>") + len("</keyframe>"):]
+    path = tmp_path / "mine.xml"
+    path.write_text(xml)
+    out = tmp_path / "out"
+    extra = [] if command[0] == "modes" else ["--out", str(out)]
+    assert main([*command, "--model-file", str(path), *extra]) == 2
+    err = capsys.readouterr().err
+    assert "lacks joint 'twist', keyframe 'home'" in err and err.count("\n") == 1
+    assert not out.exists()

@@ -66,20 +66,12 @@ def spec_identity(spec: "EmbodiedRunnerSpec") -> dict[str, Any]:
     config it resolves to (so a store made under other defaults is not resumed with today's) and
     a hash of the body's MJCF (the thread count does not count: a batch of n gives each lane the
     numbers it gives alone)."""
-    import hashlib
-    from ..errors import GaitshiftError
     from . import episode
-    from ..models.names import model_path
     d = dataclasses.asdict(spec)
     d.pop("nthread")
     config = episode.make_config(model=spec.model, **spec.overrides)
     d["config"] = dataclasses.asdict(config)
-    path = config.model_file or str(model_path(spec.model))
-    try:
-        with open(path, "rb") as fh:
-            d["body_sha256"] = hashlib.sha256(fh.read()).hexdigest()
-    except OSError as exc:
-        raise GaitshiftError(f"model_file {path!r} cannot be read ({exc.strerror}); give an MJCF file that exists") from None
+    d["body_sha256"] = episode.body_digest(config)
     return d
 
 

@@ -447,9 +447,7 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
     if any(m is not model for m in models):
         _own_models(batch, models, spec, probe)
     fresh = [i for i, s in enumerate(states) if s is None]
-    if fresh:
-        if key < 0:
-            raise GaitshiftError("model has no 'home' keyframe")
+    if fresh:  # every body has a 'home' key (models.body.missing_names)
         batch.reset(ids=fresh, keyframe=key, stage=mujoco.mjtStage.mjSTAGE_VEL)
     cont = [i for i, s in enumerate(states) if s is not None]
     qpos, qvel, act, ctrl = (batch.bind(f) for f in ("qpos", "qvel", "act", "ctrl"))

@@ -36,7 +36,7 @@ from gaitshift.output.files import atomic_path, ensure_dir, versions, write_json
 from gaitshift.reduced import biped as reduced_biped, quadruped as reduced_quadruped
 from gaitshift.reduced.biped import BipedParams
 from gaitshift.reduced.quadruped import QuadrupedParams
-from gaitshift.models.body import DEFAULT_GAINS, Body, TrunkGains, load_model, suspension_rows
+from gaitshift.models.body import DEFAULT_GAINS, Body, TrunkGains, load_model, require_names, suspension_rows
 from gaitshift.models.names import SPECS, model_path
 
 FALL_HEIGHT_FRACTION = 0.6
@@ -270,6 +270,7 @@ class EpisodeConfig:
         control period is a whole number of physics steps; returns the episode's sizes
         (physics and control steps, estimated trajectory bytes) for size limits."""
         model = _load(self)
+        require_names(model, SPECS[self.model])
         dt_phys = float(model.opt.timestep)
         nsub = control_substeps(self.control_period, dt_phys)
         n_ctrl = int(round(self.duration / (nsub * dt_phys)))
@@ -490,6 +491,8 @@ class EpisodeResult:
     trajectory: dict[str, np.ndarray]
     end_state: EpisodeState
     versions: dict[str, str] = field(default_factory=dict)
+    body_sha256: str | None = None
+    """The MJCF's digest as it was when the episode began (``body_digest``; None: read at saving)."""
 
 
 def control_substeps(control_period: float, timestep: float) -> int:
@@ -499,6 +502,19 @@ def control_substeps(control_period: float, timestep: float) -> int:
         raise GaitshiftError(f"control_period {control_period!r} s is not a whole multiple of the "
                              f"physics timestep {timestep!r} s; use a multiple such as {max(n, 1) * timestep:g}")
     return n
+
+
+def body_digest(config: EpisodeConfig) -> str:
+    """sha256 of the MJCF file the episode runs (its model_file, or the packaged body's): the one
+    input a config.json does not hold, so outputs and point stores carry it."""
+    path = config.model_file if config.model_file is not None else str(model_path(config.model))
+    if not os.path.isfile(path):
+        raise GaitshiftError(f"model_file {path!r} does not exist")
+    try:
+        with open(path, "rb") as fh:
+            return hashlib.sha256(fh.read()).hexdigest()
+    except OSError as exc:
+        raise GaitshiftError(f"model_file {path!r} cannot be read ({exc.strerror}); give an MJCF file that exists") from None
 
 
 def _load(config: EpisodeConfig) -> mujoco.MjModel:
@@ -541,7 +557,9 @@ def run_episode(config: EpisodeConfig, state: EpisodeState | None = None, *,
     one in the batched engine (``engine.run_batch``; bit-identical to ``simulate_reference``).
     ``on_progress(done, total)`` is called every ``PROGRESS_EVERY`` control updates."""
     from .engine import run_batch
-    return run_batch([config], [state], nthread=1, on_progress=on_progress)[0]
+    digest = body_digest(config)
+    return dataclasses.replace(run_batch([config], [state], nthread=1, on_progress=on_progress)[0],
+                               body_sha256=digest)
 
 
 RAMP_KICK = 1e-2
@@ -607,7 +625,7 @@ def run_ramp(config: EpisodeConfig, omegas: list[float], *,
         traj["caption_text"] = np.array([c[1] for c in captions])
     metrics = {"model": config.model, "ramp": segments, "segment_s": seg, "seed": int(config.seed),
                "fell": any(x["fell"] for x in segments), "diverged": any(x["diverged"] for x in segments)}
-    return EpisodeResult(config, metrics, traj, result.end_state, versions())
+    return EpisodeResult(config, metrics, traj, result.end_state, versions(), result.body_sha256)
 
 
 def filter_coefficients(config: EpisodeConfig) -> tuple[list[float], list[float]]:
@@ -647,10 +665,7 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
     n = spec.n_legs
 
     if state is None:
-        key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
-        if key < 0:
-            raise GaitshiftError("model has no 'home' keyframe")
-        mujoco.mj_resetDataKeyframe(model, data, key)
+        mujoco.mj_resetDataKeyframe(model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home"))
         rng = np.random.default_rng(config.seed)
         theta0 = [float(v) for v in rng.uniform(0.0, 2.0 * np.pi, n)]
         hip0 = None
@@ -911,7 +926,8 @@ def save(result: EpisodeResult, out_dir: str | os.PathLike) -> Path:
     """Write config.json, metrics.json and trajectory.npz into out_dir, each atomically."""
     out = ensure_dir(out_dir)
     write_json(out / "config.json", {"config": dataclasses.asdict(result.config), "versions": result.versions,
-                                      "seed": result.config.seed})
+                                      "seed": result.config.seed,
+                                      "body_sha256": result.body_sha256 or body_digest(result.config)})
     write_json(out / "metrics.json", dict(result.metrics, versions=result.versions, seed=result.config.seed))
     with atomic_path(out / "trajectory.npz") as tmp, open(tmp, "wb") as fh:
         np.savez_compressed(fh, **result.trajectory)

@@ -53,7 +53,7 @@ from ..analysis import fidelity
 from ..analysis.compare import by_contacts, contacts_match_cpg
 from ..analysis.transitions import agreement, gait_table, majority_gaits
 from ..errors import GaitshiftError
-from ..models.body import load_model
+from ..models.body import load_model, missing_names
 from .calibration import calibrate_gains
 from ..models.names import SPECS, model_path
 from ..output.files import ensure_dir, versions, write_csv, write_json, write_text
@@ -123,7 +123,8 @@ SPACES: dict[str, tuple[Knob, ...]] = {
     # issue 13's search: the controller's lift map and sweep, the stiff twist hinge, the pitch and
     # roll suspension, the servos and the bar feet, around the body packaged since docs/embodied.md
     # 12.8 (the second bar-feet fit's space, with the fore push; section 12 gives what each one does);
-    # sigma around 8.1, the packaged value since 12.10 (the compare protocol's best of 7.6-8.61)
+    # sigma around 8.1, the packaged value since 12.10 (the compare protocol's best of 7.6-8.61);
+    # the twist hinge 120-280 N m/rad, so the packaged 150 is inside it (12.17; 150-340 frees the trot's feet, 12.1)
     "quadruped": (
         Knob("foot:*_foot:halfwidth", 0.01, 0.032),
         Knob("config:sigma", 7.6, 8.8),
@@ -132,7 +133,7 @@ SPACES: dict[str, tuple[Knob, ...]] = {
         Knob("config:fore_push", 0.0, 0.05),
         Knob("config:stance_push", 0.20, 0.45),
         Knob("config:swing_clear", 0.20, 0.35),
-        Knob("joint:twist:stiffness", 160.0, 280.0, log=True),
+        Knob("joint:twist:stiffness", 120.0, 280.0, log=True),
         Knob("tendon:susp_pitch:stiffness", 500.0, 900.0, log=True),
         Knob("tendon:susp_roll:stiffness", 60.0, 140.0, log=True),
         Knob("tendon:susp_roll:damping", 15.0, 35.0, log=True),
@@ -370,19 +371,7 @@ def check_body(cfg: FitConfig) -> None:
     compile with the knobs applied: each missing piece is named."""
     spec = SPECS[cfg.body]
     path = cfg.model_file or str(model_path(cfg.body))
-    model = load_model(path)
-    need = [("body", b, mujoco.mjtObj.mjOBJ_BODY) for b in spec.trunk_bodies]
-    for leg in spec.leg_names:
-        need += [("joint", spec.hip_joint(leg), mujoco.mjtObj.mjOBJ_JOINT),
-                 ("joint", spec.lift_joint(leg), mujoco.mjtObj.mjOBJ_JOINT),
-                 ("actuator", spec.hip_joint(leg), mujoco.mjtObj.mjOBJ_ACTUATOR),
-                 ("actuator", spec.lift_joint(leg), mujoco.mjtObj.mjOBJ_ACTUATOR),
-                 ("sensor", spec.touch_sensor(leg), mujoco.mjtObj.mjOBJ_SENSOR),
-                 ("body", spec.hip_body(leg), mujoco.mjtObj.mjOBJ_BODY)]
-    if spec.twist_joint:
-        need.append(("joint", spec.twist_joint, mujoco.mjtObj.mjOBJ_JOINT))
-    need.append(("keyframe", "home", mujoco.mjtObj.mjOBJ_KEY))
-    missing = [f"{what} {name!r}" for what, name, obj in need if mujoco.mj_name2id(model, obj, name) < 0]
+    missing = missing_names(load_model(path), spec)
     if missing:
         raise GaitshiftError(f"{path} cannot be fitted as a {cfg.body}: it lacks {', '.join(missing)} "
                              "(see gaitshift/models/names.py for the names a body needs)")
@@ -699,7 +688,8 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
     write_csv(out / "best" / "holdout_sweep.csv", held_rows)
     best_config = episode.make_config(model=cfg.body, **cand.overrides)
     write_json(out / "best" / "config.json", {"config": dataclasses.asdict(best_config), "versions": versions(),
-                                              "seed": cfg.seed, "fit": {"trial": best.number, "values": values}})
+                                              "seed": cfg.seed, "body_sha256": episode.body_digest(best_config),
+                                              "fit": {"trial": best.number, "values": values}})
     summary = {"best_trial": best.number, "train": dict(best.user_attrs), "validation": validation, "holdout": held,
                "baseline_train": dict(baseline.user_attrs) if baseline else None, "baseline_holdout": base_held,
                "values": values, "gains": {k: cand.overrides[k] for k in ("gain_roll", "gain_pitch", "gain_twist")},

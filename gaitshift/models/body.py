@@ -45,11 +45,11 @@ class TrunkGains:
 # after changing a body, H or the feed-forward (tests/test_trunk_state.py checks they match).
 # Measured static angles: quadruped roll -0.03205 rad (left legs up 1.54 cm: the bar feet resist the
 # roll, the gain is larger than with the sphere feet's -0.03807 for 1.44 cm), pitch +0.00866 (fore
-# legs), twist +0.01368 (LF + RH: the stiff twist hinge of issue 13 turns little, hence the large
-# gain); biped roll -0.01441 (left leg up 1 cm: the hip bar tilts and the pelvis on its soft roll
+# legs), twist +0.01608 (LF + RH: the stiff twist hinge of issue 13 turns little, hence the large
+# gain; +0.01368 at the fit's 186 N m/rad, docs/embodied.md 12.17); biped roll -0.01441 (left leg up 1 cm: the hip bar tilts and the pelvis on its soft roll
 # spring follows it statically; the issue-11 body, docs/embodied.md).
 # The biped has no g_y or psi in Eq. (3)-(4), so its pitch and twist gains are 0.
-QUADRUPED_GAINS = TrunkGains(k_roll=-3.120, k_pitch=-2.886, k_twist=-7.309)
+QUADRUPED_GAINS = TrunkGains(k_roll=-3.120, k_pitch=-2.886, k_twist=-6.219)
 BIPED_GAINS = TrunkGains(k_roll=-3.47, k_pitch=0.0, k_twist=0.0)
 DEFAULT_GAINS = {"quadruped": QUADRUPED_GAINS, "biped": BIPED_GAINS}
 
@@ -76,6 +76,36 @@ def load_model(path: str) -> mujoco.MjModel:
     return model
 
 
+def missing_names(model: mujoco.MjModel, spec: BodySpec) -> list[str]:
+    """What ``model`` lacks of the named elements a ``spec.kind`` body needs (names.py), each as
+    "joint 'twist'": the read-out, the controller's servos and the engine's start all find them by name."""
+    O = mujoco.mjtObj
+    need = [("body", b, O.mjOBJ_BODY) for b in (*spec.trunk_bodies, spec.root_body)]
+    for leg in spec.leg_names:
+        need += [("body", spec.hip_body(leg), O.mjOBJ_BODY),
+                 ("actuator", spec.hip_joint(leg), O.mjOBJ_ACTUATOR),
+                 ("actuator", spec.lift_joint(leg), O.mjOBJ_ACTUATOR),
+                 ("sensor", spec.touch_sensor(leg), O.mjOBJ_SENSOR)]
+    if spec.twist_joint:
+        need.append(("joint", spec.twist_joint, O.mjOBJ_JOINT))
+    need.append(("keyframe", "home", O.mjOBJ_KEY))
+    seen: set[tuple[str, str]] = set()
+    out = []
+    for what, name, obj in need:
+        if (what, name) not in seen and mujoco.mj_name2id(model, obj, name) < 0:
+            out.append(f"{what} {name!r}")
+        seen.add((what, name))
+    return out
+
+
+def require_names(model: mujoco.MjModel, spec: BodySpec) -> None:
+    """One line naming everything ``model`` lacks of a ``spec.kind`` body (``missing_names``)."""
+    missing = missing_names(model, spec)
+    if missing:
+        raise GaitshiftError(f"the model lacks {', '.join(missing)}: a {spec.kind} model needs "
+                             "each (see gaitshift/models/names.py for the names a body needs)")
+
+
 class Body:
     """Named accessors on one (model, data) pair, with every index and view cached once.
 
@@ -86,13 +116,10 @@ class Body:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, spec: BodySpec,
                  gains: TrunkGains) -> None:
         self.model, self.data, self.spec, self.gains = model, data, spec, gains
+        require_names(model, spec)
 
-        def _id(obj: mujoco.mjtObj, name: str) -> int:
-            i = mujoco.mj_name2id(model, obj, name)
-            if i < 0:
-                raise GaitshiftError(f"model has no {obj.name[6:].lower()} named {name!r}; "
-                                     f"a {spec.kind} model needs it (see gaitshift/models/names.py)")
-            return i
+        def _id(obj: mujoco.mjtObj, name: str) -> int:  # every name is there (missing_names)
+            return mujoco.mj_name2id(model, obj, name)
 
         J, B, A, S = (mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_BODY,
                       mujoco.mjtObj.mjOBJ_ACTUATOR, mujoco.mjtObj.mjOBJ_SENSOR)

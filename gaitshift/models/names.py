@@ -1,5 +1,11 @@
 """The names Python needs from the MJCF bodies, in one place (controllers never index by number).
 
+A body of your own needs (``models.body.missing_names`` lists what one lacks): the trunk bodies and
+the root body (quadruped ``fore`` and ``hind``; biped ``pelvis``), per leg a hip body
+``<leg>_thigh``, position actuators ``<leg>_hip`` and ``<leg>_lift`` and a touch sensor
+``<leg>_touch`` (declared consecutively in leg order), the quadruped's hinge ``twist``, and a
+keyframe ``home`` that every fresh start begins from.
+
 Leg order follows the reduced models: quadruped LF, RF, LH, RH (= legs 1..4 of spec section 1),
 biped L, R (= legs 1, 2 of spec section 2). The load-shift coefficients A are the reduced models'
 own arrays, so the embodied N_i uses exactly Eq. (1) / (3)-(4).

@@ -7,12 +7,16 @@
   Sizes and masses (SI units):
     trunk      two halves "fore" and "hind", each a 0.35 x 0.26 x 0.08 m box of 4.0 kg
     twist      hinge "twist" about +x between the halves, 0.13 m BELOW the trunk centre line
-               (stiffness 186 N m/rad, damping 1 N m s/rad); q > 0 puts the LF and RH corners down.
+               (stiffness 150 N m/rad, damping 1 N m s/rad); q > 0 puts the LF and RH corners down.
                Below the trunk so the twist damping is the hinge's and not the feet slipping
                (embodied-notes section 2). Stiff: in diagonal support each half stands on one foot,
                and the old 10 N m/rad let the lifted corners fold down onto their feet (no trot foot
-               left the ground below omega_m 1.25); 150-340 frees them (fit: 186). psi then has no lag of its
-               own, so the controller low-passes it (trunk_filter roll+twist).
+               left the ground below omega_m 1.25); 150-340 frees them. psi then has no lag of its
+               own, so the controller low-passes it (trunk_filter roll+twist). 150, not the fit's 186
+               (docs/embodied.md 12.17): with the trot's stride on, the softer hinge lets each half
+               tip toward its own lifted corner, so a trot rolls the trunk half as much (the trot's
+               roll read-out 1.3x the spring's, was 2.6x) and the trot returns from the bound where
+               the reduced model's does (omega_m 1.6 going down, in nine of nine seeds; was 1.8 in seven).
     hips       at x = +-0.30 m, y = +-0.16 m from the trunk centre
     legs       0.25 m from hip to foot centre; 0.65 kg per leg (thigh 0.20 kg, shank + foot 0.45 kg)
     feet       a bar: a capsule r = 0.025 m lying along y (the hip axis, so the hip's swing does not
@@ -138,7 +142,7 @@
       </body>
       <body name="hind" pos="-.35 0 0">
         <!-- the hinge sits at the junction of the halves (x = +0.175 in the hind frame), 0.13 m below -->
-        <joint name="twist" type="hinge" axis="1 0 0" pos=".175 0 -.13" range="-0.5 0.5" stiffness="186" damping="1" armature="0.01"/>
+        <joint name="twist" type="hinge" axis="1 0 0" pos=".175 0 -.13" range="-0.5 0.5" stiffness="150" damping="1" armature="0.01"/>
         <geom name="hind_trunk" class="trunk"/>
         <geom name="hind_look" class="look" type="ellipsoid" size=".2 .125 .06"/>
         <geom name="tail_look" class="look" type="capsule" size=".015" fromto="-.17 0 .02 -.33 0 .13"/>
