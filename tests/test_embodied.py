@@ -551,13 +551,12 @@ def test_trot_stride_lengthens_the_sweep_in_a_trot_only():
     stance leg's hip moves back by (1 + k c_trot) times the stride-off step and passes the
     stride-off limit (the limits scale too); in a bound every target is the stride-off one, bit for
     bit; the phases never change."""
-    from gaitshift.controllers.cpg import trot_coordination, trot_stride_factor
+    from gaitshift.controllers.cpg import trot_stride_factor
     from gaitshift.controllers import kernel
     pi = np.pi
     for th, want in (((0, pi, pi, 0), 1.0), ((0, 0, pi, pi), 0.0), ((0, 0, 0, 0), 0.0), ((0, pi, 0, pi), 0.0),
                      ((0, pi, 1.5 * pi, 0.5 * pi), 0.25)):
-        assert trot_coordination(*th) == pytest.approx(want, abs=1e-15)
-        assert kernel.trot_coordination(*th) == trot_coordination(*th)
+        assert kernel.trot_coordination(*th) == pytest.approx(want, abs=1e-15)
     assert [trot_stride_factor(10.0, 18.0, w) for w in (5.0, 10.0, 14.0, 18.0, 30.0)] == [0.0, 0.0, 0.5, 1.0, 1.0]
     model = load_model(model_path("quadruped"))
     k, feet, g = 0.9, [80.0] * 4, (0.0, 0.0, 0.0)   # every foot loaded, equal loads

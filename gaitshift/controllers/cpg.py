@@ -72,13 +72,6 @@ def swing_clear_factor(swing_clear_omega_ref: float, omega: float) -> float:
     return omega / swing_clear_omega_ref
 
 
-def trot_coordination(t_lf: float, t_rf: float, t_lh: float, t_rh: float) -> float:
-    """Plain-Python twin of ``kernel.trot_coordination``: 1 in a trot's phases, 0 in a bound, a
-    pronk or a pace."""
-    cos = math.cos
-    return (1.0 + cos(t_lf - t_rh)) * (1.0 + cos(t_rf - t_lh)) * (1.0 - cos(t_lf - t_rf)) / 8.0
-
-
 def trot_stride_factor(trot_stride_from: float, trot_stride_to: float, omega: float) -> float:
     """The trot's stride lengthening as a share of its full value at phase speed omega (rad/s): 0 up
     to ``trot_stride_from``, rising linearly to 1 at ``trot_stride_to`` and 1 above, so the stride
@@ -314,7 +307,7 @@ class CPGController:
         thresh = max(self._thresh_min, self._contact_mean * sum(foot_loads) / self.n)
         f_amp = 1.0
         if self._trot_stride > 0.0:
-            f_amp = 1.0 + self._trot_stride * trot_coordination(*self.theta)
+            f_amp = 1.0 + self._trot_stride * _k.trot_coordination(*self.theta)
         back, fwd = self._rate * dt * f_amp, self._swing_rate * self._rate * dt * f_amp
         lo, hi, amp = self._lo * f_amp, self._hi * f_amp, self._amp * f_amp
         gated, hop, push, fore = self._gated, self._hop, self._push, self._fore

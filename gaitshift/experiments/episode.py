@@ -522,11 +522,7 @@ def _load(config: EpisodeConfig) -> mujoco.MjModel:
     point, and compiling it cost ~8 ms of a 10 s point's ~130 ms. Keyed by the file's contents,
     so an edited file is compiled again; callers never change the model (a Batch copies it)."""
     path = config.model_file if config.model_file is not None else str(model_path(config.model))
-    if config.model_file is not None and not os.path.isfile(path):
-        raise GaitshiftError(f"model_file {path!r} does not exist")
-    with open(path, "rb") as fh:
-        digest = hashlib.sha1(fh.read()).hexdigest()
-    return _compiled_model(path, digest)
+    return _compiled_model(path, body_digest(config))
 
 
 @functools.lru_cache(maxsize=160)  # a fit round holds up to 64 candidates' bodies

@@ -89,13 +89,8 @@ def missing_names(model: mujoco.MjModel, spec: BodySpec) -> list[str]:
     if spec.twist_joint:
         need.append(("joint", spec.twist_joint, O.mjOBJ_JOINT))
     need.append(("keyframe", "home", O.mjOBJ_KEY))
-    seen: set[tuple[str, str]] = set()
-    out = []
-    for what, name, obj in need:
-        if (what, name) not in seen and mujoco.mj_name2id(model, obj, name) < 0:
-            out.append(f"{what} {name!r}")
-        seen.add((what, name))
-    return out
+    # dict.fromkeys: once each, in order (the root body is also a trunk body)
+    return [f"{what} {name!r}" for what, name, obj in dict.fromkeys(need) if mujoco.mj_name2id(model, obj, name) < 0]
 
 
 def require_names(model: mujoco.MjModel, spec: BodySpec) -> None:
