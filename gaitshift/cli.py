@@ -511,9 +511,19 @@ def cmd_stability(args: argparse.Namespace) -> int:
         out["source_eigenvalues"] = [[complex(z).real, complex(z).imag] for z in src]
         out["source_threshold"] = params.m / 2
     lo, hi = (stability.simulated_growth(model, dataclasses.replace(params, omega=threshold * f))
-              for f in (0.97, 1.03)) if 0 < threshold < n0 else (None, None)
+              for f in (0.97, 1.03)) if 0 < threshold and 1.03 * threshold < n0 else (None, None)
     if lo is not None:
         out["simulation"] = [dataclasses.asdict(lo), dataclasses.asdict(hi)]
+    # the in-phase orbit (pronk / hop): Floquet multipliers, checked by the plain equations either side
+    gait = stability.IN_PHASE_GAIT[model.legs]
+    edge = stability.in_phase_threshold(model, params)
+    orbit: dict[str, Any] = {"gait": gait, "threshold": edge}
+    if math.isfinite(edge):
+        below = stability.in_phase_stability(model, dataclasses.replace(params, omega=0.97 * edge))
+        orbit["grows_below"] = below.leading_pattern
+        orbit["simulation"] = [{"omega": f * edge, "rate": stability.in_phase_simulated_growth(
+            model, dataclasses.replace(params, omega=f * edge), below.leading_pattern)} for f in (0.97, 1.03)]
+    out["in_phase"] = orbit
     if args.json:
         print(dumps(out))
         return 0
@@ -526,6 +536,16 @@ def cmd_stability(args: argparse.Namespace) -> int:
     if lo is not None:
         print(f"simulation: {lo.outcome} at ω = {lo.omega:.4f} (rate {lo.rate:+.4f}), "
               f"{hi.outcome} at ω = {hi.omega:.4f} (rate {hi.rate:+.4f})")
+    if math.isfinite(edge):
+        a, b = orbit["simulation"]
+        print(f"{gait} (every leg in phase) is stable above ω = {edge:.6f} (Floquet multipliers of one stride); "
+              f"below it a {orbit['grows_below']} grows")
+        print(f"simulation: the {orbit['grows_below']} perturbation's rate {a['rate']:+.4f} at ω = {a['omega']:.4f}, "
+              f"{b['rate']:+.4f} at ω = {b['omega']:.4f}")
+    elif n0 * (1.0 + 1e-3) >= 10.0:
+        print(f"{gait} (every leg in phase): no orbit up to ω = 10 (the legs stop up to m/{len(model.leg_names)} = {n0:g})")
+    else:
+        print(f"{gait} (every leg in phase): no change of stability found between m/{len(model.leg_names)} and ω = 10")
     return 0
 
 
@@ -880,7 +900,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_time_options(s)
     s.set_defaults(func=cmd_sweep)
 
-    st = sub.add_parser("stability", help="standstill eigenvalues and threshold (numerical Jacobian)")
+    st = sub.add_parser("stability", help="standstill eigenvalues and threshold, and where the pronk / hop is stable (numerical Jacobian)")
     st.add_argument("model", metavar="{biped,quadruped}", help="CPG model")
     st.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter (repeatable)")
     st.add_argument("--json", action="store_true", help="print one JSON object")

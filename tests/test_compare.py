@@ -31,6 +31,9 @@ def test_report_numbers_are_recomputed_from_the_tables(comparison):
     assert recordings and all((out / name).stat().st_size > 10_000 for name in recordings)
     diagrams = stored.pop("diagrams")
     assert diagrams and all((out / name).stat().st_size > 5_000 for name in diagrams)
+    in_phase = stored.pop("in_phase")  # from the equations (Floquet), not the tables
+    assert in_phase["gait"] == "pronk" and in_phase["grows_below"] == "bound"
+    assert in_phase["stable_above"] == pytest.approx(4.0297, abs=1e-3)
     from rerun.chunk import RrdReader
     entities = {str(c.entity_path) for c in RrdReader(out / recordings[0]).stream()}
     assert {"/series/theta", "/reduced/theta", "/reduced/g_x", "/footfall/LF"} <= entities  # side by side
@@ -38,6 +41,7 @@ def test_report_numbers_are_recomputed_from_the_tables(comparison):
     report = (out / "report.md").read_text()
     assert f"**{stored['agreement']:.2f}**" in report and f"**{stored['agreement_contacts']:.2f}**" in report
     assert all(f"]({name})" in report for name in diagrams)
+    assert "The reduced model's pronk (every leg in phase) is linearly stable above ω_m 4.030" in report
     for name in ("gaits.png", "speed.png", "phases.png", "stance.png", "cot.png"):
         assert (out / name).stat().st_size > 5000
     # every body cell carries each foot's contact in stance, a fraction of its ground time

@@ -134,3 +134,27 @@ def test_contact_in_stance_is_reported_per_named_gait():
     # rows stored before the measure existed say so instead of reading as no gait
     old = _by_name(fidelity.measures(_reduced(), _rows(_reduced_gait)))["feet down in their phases' stance"]
     assert old["measured"].startswith("not in these rows")
+
+
+def test_duty_is_set_beside_the_reduced_models_own_stance_fractions():
+    """The reduced model's phases' stance fractions (its rows' duty_* columns) are reported per gait
+    beside the body's contact duty factors; only the body's decide the measure. Here the reduced
+    model's slow trot keeps each phase in stance 0.66 of a stride (as its own does at omega 1.0) and
+    the body's feet 0.5 (inside): met, and both ranges are named."""
+    red = _reduced()
+    for r in red:
+        d = {"trot": 0.66, "walk": 0.72}.get(r["gait"], 0.5)
+        r.update({f"duty_{leg}": d for leg in LEGS})
+    red[0]["duty_LF"] = 0.9   # a stand cell: not a gait with an animal range, left out
+    def duty(g):
+        return {"walk": 0.6, "trot": 0.5}.get(g, 0.4)
+    body = [dict(r, **{f"duty_factor_contacts_{leg}": duty(r["gait"]) for leg in LEGS}) for r in _rows(_reduced_gait)]
+    row = _by_name(fidelity.measures(red, body))["contact duty factors in animal ranges"]
+    assert row["met"] is True
+    assert row["measured"] == ("100 % of named contact cells inside (walk 0.60-0.60, trot 0.50-0.50, bound 0.40-0.40, "
+                               "pronk 0.40-0.40; reduced, by its phases: walk 0.72-0.72, trot 0.66-0.66, "
+                               "bound 0.50-0.50, pronk 0.50-0.50)")
+    assert fidelity.duty_ranges(body, fidelity.CONTACT_DUTY)["trot"] == (0.5, 0.5)
+    # a reduced table without duty columns (hand-made here) names no range rather than failing
+    bare = _by_name(fidelity.measures(_reduced(), body))["contact duty factors in animal ranges"]
+    assert bare["measured"].endswith("reduced, by its phases: —)")

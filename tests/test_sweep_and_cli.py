@@ -101,6 +101,10 @@ def test_cli_stability_json():
     out = json.loads(p.stdout)
     assert out["threshold"] == pytest.approx(0.91018, abs=1e-4)
     assert out["source_threshold"] == 1.0 and out["stable"]
+    # the hop: a walk grows below its edge (Floquet), decays above it (the plain equations' check)
+    hop = out["in_phase"]
+    assert hop["gait"] == "hop" and hop["grows_below"] == "walk" and hop["threshold"] == pytest.approx(2.2157, abs=1e-3)
+    assert hop["simulation"][0]["rate"] > 0 > hop["simulation"][1]["rate"]
 
 
 @pytest.mark.parametrize("args,needle", [

@@ -67,15 +67,35 @@ def _clears(r: Row) -> bool:
     return bool(clear) and all(math.isfinite(v) and v >= CLEARANCE_MIN for v in clear)
 
 
+CONTACT_DUTY = ("gait_contacts", "duty_factor_contacts_")
+"""(gait key, duty columns' prefix) of a body's rows: its feet."""
+PHASE_DUTY = ("gait", "duty_")
+"""The same of a reduced model's rows: its phases' stance (sin theta < 0), the only feet it has."""
+
+
+def _duty_cells(rows: Sequence[Row], source: tuple[str, str]) -> list[tuple[str, list[float]]]:
+    gait_key, prefix = source
+    return [(r[gait_key], [d for d in _legs(r, prefix) if math.isfinite(d)])
+            for r in rows if r.get(gait_key) in ANIMAL_DUTY and _alive(r)]
+
+
 def duty_outside(body: Sequence[Row]) -> float:
     """Fraction of the cells with a named contact gait of ANIMAL_DUTY in which some foot's contact
     duty factor lies outside that gait's range (0 where no cell has such a gait)."""
-    cells = [r for r in body if r.get("gait_contacts") in ANIMAL_DUTY and _alive(r)]
-    bad = 0
-    for r in cells:
-        lo, hi = ANIMAL_DUTY[r["gait_contacts"]]
-        bad += any(not (lo <= d <= hi) for d in _legs(r, "duty_factor_contacts_") if math.isfinite(d))
+    cells = _duty_cells(body, CONTACT_DUTY)
+    bad = sum(any(not (ANIMAL_DUTY[g][0] <= d <= ANIMAL_DUTY[g][1]) for d in legs) for g, legs in cells)
     return bad / len(cells) if cells else 0.0
+
+
+def duty_ranges(rows: Sequence[Row], source: tuple[str, str]) -> dict[str, tuple[float, float]]:
+    """Per named gait of ANIMAL_DUTY: the lowest and highest leg duty factor over its cells, by a
+    body's contacts (``CONTACT_DUTY``) or a reduced model's phases (``PHASE_DUTY``)."""
+    out: dict[str, tuple[float, float]] = {}
+    for g, legs in _duty_cells(rows, source):
+        if legs:
+            lo, hi = out.get(g, (math.inf, -math.inf))
+            out[g] = (min(lo, *legs), max(hi, *legs))
+    return {g: out[g] for g in ANIMAL_DUTY if g in out}
 
 
 def feet_short(body: Sequence[Row]) -> float:
@@ -178,9 +198,16 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
         or ("no named gait" if any(k.startswith("contact_in_stance_") for r in body for k in r)
             else "not in these rows (a sweep stored before this measure)"),
         None)
+    # beside the reduced model's own stance fractions (its phases'): a phase under a steady load spends
+    # half its cycle in stance, so its bound and pronk sit at 0.5, and its slow trot, whose load rises
+    # in stance, up to 0.7; feet that follow those phases are outside the trot's range there
     d = duty_outside(body)
+
+    def spans(rows: Sequence[Row], source: tuple[str, str]) -> str:
+        return ", ".join(f"{g} {_fmt(lo)}-{_fmt(hi)}" for g, (lo, hi) in duty_ranges(rows, source).items())
     add("contact duty factors in animal ranges", "walk > 0.5, trot 0.35-0.6, bound and pronk < 0.5",
-        f"{_fmt(100 * (1 - d), 0)} % of named contact cells inside", d == 0.0)
+        f"{_fmt(100 * (1 - d), 0)} % of named contact cells inside ({spans(body, CONTACT_DUTY)}; reduced, by its "
+        f"phases: {spans(reduced, PHASE_DUTY) or '—'})", d == 0.0)
     # 2. every gait of the reduced model, in bands
     # beside the reduced model's own bands on the same grid: where it has fewer than BAND_MIN points
     # of a gait (its stand and walk on the 0.2 grid), a body that agrees with it cannot have more

@@ -157,12 +157,24 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     sigma = float(body[0]["sigma"]) if body else math.nan
     summary["recordings"] = _recordings(out, cfg, model, body, sigma) if cfg.recordings else []
     summary["diagrams"] = _diagrams(out, cfg, reduced) if cfg.recordings else []
+    summary["in_phase"] = _in_phase(model, base, cfg.reduced_settings)
     write_json(out / "summary.json", {"config": dataclasses.asdict(cfg), "sigma": sigma, "summary": summary,
                                       "seeds": by_seed, "versions": versions()})
     _figures(out, cfg, model.leg_names, reduced, body)
     _report(out, cfg, sigma, summary, by_seed)
     echo(f"agreement {summary['agreement']:.2f} over {len(reduced)} grid points; report {out / 'report.md'}")
     return summary
+
+
+def _in_phase(model: Any, params: Any, settings: RunSettings) -> dict[str, Any]:
+    """Where the reduced model's in-phase orbit (pronk, hop) is linearly stable, and the model time a
+    sweep point holds: a gait that grows slowly near its edge shows only below it on a grid."""
+    from ..reduced import stability
+    edge = stability.in_phase_threshold(model, params)
+    grows = (stability.in_phase_stability(model, dataclasses.replace(params, omega=0.97 * edge)).leading_pattern
+             if math.isfinite(edge) else None)
+    return {"gait": stability.IN_PHASE_GAIT[model.legs], "stable_above": edge, "grows_below": grows,
+            "point_model_time": settings.t_transient + settings.t_measure}
 
 
 def _chosen(body: list[dict[str, Any]], n: int) -> list[tuple[str, float]]:
@@ -299,6 +311,12 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
         for t in s["transitions"][name]:
             lines.append(f"| {labels[name]} | {display_name(t['lower'])} | {display_name(t['upper'])} | {fmt(t['up'])} | "
                          f"{fmt(t['down'])} | {fmt(t['width'])} |")
+    ip = s.get("in_phase")
+    if ip and ip["grows_below"]:
+        lines += ["", f"The reduced model's {ip['gait']} (every leg in phase) is linearly stable above ω_m "
+                  f"{ip['stable_above']:.3f} (Floquet multipliers; `gaitshift stability`); below it a "
+                  f"{ip['grows_below']} grows, slowly near that edge, so a sweep whose points hold "
+                  f"{ip['point_model_time']:g} model time units each leaves the {ip['gait']} lower."]
     pv = s["peak_v"]
     lines += ["", "## Speed", "",
               f"Peak reduced v {pv['reduced']['v']:.3f} at ω_m {pv['reduced']['omega']:g} ({pv['reduced']['gait']}); "

@@ -1,4 +1,5 @@
-"""Linear stability of the CPG models' standstill, from numerical Jacobians.
+"""Linear stability of the CPG models' standstill and of their in-phase orbit (the quadruped's
+pronk, the biped's hop), from numerical Jacobians.
 
 Standstill: every leg held at the same phase theta* in stance, the trunk at rest. With the resting
 load N0 = m / n_legs, d(theta)/dt = omega - N0 cos(theta*) = 0 gives cos(theta*) = omega / N0, and the
@@ -133,3 +134,150 @@ def simulated_growth(model: ReducedModel, params: Any, *, amplitude: float = 1e-
     half = t_eval >= duration / 2
     rate = float(np.polyfit(t_eval[half], np.log(dist[half]), 1)[0])
     return SimulatedGrowth(params.omega, rate, "grows" if rate > 0 else "decays")
+
+
+# --- the in-phase orbit: the quadruped's pronk, the biped's hop --------------------------------
+# Every leg at the same phase phi(t) with the trunk at rest is an orbit of Eq. (1)-(2) / (3)-(5) for
+# the reason the standstill is a fixed point (each mode's forcing coefficients sum to zero), with
+# d phi/dt = omega - N0 cos(phi): it exists where omega > N0 (below, phi stops at the standstill) and
+# has period 2 pi / Omega, Omega = sqrt(omega^2 - N0^2). Its stability is that of a periodic orbit:
+# the Floquet multipliers of one period's linearised flow, one of which is 1 (a shift along the orbit).
+# Each trunk mode's leg pattern spans an invariant subspace with its spring (the patterns are
+# orthogonal to each other and to the common shift), so each multiplier belongs to one pattern.
+
+IN_PHASE_PATTERNS: dict[str, dict[str, tuple[float, ...]]] = {
+    "quadruped": {"bound": (1.0, 1.0, -1.0, -1.0), "pace": (-1.0, 1.0, -1.0, 1.0), "trot": (1.0, -1.0, -1.0, 1.0)},
+    "biped": {"walk": (-1.0, 1.0)},
+}
+"""Leg patterns (the A vectors of Eq. (1) / (3)-(4)) that name a perturbation of the in-phase orbit:
+the gait it grows toward."""
+
+
+@dataclass(frozen=True)
+class InPhaseStability:
+    omega: float
+    period: float
+    """Model time of one stride of the orbit."""
+    multipliers: tuple[tuple[complex, str], ...]
+    """The non-trivial Floquet multipliers with their leg patterns (IN_PHASE_PATTERNS), by
+    decreasing modulus."""
+
+    def rate(self, pattern: str | None = None) -> float:
+        """log |multiplier| / period of the leading multiplier (of ``pattern``, if given): its
+        perturbation's growth rate per unit of model time (< 0: it decays)."""
+        mu = next(m for m, p in self.multipliers if pattern is None or p == pattern)
+        return math.log(abs(mu)) / self.period
+
+    @property
+    def leading_pattern(self) -> str:
+        return self.multipliers[0][1]
+
+    @property
+    def stable(self) -> bool:
+        return abs(self.multipliers[0][0]) < 1.0
+
+
+def in_phase_period(model: ReducedModel, params: Any) -> float:
+    """Period of the in-phase orbit; GaitshiftError where the legs stop instead (omega <= N0)."""
+    n0 = params.m / len(model.leg_names)
+    if not params.omega > n0:
+        raise GaitshiftError(f"no in-phase orbit for omega = {params.omega:g} <= m/{len(model.leg_names)} = {n0:g}: "
+                             "the legs stop at the standstill")
+    return 2.0 * math.pi / math.sqrt(params.omega ** 2 - n0 ** 2)
+
+
+def in_phase_stability(model: ReducedModel, params: Any, rtol: float = 1e-10) -> InPhaseStability:
+    """Floquet multipliers of the in-phase orbit from one period of the variational equations
+    (solve_ivp DOP853; the Jacobian by central differences of the model's numpy rhs, not a formula).
+    The trivial multiplier is the one whose eigenvector lies along the orbit (the same shift on every
+    leg); each other one is named by the leg pattern its eigenvector's phases follow."""
+    from scipy.integrate import solve_ivp
+
+    n_legs = len(model.leg_names)
+    n = len(model.state_names)
+    period = in_phase_period(model, params)
+    x0 = np.zeros(n)
+
+    def flow(_t: float, y: np.ndarray) -> np.ndarray:
+        x, phi = y[:n], y[n:].reshape(n, n)
+        jac = numerical_jacobian(lambda s: model.rhs(s, params), x)
+        return np.concatenate([model.rhs(x, params), (jac @ phi).ravel()])
+
+    sol = solve_ivp(flow, (0.0, period), np.concatenate([x0, np.eye(n).ravel()]), method="DOP853",
+                    rtol=rtol, atol=1e-12)
+    end = sol.y[:, -1]
+    closure = end[:n] - x0
+    closure[:n_legs] -= 2.0 * math.pi
+    if not float(np.max(np.abs(closure))) < 1e-6:  # the period is exact: a miss is the integration's
+        raise GaitshiftError(f"the in-phase orbit did not close after one period (off by {np.max(np.abs(closure)):g}); "
+                             "use parameters of order 1")
+    mu, vec = np.linalg.eig(end[n:].reshape(n, n))
+    along = model.rhs(x0, params) / np.linalg.norm(model.rhs(x0, params))
+    trivial = int(np.argmax(np.abs(along @ vec) / np.linalg.norm(vec, axis=0)))
+    patterns = IN_PHASE_PATTERNS[model.legs]
+
+    def pattern(v: np.ndarray) -> str:
+        legs = np.abs(v[:n_legs])
+        return max(patterns, key=lambda k: abs(np.dot(v[:n_legs], patterns[k])) / (np.linalg.norm(patterns[k]) * max(float(np.linalg.norm(legs)), 1e-300)))
+
+    rest = sorted((i for i in range(n) if i != trivial), key=lambda i: -abs(mu[i]))
+    return InPhaseStability(float(params.omega), period, tuple((complex(mu[i]), pattern(vec[:, i])) for i in rest))
+
+
+def in_phase_threshold(model: ReducedModel, params: Any, hi: float = 10.0, step: float = 0.5,
+                       tol: float = 1e-6) -> float:
+    """The omega above which the in-phase orbit is stable up to ``hi``: the highest sign change of
+    the leading growth rate on a grid of ``step`` down from ``hi`` (to just above N0), refined by
+    Brent's method to ``tol``. NaN where it is unstable at ``hi``, stable all the way down, or has
+    no orbit below ``hi``."""
+    from scipy.optimize import brentq
+
+    n0 = params.m / len(model.leg_names)
+
+    def rate(omega: float) -> float:
+        return in_phase_stability(model, dataclasses.replace(params, omega=omega)).rate()
+
+    if not hi > n0 * (1.0 + 1e-3):  # no orbit up to hi: the legs stop there
+        return math.nan
+    above, r_above = hi, rate(hi)
+    if r_above >= 0:
+        return math.nan
+    w = hi - step
+    while w > n0 * (1.0 + 1e-3):
+        if rate(w) >= 0:
+            return float(brentq(rate, w, above, xtol=tol))
+        above, w = w, w - step
+    return math.nan
+
+
+IN_PHASE_GAIT = {"quadruped": "pronk", "biped": "hop"}
+"""What the in-phase orbit is called for each leg layout."""
+
+
+def in_phase_simulated_growth(model: ReducedModel, params: Any, pattern: str, *, amplitude: float = 1e-6,
+                              periods: int = 40) -> float:
+    """Growth rate of a small ``pattern`` perturbation of the in-phase orbit, from the plain nonlinear
+    equations (solve_ivp DOP853, rtol 1e-11; no Jacobian): the legs' deviation along the pattern read
+    once a period, its log fitted from the second half of ``periods`` (after the pattern's slower
+    multipliers have faded) or, for a fast growth, over the periods before the deviation reaches 1e-3
+    (where it is still linear) or falls to 1e-6 of the start. The independent check of ``in_phase_stability``."""
+    from scipy.integrate import solve_ivp
+
+    n_legs = len(model.leg_names)
+    period = in_phase_period(model, params)
+    d = np.asarray(IN_PHASE_PATTERNS[model.legs][pattern], dtype=float)
+    d /= np.linalg.norm(d)
+    x0 = np.zeros(len(model.state_names))
+    x0[:n_legs] = amplitude * d
+    t_eval = period * np.arange(periods + 1)
+    sol = solve_ivp(lambda t, s: model.rhs(s, params), (0.0, t_eval[-1]), x0, method="DOP853",
+                    rtol=1e-11, atol=1e-15, t_eval=t_eval)
+    dev = np.abs(sol.y[:n_legs].T @ d)  # the common shift along the orbit is orthogonal to d
+    k = np.arange(periods + 1)
+    # linear: below 1e-3, and above the integration's floor (atol) for a fast decay
+    linear = np.cumprod((dev < 1e-3) & (dev > 1e-6 * amplitude)).astype(bool)
+    fit = linear & (k >= min(periods // 2, max(2, int(np.count_nonzero(linear)) // 2)))
+    if np.count_nonzero(fit) < 4:
+        raise GaitshiftError(f"the {pattern} perturbation left the linear range within "
+                             f"{np.count_nonzero(linear)} periods; use a smaller amplitude")
+    return float(np.polyfit(t_eval[fit], np.log(dev[fit]), 1)[0])

@@ -1,0 +1,98 @@
+"""Where the in-phase orbit (the quadruped's pronk, the biped's hop) is stable: Floquet multipliers
+checked against an invariant, the plain equations and a first-order theory derived by hand.
+
+The derivation (README, "Where the pronk and the hop are stable"): on the orbit every leg has phase
+phi with phi' = omega - N0 cos phi and the trunk rests. A perturbation along a mode's leg pattern A
+(delta theta = u A) obeys u' = N0 sin(phi) u - cos(phi) g and g'' + gamma g' + k g = -(A.A) cos(phi) u.
+Averaged over a stride (phi ~ Omega t, Omega^2 = omega^2 - N0^2; N0 sin phi averages to zero in the
+log because its integral over a period is [ln(omega - N0 cos phi)] = 0), u grows at
+(A.A / 2) |H| cos(chi) = (A.A / 2) (k - Omega^2) / ((k - Omega^2)^2 + gamma^2 Omega^2), H the spring's
+response at Omega: the orbit loses a mode where Omega falls below sqrt(k), omega^2 = k + N0^2.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from gaitshift.reduced import stability
+from gaitshift.reduced.models import get_model
+
+QUAD, BIPED = get_model("reduced-quadruped"), get_model("reduced-biped")
+
+
+def _at(model, omega, **values):
+    return dataclasses.replace(model.make_params(**values), omega=omega)
+
+
+def _averaged(a2, k, gamma, omega, n0):
+    o2 = omega * omega - n0 * n0
+    return a2 / 2 * (k - o2) / ((k - o2) ** 2 + gamma * gamma * o2)
+
+
+@pytest.mark.parametrize("model, omega", [(QUAD, 2.0), (QUAD, 4.6), (BIPED, 3.0)])
+def test_multipliers_obey_liouville(model, omega):
+    """The product of all multipliers is exp(integral of the Jacobian's trace over a period): the
+    trace is sum_i N0 sin(phi) - sum of the springs' dampings, and the first integrates to zero, so
+    the non-trivial multipliers (the trivial one is 1) multiply to exp(-sum gamma T). Rounding-level."""
+    p = _at(model, omega)
+    r = stability.in_phase_stability(model, p)
+    gammas = [v for k, v in dataclasses.asdict(p).items() if k.startswith("gamma")]
+    assert np.prod([abs(mu) for mu, _ in r.multipliers]) == pytest.approx(math.exp(-sum(gammas) * r.period), rel=1e-6)
+    assert len(r.multipliers) == len(model.state_names) - 1
+
+
+@pytest.mark.parametrize("model, omega, pattern", [(QUAD, 3.0, "bound"), (QUAD, 3.91, "bound"), (QUAD, 4.15, "bound"),
+                                                   (QUAD, 2.0, "pace"), (QUAD, 1.5, "trot"), (BIPED, 2.0, "walk")])
+def test_floquet_rate_is_the_plain_equations_growth(model, omega, pattern):
+    """The leading multiplier of each pattern against the growth of that pattern's perturbation in the
+    nonlinear equations (solve_ivp, no Jacobian): the two agree to 5 digits where the leading
+    multiplier is real and well apart from the next (these cases; 1e-3 relative leaves room for the
+    fit). Where the next is close (the biped at omega 3: 0.42 against 0.62) the once-a-period fit of
+    the mixture is 0.5 % off."""
+    p = _at(model, omega)
+    floquet = stability.in_phase_stability(model, p).rate(pattern)
+    assert stability.in_phase_simulated_growth(model, p, pattern) == pytest.approx(floquet, rel=1e-3)
+
+
+@pytest.mark.parametrize("pattern, k, gamma", [("bound", "k_y", "gamma_y"), ("pace", "k_x", "gamma_x"),
+                                               ("trot", "k_psi", "gamma_psi")])
+def test_rates_approach_the_averaged_theory_at_high_omega(pattern, k, gamma):
+    """The first-order (averaged) rate neglects terms of higher order in N0 / omega and in the spring's
+    response: 4.8 % off for the bound at omega 3, 0.4-0.8 % at omega 8 (tolerance 2 %)."""
+    p = _at(QUAD, 8.0)
+    r = stability.in_phase_stability(QUAD, p)
+    assert r.rate(pattern) == pytest.approx(_averaged(4.0, getattr(p, k), getattr(p, gamma), 8.0, p.m / 4), rel=0.02)
+
+
+@pytest.mark.parametrize("k_y", [10.0, 16.0, 22.0])
+def test_the_pronk_is_stable_above_the_pitch_springs_resonance(k_y):
+    """The pronk loses its stability to a bound where the stride frequency meets the pitch spring's,
+    omega = sqrt(k_y + N0^2) at first order (4.0311 for the source's k_y 16; Floquet 4.0297): within
+    0.2 %, the averaged rate's error is what shifts its zero, and it is small there. A bound grows
+    just below, nothing just above."""
+    p = QUAD.make_params(k_y=k_y)
+    edge = stability.in_phase_threshold(QUAD, p)
+    assert edge == pytest.approx(math.sqrt(k_y + (p.m / 4) ** 2), rel=2e-3)
+    below = stability.in_phase_stability(QUAD, dataclasses.replace(p, omega=0.98 * edge))
+    above = stability.in_phase_stability(QUAD, dataclasses.replace(p, omega=1.02 * edge))
+    assert below.leading_pattern == "bound" and not below.stable and above.stable
+
+
+def test_the_biped_hop_is_stable_above_its_lateral_resonance():
+    """The biped's hop against a walk: first order sqrt(k_x + N0^2) = 2.236 for the defaults, Floquet
+    2.2157 (0.9 % below: the biped's spring is less damped, gamma_x 1, so its response and the
+    first-order error are larger; tolerance 2 %); B1's down sweep leaves the hop at 2.15, below it."""
+    p = BIPED.make_params()
+    edge = stability.in_phase_threshold(BIPED, p)
+    assert edge == pytest.approx(math.sqrt(p.k_x + (p.m / 2) ** 2), rel=0.02)
+    assert 2.15 < edge and stability.in_phase_stability(BIPED, dataclasses.replace(p, omega=0.97 * edge)).leading_pattern == "walk"
+
+
+def test_no_orbit_where_the_legs_stop():
+    """At or below the resting load N0 the phases stop at the standstill: no in-phase orbit, one line."""
+    from gaitshift.errors import GaitshiftError
+    with pytest.raises(GaitshiftError, match="no in-phase orbit for omega = 0.5"):
+        stability.in_phase_period(QUAD, _at(QUAD, 0.5))
