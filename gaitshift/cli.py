@@ -10,7 +10,7 @@ import json
 import math
 import sys
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from .errors import GaitshiftError
 
@@ -524,6 +524,8 @@ def cmd_stability(args: argparse.Namespace) -> int:
         orbit["simulation"] = [{"omega": f * edge, "rate": stability.in_phase_simulated_growth(
             model, dataclasses.replace(params, omega=f * edge), below.leading_pattern)} for f in (0.97, 1.03)]
     out["in_phase"] = orbit
+    if args.gaits and args.json:
+        out["gaits"] = _gait_edges(model, params, stability, echo=None)
     if args.json:
         print(dumps(out))
         return 0
@@ -546,7 +548,33 @@ def cmd_stability(args: argparse.Namespace) -> int:
         print(f"{gait} (every leg in phase): no orbit up to ω = 10 (the legs stop up to m/{len(model.leg_names)} = {n0:g})")
     else:
         print(f"{gait} (every leg in phase): no change of stability found between m/{len(model.leg_names)} and ω = 10")
+    if args.gaits:
+        print("each gait's orbit (Poincaré section, Newton, multipliers of the return map), followed both ways:", flush=True)
+        _gait_edges(model, params, stability, echo=lambda line: print("  " + line, flush=True))
     return 0
+
+
+def _gait_edges(model: Any, params: Any, stability: Any, echo: Callable[[str], None] | None) -> dict[str, Any]:
+    """Each gait of GAIT_STARTS followed both ways to where its orbit turns unstable or is lost."""
+    out: dict[str, Any] = {}
+    for gait, start in stability.GAIT_STARTS[model.legs].items():
+        edges = {}
+        for way in ("down", "up"):
+            try:
+                e = stability.gait_edge(model, params, gait, start, way, tol=1e-3)
+                edges[way] = {"omega": e.omega, "reason": e.reason}
+            except GaitshiftError as exc:  # the gait is not there at its start for these parameters
+                edges[way] = {"omega": math.nan, "reason": str(exc)}
+        out[gait] = edges
+        if echo is not None:
+            lo, hi = edges["down"], edges["up"]
+            if "no stable" in lo["reason"]:
+                echo(f"{gait}: {lo['reason']}")
+                continue
+            def side(e: dict[str, Any], bound: str) -> str:
+                return bound if e["reason"] == "holds" else f"{e['omega']:.3f} ({'turns unstable' if e['reason'] == 'unstable' else 'orbit lost'})"
+            echo(f"{gait}: stable from ω = {side(lo, '0.05 or below')} to {side(hi, '10 or above')} (followed from {start:g})")
+    return out
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
@@ -903,6 +931,9 @@ def build_parser() -> argparse.ArgumentParser:
     st = sub.add_parser("stability", help="standstill eigenvalues and threshold, and where the pronk / hop is stable (numerical Jacobian)")
     st.add_argument("model", metavar="{biped,quadruped}", help="CPG model")
     st.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter (repeatable)")
+    st.add_argument("--gaits", action="store_true",
+                    help="also follow each gait's orbit (Poincare section, Newton) both ways to where it turns "
+                         "unstable: the gaits' true bistable ranges (a few minutes)")
     st.add_argument("--json", action="store_true", help="print one JSON object")
     st.set_defaults(func=cmd_stability)
 

@@ -96,3 +96,75 @@ def test_no_orbit_where_the_legs_stop():
     from gaitshift.errors import GaitshiftError
     with pytest.raises(GaitshiftError, match="no in-phase orbit for omega = 0.5"):
         stability.in_phase_period(QUAD, _at(QUAD, 0.5))
+
+
+# --- any gait's orbit, by shooting on a Poincare section ----------------------------------------
+
+def _section_phase(model, omega, orbit_state, leg, duration=600.0):
+    """Simulate the plain equations (solve_ivp) from an orbit's state kicked by 1e-3 on every leg but
+    the first, and return leg ``leg``'s phase (cycles, [0, 1)) at leg 1's first 2 pi crossing after
+    ``duration``: on the section an orbit's phases are fixed, so it stays near the orbit's own value
+    while the gait holds and moves away when it is left."""
+    from scipy.integrate import solve_ivp
+    x0 = np.array(orbit_state, dtype=float)
+    x0[1:len(model.leg_names)] += 1e-3
+    p = _at(model, omega)
+    sol = solve_ivp(lambda t, s: model.rhs(s, p), (0.0, duration), x0, method="DOP853", rtol=1e-9, atol=1e-12)
+    x = sol.y[:, -1]
+    k = math.ceil(x[0] / (2 * math.pi))
+    ev = lambda t, s: s[0] - 2 * math.pi * k
+    ev.terminal, ev.direction = True, 1.0
+    y = solve_ivp(lambda t, s: model.rhs(s, p), (0.0, 100.0), x, method="DOP853", rtol=1e-9, atol=1e-12, events=ev).y_events[0][0]
+    return float(((y[leg] - y[0]) / (2 * math.pi)) % 1.0)
+
+
+def _cycles_apart(a, b):
+    d = abs(a - b) % 1.0
+    return min(d, 1.0 - d)
+
+
+@pytest.mark.parametrize("omega", [3.0, 4.6])
+def test_the_return_maps_multipliers_are_the_floquet_ones(omega):
+    """Two methods on the pronk: the section's return map (Newton, central differences of whole
+    strides) and the monodromy of the variational equations give the same multipliers and period."""
+    p = _at(QUAD, omega)
+    orbit = stability.gait_orbit(QUAD, p, np.zeros(len(QUAD.state_names)))
+    floquet = stability.in_phase_stability(QUAD, p)
+    assert [abs(m) for m in orbit.multipliers] == pytest.approx([abs(m) for m, _ in floquet.multipliers], abs=1e-6)
+    assert orbit.period == pytest.approx(floquet.period, rel=1e-9)
+
+
+def test_the_biped_walks_and_hops_where_their_orbits_are_stable():
+    """The walk's orbit turns unstable going up at 2.67 and the hop's going down at 2.216 (the
+    Floquet edge of the in-phase orbit, found here by continuation instead: same to 1e-2, the
+    bisection's tolerance). Checked by the plain equations from the walk's orbit: just below its edge
+    they stay on it, just above they fall into the hop (leg 2 in phase with leg 1)."""
+    p = BIPED.make_params()
+    walk = stability.gait_edge(BIPED, p, "walk", 1.5, "up", step=0.2, tol=1e-2)
+    hop = stability.gait_edge(BIPED, p, "hop", 3.5, "down", step=0.2, tol=1e-2)
+    assert walk.reason == hop.reason == "unstable"
+    assert hop.omega == pytest.approx(stability.in_phase_threshold(BIPED, p), abs=1e-2)
+    assert 2.5 < walk.omega < 2.8 and hop.omega < walk.omega  # a bistable range between them
+    w = walk.omega - 0.05
+    orbit = stability.gait_orbit(BIPED, _at(BIPED, w), stability.settled_guess(BIPED, _at(BIPED, w), "walk"))
+    own = orbit.relative_phases()[1]
+    assert _cycles_apart(_section_phase(BIPED, w, orbit.state, 1), own) < 0.01
+    assert _cycles_apart(_section_phase(BIPED, walk.omega + 0.05, orbit.state, 1), 0.0) < 0.02  # the hop
+
+
+def test_the_quadrupeds_trot_turns_unstable_before_its_sweep_leaves_it():
+    """The trot's orbit is stable up to 2.288; the plain equations from it stay on it 0.05 below, and
+    0.15 above (multiplier 1.28 a stride) they leave the now unstable orbit for the bound within 600
+    model time units. The sweep's trot -> bound going up comes later (2.35 on Q4's 0.05 grid): just
+    past the edge the multiplier is barely above 1, and a point lasts 200 units."""
+    p = QUAD.make_params()
+    edge = stability.gait_edge(QUAD, p, "trot", 1.5, "up", step=0.2, tol=1e-2)
+    assert edge.reason == "unstable" and 2.2 < edge.omega < 2.35
+    w = edge.omega - 0.05
+    orbit = stability.gait_orbit(QUAD, _at(QUAD, w), stability.settled_guess(QUAD, _at(QUAD, w), "trot"))
+    # RF against LF: in antiphase in the trot, in phase in the bound the trot gives way to
+    assert _cycles_apart(_section_phase(QUAD, w, orbit.state, 1), orbit.relative_phases()[1]) < 0.01
+    # above the edge the trot's orbit still exists, unstable (Newton finds it from the one below)
+    unstable = stability.gait_orbit(QUAD, _at(QUAD, edge.omega + 0.15), np.asarray(orbit.state))
+    assert not unstable.stable
+    assert _cycles_apart(_section_phase(QUAD, edge.omega + 0.15, unstable.state, 1), 0.0) < 0.05

@@ -281,3 +281,180 @@ def in_phase_simulated_growth(model: ReducedModel, params: Any, pattern: str, *,
         raise GaitshiftError(f"the {pattern} perturbation left the linear range within "
                              f"{np.count_nonzero(linear)} periods; use a smaller amplitude")
     return float(np.polyfit(t_eval[fit], np.log(dev[fit]), 1)[0])
+
+
+# --- any locked gait: a periodic orbit found by shooting on a Poincare section ------------------
+# The section is leg 1's phase crossing a multiple of 2 pi. A locked gait returns to the section
+# once a stride with every other phase advanced by 2 pi, so its stride is a fixed point of the
+# section's return map P; the eigenvalues of P's Jacobian are its non-trivial Floquet multipliers
+# (the section removes the shift along the orbit).
+
+GAIT_PHASES: dict[str, dict[str, tuple[float, ...]]] = {
+    "quadruped": {"walk": (0.0, math.pi, 1.38 * math.pi, 0.36 * math.pi), "pronk": (0.0, 0.0, 0.0, 0.0),
+                  "trot": (0.0, math.pi, math.pi, 0.0),
+                  "bound": (0.0, 0.0, math.pi, math.pi), "pace": (0.0, math.pi, 0.0, math.pi)},
+    "biped": {"hop": (0.0, 0.0), "walk": (0.0, math.pi)},
+}
+"""Each gait's phases (leg order) to start its orbit's search from (the walk's: Q1's relative phases)."""
+GAIT_STARTS: dict[str, dict[str, float]] = {"quadruped": {"walk": 0.6, "trot": 1.5, "bound": 3.0, "pronk": 5.0},
+                                            "biped": {"walk": 1.5, "hop": 3.5}}
+"""Where each gait of the source's parameters is followed from (Q2, Q3, Q6; B1): inside its band."""
+
+
+@dataclass(frozen=True)
+class GaitOrbit:
+    omega: float
+    n_legs: int
+    state: tuple[float, ...]
+    """The orbit's state where leg 1's phase is 0 (the other phases in [0, 2 pi) at the start)."""
+    period: float
+    multipliers: tuple[complex, ...]
+    """The return map's eigenvalues, by decreasing modulus."""
+
+    @property
+    def stable(self) -> bool:
+        return abs(self.multipliers[0]) < 1.0
+
+    def relative_phases(self) -> tuple[float, ...]:
+        """Each leg's phase lead over leg 1 at the section, in cycles [0, 1)."""
+        return tuple((v / (2.0 * math.pi)) % 1.0 for v in self.state[:self.n_legs])
+
+
+def _return_map(model: ReducedModel, params: Any, y: np.ndarray, rtol: float) -> tuple[np.ndarray, float]:
+    """One stride from the section: the state on leg 1's next 2 pi crossing (phases reduced by 2 pi)
+    and the time it took."""
+    from scipy.integrate import solve_ivp
+
+    n_legs = len(model.leg_names)
+    x0 = np.concatenate([[0.0], y])
+
+    def crossing(_t: float, s: np.ndarray) -> float:
+        return s[0] - 2.0 * math.pi
+    crossing.terminal, crossing.direction = True, 1.0
+    # a stride takes 2 pi / omega at the least speed-up; 50 strides' time bounds any that returns
+    sol = solve_ivp(lambda t, s: model.rhs(s, params), (0.0, 100.0 * math.pi / max(params.omega, 1e-9)), x0,
+                    method="DOP853", rtol=rtol, atol=1e-12, events=crossing)
+    if not sol.t_events[0].size:
+        raise GaitshiftError(f"leg 1 does not complete a stride at omega = {params.omega:g}: no orbit to follow")
+    end = sol.y_events[0][0].copy()
+    end[:n_legs] -= 2.0 * math.pi
+    return end[1:], float(sol.t_events[0][0])
+
+
+def gait_orbit(model: ReducedModel, params: Any, guess: np.ndarray, *, tol: float = 1e-10,
+               rtol: float = 1e-11, max_iter: int = 20) -> GaitOrbit:
+    """The locked gait's orbit nearest ``guess`` (a state with leg 1's phase 0) by Newton's method on
+    the return map, its Jacobian by central differences; GaitshiftError where it does not converge
+    (no such orbit nearby: the gait is gone)."""
+    n_legs = len(model.leg_names)
+    y = np.asarray(guess, dtype=float)[1:].copy()
+    y[:n_legs - 1] = np.mod(y[:n_legs - 1], 2.0 * math.pi)
+
+    def jacobian(y0: np.ndarray, py0: np.ndarray | None = None, h: float = 1e-6) -> np.ndarray:
+        """Central differences, or forward ones from P(y0) = py0 where given (Newton's steps
+        need no more; the multipliers get the central ones)."""
+        cols = []
+        for i in range(y0.size):
+            d = np.zeros_like(y0)
+            d[i] = h
+            plus = _return_map(model, params, y0 + d, rtol)[0]
+            cols.append((plus - py0) / h if py0 is not None else (plus - _return_map(model, params, y0 - d, rtol)[0]) / (2 * h))
+        return np.stack(cols, axis=1)
+
+    for _ in range(max_iter):
+        py, _t = _return_map(model, params, y, rtol)
+        r = py - y
+        if float(np.max(np.abs(r))) < tol:
+            break
+        jac = jacobian(y, py)
+        try:
+            step = np.linalg.solve(jac - np.eye(y.size), -r)
+        except np.linalg.LinAlgError:
+            raise GaitshiftError(f"the return map is singular at omega = {params.omega:g}: the orbit folds here") from None
+        y = y + step
+    else:
+        raise GaitshiftError(f"no orbit near the guess at omega = {params.omega:g} (Newton did not converge)")
+    _, period = _return_map(model, params, y, rtol)
+    mu = np.linalg.eigvals(jacobian(y))
+    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+    return GaitOrbit(float(params.omega), n_legs, tuple(float(v) for v in np.concatenate([[0.0], y])), period,
+                     tuple(complex(v) for v in mu))
+
+
+def settled_guess(model: ReducedModel, params: Any, gait: str, settle: float = 200.0) -> np.ndarray:
+    """A state on leg 1's section after ``settle`` model time from ``gait``'s phases (GAIT_PHASES),
+    the trunk at rest: the start of the orbit's search."""
+    from scipy.integrate import solve_ivp
+
+    n_legs = len(model.leg_names)
+    x0 = np.zeros(len(model.state_names))
+    x0[:n_legs] = GAIT_PHASES[model.legs][gait]
+    sol = solve_ivp(lambda t, s: model.rhs(s, params), (0.0, settle), x0, method="DOP853", rtol=1e-9, atol=1e-12)
+    x = sol.y[:, -1]
+    k = math.ceil(x[0] / (2.0 * math.pi))
+
+    def crossing(_t: float, s: np.ndarray) -> float:
+        return s[0] - 2.0 * math.pi * k
+    crossing.terminal, crossing.direction = True, 1.0
+    sol = solve_ivp(lambda t, s: model.rhs(s, params), (0.0, 1e3), x, method="DOP853", rtol=1e-9, atol=1e-12,
+                    events=crossing)
+    if not sol.t_events[0].size:
+        raise GaitshiftError(f"leg 1 stops at omega = {params.omega:g}: no {gait} to follow")
+    y = sol.y_events[0][0].copy()
+    y[:n_legs] -= 2.0 * math.pi * k
+    return y
+
+
+@dataclass(frozen=True)
+class GaitEdge:
+    gait: str
+    direction: str
+    """'up' or 'down': which way omega was followed from the start."""
+    omega: float
+    """The last omega (to ``tol``) at which the orbit exists and is stable; NaN if it holds to the end."""
+    reason: str
+    """'unstable' (a multiplier leaves the unit circle), 'lost' (Newton finds no orbit: a fold) or
+    'holds' (stable to the end of the range)."""
+    leading: complex | None
+    """The leading multiplier just past the edge (None where the orbit is lost or holds)."""
+
+
+def gait_edge(model: ReducedModel, params: Any, gait: str, start: float, direction: str, *,
+              step: float = 0.1, stop: float | None = None, tol: float = 1e-4) -> GaitEdge:
+    """Follow ``gait``'s orbit from ``start`` (settled there from its phases) in ``direction`` in
+    steps of ``step``, each orbit's search starting from the last, to where it turns unstable or is
+    lost; the edge refined by bisection to ``tol``. ``stop``: the range's end (default 10 going up,
+    0.05 going down)."""
+    if direction not in ("up", "down"):
+        raise GaitshiftError(f"direction must be 'up' or 'down', got {direction!r}")
+    sign = 1.0 if direction == "up" else -1.0
+    end = stop if stop is not None else (10.0 if direction == "up" else 0.05)
+
+    def at(omega: float, guess: np.ndarray) -> GaitOrbit | None:
+        try:
+            return gait_orbit(model, dataclasses.replace(params, omega=omega), guess)
+        except GaitshiftError:
+            return None
+
+    first = at(start, settled_guess(model, dataclasses.replace(params, omega=start), gait))
+    if first is None or not first.stable:
+        raise GaitshiftError(f"no stable {gait} at omega = {start:g} to follow")
+    good, w = first, start
+    while True:
+        nxt = w + sign * step
+        if (nxt - end) * sign > 0:
+            return GaitEdge(gait, direction, math.nan, "holds", None)
+        orbit = at(nxt, np.asarray(good.state))
+        if orbit is None or not orbit.stable:
+            break
+        good, w = orbit, nxt
+    lo, hi = w, nxt  # stable at lo, not at hi (in the sweep's sense)
+    bad = orbit
+    while abs(hi - lo) > tol:
+        mid = 0.5 * (lo + hi)
+        orbit = at(mid, np.asarray(good.state))
+        if orbit is not None and orbit.stable:
+            good, lo = orbit, mid
+        else:
+            bad, hi = orbit, mid
+    return GaitEdge(gait, direction, lo, "lost" if bad is None else "unstable", None if bad is None else bad.multipliers[0])
