@@ -405,6 +405,12 @@ def settled_guess(model: ReducedModel, params: Any, gait: str, settle: float = 2
     return y
 
 
+JUMP = 0.15
+"""Cycles a leg's section phase may move between two orbits followed in omega before the second
+counts as another gait's (a walk's phases move 0.07 a cycle in 0.04 of omega as it merges into the
+trot)."""
+
+
 @dataclass(frozen=True)
 class GaitEdge:
     gait: str
@@ -430,13 +436,21 @@ def gait_edge(model: ReducedModel, params: Any, gait: str, start: float, directi
     sign = 1.0 if direction == "up" else -1.0
     end = stop if stop is not None else (10.0 if direction == "up" else 0.05)
 
-    def at(omega: float, guess: np.ndarray) -> GaitOrbit | None:
+    def at(omega: float, last: GaitOrbit | None, guess: np.ndarray) -> GaitOrbit | None:
+        """The orbit at omega from guess; None where Newton finds none, or finds another gait's (a
+        leg's section phase jumped by more than JUMP cycles from the last orbit's)."""
         try:
-            return gait_orbit(model, dataclasses.replace(params, omega=omega), guess)
+            orbit = gait_orbit(model, dataclasses.replace(params, omega=omega), guess)
         except GaitshiftError:
             return None
+        if last is not None:
+            jump = max(min(abs(a - b) % 1.0, 1.0 - abs(a - b) % 1.0)
+                       for a, b in zip(orbit.relative_phases(), last.relative_phases()))
+            if jump > JUMP:
+                return None
+        return orbit
 
-    first = at(start, settled_guess(model, dataclasses.replace(params, omega=start), gait))
+    first = at(start, None, settled_guess(model, dataclasses.replace(params, omega=start), gait))
     if first is None or not first.stable:
         raise GaitshiftError(f"no stable {gait} at omega = {start:g} to follow")
     good, w = first, start
@@ -444,7 +458,7 @@ def gait_edge(model: ReducedModel, params: Any, gait: str, start: float, directi
         nxt = w + sign * step
         if (nxt - end) * sign > 0:
             return GaitEdge(gait, direction, math.nan, "holds", None)
-        orbit = at(nxt, np.asarray(good.state))
+        orbit = at(nxt, good, np.asarray(good.state))
         if orbit is None or not orbit.stable:
             break
         good, w = orbit, nxt
@@ -452,7 +466,7 @@ def gait_edge(model: ReducedModel, params: Any, gait: str, start: float, directi
     bad = orbit
     while abs(hi - lo) > tol:
         mid = 0.5 * (lo + hi)
-        orbit = at(mid, np.asarray(good.state))
+        orbit = at(mid, good, np.asarray(good.state))
         if orbit is not None and orbit.stable:
             good, lo = orbit, mid
         else:
