@@ -516,9 +516,10 @@ def cmd_stability(args: argparse.Namespace) -> int:
         out["simulation"] = [dataclasses.asdict(lo), dataclasses.asdict(hi)]
     # the in-phase orbit (pronk / hop): Floquet multipliers, checked by the plain equations either side
     gait = stability.IN_PHASE_GAIT[model.legs]
-    edge = stability.in_phase_threshold(model, params)
-    orbit: dict[str, Any] = {"gait": gait, "threshold": edge}
-    if math.isfinite(edge):
+    found = stability.in_phase_edge(model, params)
+    edge = found.omega
+    orbit: dict[str, Any] = {"gait": gait, "threshold": edge, "status": found.status}
+    if found.status == "edge" and 0.97 * edge >= stability.IN_PHASE_MIN * n0:
         below = stability.in_phase_stability(model, dataclasses.replace(params, omega=0.97 * edge))
         orbit["grows_below"] = below.leading_pattern
         orbit["simulation"] = [{"omega": f * edge, "rate": stability.in_phase_simulated_growth(
@@ -538,42 +539,53 @@ def cmd_stability(args: argparse.Namespace) -> int:
     if lo is not None:
         print(f"simulation: {lo.outcome} at ω = {lo.omega:.4f} (rate {lo.rate:+.4f}), "
               f"{hi.outcome} at ω = {hi.omega:.4f} (rate {hi.rate:+.4f})")
-    if math.isfinite(edge):
+    if "simulation" in orbit:
         a, b = orbit["simulation"]
         print(f"{gait} (every leg in phase) is stable above ω = {edge:.6f} (Floquet multipliers of one stride); "
               f"below it a {orbit['grows_below']} grows")
         print(f"simulation: the {orbit['grows_below']} perturbation's rate {a['rate']:+.4f} at ω = {a['omega']:.4f}, "
               f"{b['rate']:+.4f} at ω = {b['omega']:.4f}")
-    elif n0 * (1.0 + 1e-3) >= 10.0:
-        print(f"{gait} (every leg in phase): no orbit up to ω = 10 (the legs stop up to m/{len(model.leg_names)} = {n0:g})")
     else:
-        print(f"{gait} (every leg in phase): no change of stability found between m/{len(model.leg_names)} and ω = 10")
+        low = stability.IN_PHASE_MIN * n0
+        print(f"{gait} (every leg in phase): " + {
+            "edge": f"stable above ω = {edge:.6f} (too close to m/{len(model.leg_names)} = {n0:g} to check by simulation)",
+            "no orbit": f"no orbit up to ω = 10 (the legs stop up to m/{len(model.leg_names)} = {n0:g})",
+            "unstable": "unstable at ω = 10, the top of the scan",
+            "stable": f"stable from ω = 10 down to {low:g} ({stability.IN_PHASE_MIN:g} m/{len(model.leg_names)}, "
+                      "the lowest analysed)"}[found.status])
     if args.gaits:
         print("each gait's orbit (Poincaré section, Newton, multipliers of the return map), followed both ways:", flush=True)
         _gait_edges(model, params, stability, echo=lambda line: print("  " + line, flush=True))
     return 0
 
 
+def _gait_side(e: dict[str, Any], end: str) -> str:
+    if e["reason"] == "holds":
+        return end
+    return f"{e['omega']:.3f} ({'turns unstable' if e['reason'] == 'unstable' else 'orbit lost'})"
+
+
 def _gait_edges(model: Any, params: Any, stability: Any, echo: Callable[[str], None] | None) -> dict[str, Any]:
-    """Each gait of GAIT_STARTS followed both ways to where its orbit turns unstable or is lost."""
+    """Each gait of GAIT_STARTS followed both ways from one settled orbit to where it turns unstable
+    or is lost; a gait not stable at its start (for these parameters) is 'absent', with the reason."""
     out: dict[str, Any] = {}
     for gait, start in stability.GAIT_STARTS[model.legs].items():
-        edges = {}
+        try:
+            first = stability.start_orbit(model, params, gait, start)
+        except GaitshiftError as exc:
+            out[gait] = {"start": start, "absent": str(exc)}
+            if echo is not None:
+                echo(f"{gait}: not followed ({exc})")
+            continue
+        edges: dict[str, Any] = {"start": start}
         for way in ("down", "up"):
-            try:
-                e = stability.gait_edge(model, params, gait, start, way, tol=1e-3)
-                edges[way] = {"omega": e.omega, "reason": e.reason}
-            except GaitshiftError as exc:  # the gait is not there at its start for these parameters
-                edges[way] = {"omega": math.nan, "reason": str(exc)}
+            e = stability.gait_edge(model, params, gait, start, way, tol=1e-3, first=first)
+            edges[way] = {"omega": e.omega, "reason": e.reason,
+                          "leading": None if e.leading is None else [e.leading.real, e.leading.imag]}
         out[gait] = edges
         if echo is not None:
-            lo, hi = edges["down"], edges["up"]
-            if "no stable" in lo["reason"]:
-                echo(f"{gait}: {lo['reason']}")
-                continue
-            def side(e: dict[str, Any], bound: str) -> str:
-                return bound if e["reason"] == "holds" else f"{e['omega']:.3f} ({'turns unstable' if e['reason'] == 'unstable' else 'orbit lost'})"
-            echo(f"{gait}: stable from ω = {side(lo, '0.05 or below')} to {side(hi, '10 or above')} (followed from {start:g})")
+            echo(f"{gait}: stable from ω = {_gait_side(edges['down'], '0.05 or below')} to "
+                 f"{_gait_side(edges['up'], '10 or above')} (followed from {start:g})")
     return out
 
 

@@ -49,12 +49,12 @@ def test_multipliers_obey_liouville(model, omega):
 def test_floquet_rate_is_the_plain_equations_growth(model, omega, pattern):
     """The leading multiplier of each pattern against the growth of that pattern's perturbation in the
     nonlinear equations (solve_ivp, no Jacobian): the two agree to 5 digits where the leading
-    multiplier is real and well apart from the next (these cases; 1e-3 relative leaves room for the
+    multiplier is real and well apart from the next (these cases; 1e-4 relative leaves room for the
     fit). Where the next is close (the biped at omega 3: 0.42 against 0.62) the once-a-period fit of
     the mixture is 0.5 % off."""
     p = _at(model, omega)
     floquet = stability.in_phase_stability(model, p).rate(pattern)
-    assert stability.in_phase_simulated_growth(model, p, pattern) == pytest.approx(floquet, rel=1e-3)
+    assert stability.in_phase_simulated_growth(model, p, pattern) == pytest.approx(floquet, rel=1e-4)
 
 
 @pytest.mark.parametrize("pattern, k, gamma", [("bound", "k_y", "gamma_y"), ("pace", "k_x", "gamma_x"),
@@ -74,7 +74,7 @@ def test_the_pronk_is_stable_above_the_pitch_springs_resonance(k_y):
     0.2 %, the averaged rate's error is what shifts its zero, and it is small there. A bound grows
     just below, nothing just above."""
     p = QUAD.make_params(k_y=k_y)
-    edge = stability.in_phase_threshold(QUAD, p)
+    edge = stability.in_phase_edge(QUAD, p).omega
     assert edge == pytest.approx(math.sqrt(k_y + (p.m / 4) ** 2), rel=2e-3)
     below = stability.in_phase_stability(QUAD, dataclasses.replace(p, omega=0.98 * edge))
     above = stability.in_phase_stability(QUAD, dataclasses.replace(p, omega=1.02 * edge))
@@ -86,16 +86,36 @@ def test_the_biped_hop_is_stable_above_its_lateral_resonance():
     2.2157 (0.9 % below: the biped's spring is less damped, gamma_x 1, so its response and the
     first-order error are larger; tolerance 2 %); B1's down sweep leaves the hop at 2.15, below it."""
     p = BIPED.make_params()
-    edge = stability.in_phase_threshold(BIPED, p)
+    edge = stability.in_phase_edge(BIPED, p).omega
     assert edge == pytest.approx(math.sqrt(p.k_x + (p.m / 2) ** 2), rel=0.02)
     assert 2.15 < edge and stability.in_phase_stability(BIPED, dataclasses.replace(p, omega=0.97 * edge)).leading_pattern == "walk"
 
 
-def test_no_orbit_where_the_legs_stop():
-    """At or below the resting load N0 the phases stop at the standstill: no in-phase orbit, one line."""
+def test_no_orbit_where_the_legs_stop_and_none_analysed_next_to_it():
+    """At or below the resting load N0 the phases stop at the standstill: no in-phase orbit. Within
+    5 % above it the stride slows without bound and the variational equations stall (200 s at
+    1.02 N0): refused in one line, as a pattern the orbit has no multiplier for is."""
     from gaitshift.errors import GaitshiftError
     with pytest.raises(GaitshiftError, match="no in-phase orbit for omega = 0.5"):
         stability.in_phase_period(QUAD, _at(QUAD, 0.5))
+    with pytest.raises(GaitshiftError, match="within 5% of m/4 = 0.5"):
+        stability.in_phase_stability(QUAD, _at(QUAD, 0.51))
+    with pytest.raises(GaitshiftError, match="no multiplier of pattern 'walk'; this orbit's: bound, pace, trot"):
+        stability.in_phase_stability(QUAD, _at(QUAD, 3.0)).rate("walk")
+
+
+def test_the_edge_says_why_there_is_none():
+    """k_y 200 puts the first-order edge at sqrt(200.25) = 14.2, above the scan's top (10): unstable
+    there; m 44 leaves no orbit below 10 (N0 = 11)."""
+    assert stability.in_phase_edge(QUAD, QUAD.make_params(k_y=200.0)).status == "unstable"
+    assert stability.in_phase_edge(QUAD, QUAD.make_params(m=44.0)).status == "no orbit"
+
+
+def test_degenerate_springs_name_both_patterns():
+    """With gamma_x = gamma_psi (and k_x = k_psi) the pace's and the trot's springs are one (models.md's
+    symmetry note), their multipliers coincide and the eigenvectors mix: named together."""
+    r = stability.in_phase_stability(QUAD, _at(QUAD, 1.5, gamma_x=2.0))
+    assert r.leading_pattern == "pace+trot" and "bound" in {p for _, p in r.multipliers}
 
 
 # --- any gait's orbit, by shooting on a Poincare section ----------------------------------------
@@ -112,7 +132,8 @@ def _section_phase(model, omega, orbit_state, leg, duration=600.0):
     sol = solve_ivp(lambda t, s: model.rhs(s, p), (0.0, duration), x0, method="DOP853", rtol=1e-9, atol=1e-12)
     x = sol.y[:, -1]
     k = math.ceil(x[0] / (2 * math.pi))
-    ev = lambda t, s: s[0] - 2 * math.pi * k
+    def ev(_t, state):
+        return state[0] - 2 * math.pi * k
     ev.terminal, ev.direction = True, 1.0
     y = solve_ivp(lambda t, s: model.rhs(s, p), (0.0, 100.0), x, method="DOP853", rtol=1e-9, atol=1e-12, events=ev).y_events[0][0]
     return float(((y[leg] - y[0]) / (2 * math.pi)) % 1.0)
@@ -143,7 +164,7 @@ def test_the_biped_walks_and_hops_where_their_orbits_are_stable():
     walk = stability.gait_edge(BIPED, p, "walk", 1.5, "up", step=0.2, tol=1e-2)
     hop = stability.gait_edge(BIPED, p, "hop", 3.5, "down", step=0.2, tol=1e-2)
     assert walk.reason == hop.reason == "unstable"
-    assert hop.omega == pytest.approx(stability.in_phase_threshold(BIPED, p), abs=1e-2)
+    assert hop.omega == pytest.approx(stability.in_phase_edge(BIPED, p).omega, abs=1e-2)
     assert 2.5 < walk.omega < 2.8 and hop.omega < walk.omega  # a bistable range between them
     w = walk.omega - 0.05
     orbit = stability.gait_orbit(BIPED, _at(BIPED, w), stability.settled_guess(BIPED, _at(BIPED, w), "walk"))
@@ -155,8 +176,8 @@ def test_the_biped_walks_and_hops_where_their_orbits_are_stable():
 def test_the_quadrupeds_trot_turns_unstable_before_its_sweep_leaves_it():
     """The trot's orbit is stable up to 2.288; the plain equations from it stay on it 0.05 below, and
     0.15 above (multiplier 1.28 a stride) they leave the now unstable orbit for the bound within 600
-    model time units. The sweep's trot -> bound going up comes later (2.35 on Q4's 0.05 grid): just
-    past the edge the multiplier is barely above 1, and a point lasts 200 units."""
+    model time units. The sweep's trot -> bound going up comes later (the first bound at 2.4 on Q6's
+    0.05 grid): just past the edge the multiplier is barely above 1, and a point lasts 200 units."""
     p = QUAD.make_params()
     edge = stability.gait_edge(QUAD, p, "trot", 1.5, "up", step=0.2, tol=1e-2)
     assert edge.reason == "unstable" and 2.2 < edge.omega < 2.35
@@ -166,5 +187,5 @@ def test_the_quadrupeds_trot_turns_unstable_before_its_sweep_leaves_it():
     assert _cycles_apart(_section_phase(QUAD, w, orbit.state, 1), orbit.relative_phases()[1]) < 0.01
     # above the edge the trot's orbit still exists, unstable (Newton finds it from the one below)
     unstable = stability.gait_orbit(QUAD, _at(QUAD, edge.omega + 0.15), np.asarray(orbit.state))
-    assert not unstable.stable
+    assert abs(unstable.multipliers[0]) > 1.2
     assert _cycles_apart(_section_phase(QUAD, edge.omega + 0.15, unstable.state, 1), 0.0) < 0.05

@@ -107,6 +107,17 @@ def test_cli_stability_json():
     assert hop["simulation"][0]["rate"] > 0 > hop["simulation"][1]["rate"]
 
 
+def test_cli_stability_gaits_says_which_gait_is_not_there():
+    """--gaits with m 6 (N0 = 3): the walk's start (omega 1.5) is below the legs' stall and the hop's
+    (3.5) is unstable (its edge 3.55 is above it), so neither is followed; each says why in one line."""
+    p = _run("stability", "biped", "--gaits", "--set", "m=6", "--json")
+    gaits = json.loads(p.stdout)["gaits"]
+    assert "leg 1 stops at omega = 1.5" in gaits["walk"]["absent"]
+    assert "no stable hop at omega = 3.5" in gaits["hop"]["absent"]
+    text = _run("stability", "biped", "--gaits", "--set", "m=6").stdout
+    assert "walk: not followed (leg 1 stops at omega = 1.5: no walk to follow)" in text
+
+
 @pytest.mark.parametrize("args,needle", [
     (["reduced", "hexapod"], "valid: reduced-quadruped"),
     (["reduced", "quadruped", "--set", "m=0"], "mass m must be positive"),

@@ -130,6 +130,7 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
                         what="the embodied sweep", sweeps=len(cfg.seeds))
     check_creatable(out)
     out = ensure_dir(out)
+    in_phase = _in_phase(model, base, cfg.reduced_settings)  # seconds; before the sweeps, so it cannot lose them
     rspec = ReducedRunnerSpec(model.name, base, cfg.reduced_settings)
     # the reduced sweeps first (one compiled batch each, seconds); then every seed's body sweep on one
     # pool of workers, so a loop (one unit of work per seed) does not leave the other cores idle
@@ -157,7 +158,7 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     sigma = float(body[0]["sigma"]) if body else math.nan
     summary["recordings"] = _recordings(out, cfg, model, body, sigma) if cfg.recordings else []
     summary["diagrams"] = _diagrams(out, cfg, reduced) if cfg.recordings else []
-    summary["in_phase"] = _in_phase(model, base, cfg.reduced_settings)
+    summary["in_phase"] = in_phase
     write_json(out / "summary.json", {"config": dataclasses.asdict(cfg), "sigma": sigma, "summary": summary,
                                       "seeds": by_seed, "versions": versions()})
     _figures(out, cfg, model.leg_names, reduced, body)
@@ -170,9 +171,9 @@ def _in_phase(model: Any, params: Any, settings: RunSettings) -> dict[str, Any]:
     """Where the reduced model's in-phase orbit (pronk, hop) is linearly stable, and the model time a
     sweep point holds: a gait that grows slowly near its edge shows only below it on a grid."""
     from ..reduced import stability
-    edge = stability.in_phase_threshold(model, params)
+    edge = stability.in_phase_edge(model, params).omega
     grows = (stability.in_phase_stability(model, dataclasses.replace(params, omega=0.97 * edge)).leading_pattern
-             if math.isfinite(edge) else None)
+             if math.isfinite(edge) and 0.97 * edge >= stability.IN_PHASE_MIN * params.m / len(model.leg_names) else None)
     return {"gait": stability.IN_PHASE_GAIT[model.legs], "stable_above": edge, "grows_below": grows,
             "point_model_time": settings.t_transient + settings.t_measure}
 

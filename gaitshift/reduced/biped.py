@@ -14,6 +14,7 @@ A_X = np.array([-1.0, 1.0])
 """Load-shift coefficient of g_x on each leg (N_1 = m/2 - g_x, N_2 = m/2 + g_x)."""
 FORCING_X = -A_X
 """Eq. (5): a leg in swing pushes g_x away from itself (+sin theta_1 - sin theta_2)."""
+A_X.flags.writeable = FORCING_X.flags.writeable = False  # the model's constants (as the quadruped's)
 
 STATE_NAMES: tuple[str, ...] = ("theta_1", "theta_2", "g_x", "g_x_dot")
 

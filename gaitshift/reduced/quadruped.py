@@ -25,6 +25,9 @@ A_PSI = np.array([1.0, -1.0, -1.0, 1.0])
 FORCING_X = -A_X
 FORCING_Y = -A_Y
 FORCING_PSI = -A_PSI
+for _a in (A_X, A_Y, A_PSI, FORCING_X, FORCING_Y, FORCING_PSI):
+    _a.flags.writeable = False  # the model's constants: an in-place edit elsewhere would change the model
+del _a
 
 STATE_NAMES: tuple[str, ...] = (
     "theta_1", "theta_2", "theta_3", "theta_4",

@@ -27,6 +27,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import GaitshiftError
+from . import biped as _biped, quadruped as _quadruped
 from .models import ReducedModel
 
 
@@ -145,12 +146,19 @@ def simulated_growth(model: ReducedModel, params: Any, *, amplitude: float = 1e-
 # Each trunk mode's leg pattern spans an invariant subspace with its spring (the patterns are
 # orthogonal to each other and to the common shift), so each multiplier belongs to one pattern.
 
-IN_PHASE_PATTERNS: dict[str, dict[str, tuple[float, ...]]] = {
-    "quadruped": {"bound": (1.0, 1.0, -1.0, -1.0), "pace": (-1.0, 1.0, -1.0, 1.0), "trot": (1.0, -1.0, -1.0, 1.0)},
-    "biped": {"walk": (-1.0, 1.0)},
+IN_PHASE_PATTERNS: dict[str, dict[str, np.ndarray]] = {
+    "quadruped": {"bound": _quadruped.A_Y, "pace": _quadruped.A_X, "trot": _quadruped.A_PSI},
+    "biped": {"walk": _biped.A_X},
 }
 """Leg patterns (the A vectors of Eq. (1) / (3)-(4)) that name a perturbation of the in-phase orbit:
 the gait it grows toward."""
+IN_PHASE_MIN = 1.05
+"""omega / N0 below which the in-phase orbit is not analysed: its stride slows without bound toward
+N0 (where the legs stop) and one column of the monodromy grows like 1e6 at 1.1 N0, so the
+variational equations' integration stalls there."""
+PATTERN_SHARE = 0.9
+"""Share of a perturbation's leg part one pattern must hold to name it alone; below, the patterns
+holding more than 0.1 are named together (degenerate springs, e.g. gamma_x = gamma_psi, mix them)."""
 
 
 @dataclass(frozen=True)
@@ -165,7 +173,10 @@ class InPhaseStability:
     def rate(self, pattern: str | None = None) -> float:
         """log |multiplier| / period of the leading multiplier (of ``pattern``, if given): its
         perturbation's growth rate per unit of model time (< 0: it decays)."""
-        mu = next(m for m, p in self.multipliers if pattern is None or p == pattern)
+        mu = next((m for m, p in self.multipliers if pattern is None or p == pattern), None)
+        if mu is None:
+            raise GaitshiftError(f"no multiplier of pattern {pattern!r}; this orbit's: "
+                                 f"{', '.join(sorted({p for _, p in self.multipliers}))}")
         return math.log(abs(mu)) / self.period
 
     @property
@@ -186,6 +197,14 @@ def in_phase_period(model: ReducedModel, params: Any) -> float:
     return 2.0 * math.pi / math.sqrt(params.omega ** 2 - n0 ** 2)
 
 
+def _check_analysable(model: ReducedModel, params: Any) -> None:
+    n0 = params.m / len(model.leg_names)
+    in_phase_period(model, params)
+    if params.omega < IN_PHASE_MIN * n0:
+        raise GaitshiftError(f"omega = {params.omega:g} is within {IN_PHASE_MIN - 1:.0%} of m/{len(model.leg_names)} = "
+                             f"{n0:g}, where the in-phase stride slows without bound; analyse omega >= {IN_PHASE_MIN * n0:g}")
+
+
 def in_phase_stability(model: ReducedModel, params: Any, rtol: float = 1e-10) -> InPhaseStability:
     """Floquet multipliers of the in-phase orbit from one period of the variational equations
     (solve_ivp DOP853; the Jacobian by central differences of the model's numpy rhs, not a formula).
@@ -193,6 +212,7 @@ def in_phase_stability(model: ReducedModel, params: Any, rtol: float = 1e-10) ->
     leg); each other one is named by the leg pattern its eigenvector's phases follow."""
     from scipy.integrate import solve_ivp
 
+    _check_analysable(model, params)
     n_legs = len(model.leg_names)
     n = len(model.state_names)
     period = in_phase_period(model, params)
@@ -217,37 +237,54 @@ def in_phase_stability(model: ReducedModel, params: Any, rtol: float = 1e-10) ->
     patterns = IN_PHASE_PATTERNS[model.legs]
 
     def pattern(v: np.ndarray) -> str:
-        legs = np.abs(v[:n_legs])
-        return max(patterns, key=lambda k: abs(np.dot(v[:n_legs], patterns[k])) / (np.linalg.norm(patterns[k]) * max(float(np.linalg.norm(legs)), 1e-300)))
+        legs = v[:n_legs]
+        share = {k: abs(np.vdot(a, legs)) ** 2 / (float(a @ a) * max(float(np.vdot(legs, legs).real), 1e-300))
+                 for k, a in patterns.items()}
+        best = max(share, key=share.get)
+        return best if share[best] >= PATTERN_SHARE else "+".join(k for k in patterns if share[k] > 0.1)
 
     rest = sorted((i for i in range(n) if i != trivial), key=lambda i: -abs(mu[i]))
     return InPhaseStability(float(params.omega), period, tuple((complex(mu[i]), pattern(vec[:, i])) for i in rest))
 
 
-def in_phase_threshold(model: ReducedModel, params: Any, hi: float = 10.0, step: float = 0.5,
-                       tol: float = 1e-6) -> float:
+@dataclass(frozen=True)
+class InPhaseEdge:
+    omega: float
+    """The omega above which the in-phase orbit is stable up to the scan's top (NaN unless found)."""
+    status: str
+    """'edge' (found), 'unstable' (unstable at the top), 'stable' (stable all the way down to
+    IN_PHASE_MIN N0) or 'no orbit' (none below the top: the legs stop there)."""
+
+
+def in_phase_edge(model: ReducedModel, params: Any, hi: float = 10.0, step: float = 0.5,
+                  tol: float = 1e-6) -> InPhaseEdge:
     """The omega above which the in-phase orbit is stable up to ``hi``: the highest sign change of
-    the leading growth rate on a grid of ``step`` down from ``hi`` (to just above N0), refined by
-    Brent's method to ``tol``. NaN where it is unstable at ``hi``, stable all the way down, or has
-    no orbit below ``hi``."""
+    the leading growth rate on a grid of ``step`` down from ``hi`` (to IN_PHASE_MIN N0), refined by
+    Brent's method to ``tol``."""
     from scipy.optimize import brentq
 
-    n0 = params.m / len(model.leg_names)
+    low = IN_PHASE_MIN * params.m / len(model.leg_names)
 
     def rate(omega: float) -> float:
-        return in_phase_stability(model, dataclasses.replace(params, omega=omega)).rate()
+        r = in_phase_stability(model, dataclasses.replace(params, omega=omega)).rate()
+        if not math.isfinite(r):
+            raise GaitshiftError(f"the in-phase orbit's growth rate at omega = {omega:g} is {r}: "
+                                 "use parameters of order 1")
+        return r
 
-    if not hi > n0 * (1.0 + 1e-3):  # no orbit up to hi: the legs stop there
-        return math.nan
-    above, r_above = hi, rate(hi)
-    if r_above >= 0:
-        return math.nan
+    if not hi > low:
+        return InPhaseEdge(math.nan, "no orbit")
+    above = hi
+    if not rate(hi) < 0:
+        return InPhaseEdge(math.nan, "unstable")
     w = hi - step
-    while w > n0 * (1.0 + 1e-3):
-        if rate(w) >= 0:
-            return float(brentq(rate, w, above, xtol=tol))
+    while w > low:
+        if not rate(w) < 0:
+            return InPhaseEdge(float(brentq(rate, w, above, xtol=tol)), "edge")
         above, w = w, w - step
-    return math.nan
+    if not rate(low) < 0:
+        return InPhaseEdge(float(brentq(rate, low, above, xtol=tol)), "edge")
+    return InPhaseEdge(math.nan, "stable")
 
 
 IN_PHASE_GAIT = {"quadruped": "pronk", "biped": "hop"}
@@ -260,12 +297,15 @@ def in_phase_simulated_growth(model: ReducedModel, params: Any, pattern: str, *,
     equations (solve_ivp DOP853, rtol 1e-11; no Jacobian): the legs' deviation along the pattern read
     once a period, its log fitted from the second half of ``periods`` (after the pattern's slower
     multipliers have faded) or, for a fast growth, over the periods before the deviation reaches 1e-3
-    (where it is still linear) or falls to 1e-6 of the start. The independent check of ``in_phase_stability``."""
+    (where it is still linear) or falls to 1e-6 of the start. The independent check of
+    ``in_phase_stability`` where the pattern's leading multiplier is real: a complex one makes the
+    once-a-period samples oscillate, and the fit is then only rough."""
     from scipy.integrate import solve_ivp
 
     n_legs = len(model.leg_names)
     period = in_phase_period(model, params)
-    d = np.asarray(IN_PHASE_PATTERNS[model.legs][pattern], dtype=float)
+    _check_analysable(model, params)
+    d = np.array(IN_PHASE_PATTERNS[model.legs][pattern], dtype=float)  # a copy: the pattern is the model's A
     d /= np.linalg.norm(d)
     x0 = np.zeros(len(model.state_names))
     x0[:n_legs] = amplitude * d
@@ -274,7 +314,7 @@ def in_phase_simulated_growth(model: ReducedModel, params: Any, pattern: str, *,
                     rtol=1e-11, atol=1e-15, t_eval=t_eval)
     dev = np.abs(sol.y[:n_legs].T @ d)  # the common shift along the orbit is orthogonal to d
     k = np.arange(periods + 1)
-    # linear: below 1e-3, and above the integration's floor (atol) for a fast decay
+    # linear: below 1e-3, and for a fast decay above 1e-6 of the start (well clear of atol's floor)
     linear = np.cumprod((dev < 1e-3) & (dev > 1e-6 * amplitude)).astype(bool)
     fit = linear & (k >= min(periods // 2, max(2, int(np.count_nonzero(linear)) // 2)))
     if np.count_nonzero(fit) < 4:
@@ -290,12 +330,12 @@ def in_phase_simulated_growth(model: ReducedModel, params: Any, pattern: str, *,
 # (the section removes the shift along the orbit).
 
 GAIT_PHASES: dict[str, dict[str, tuple[float, ...]]] = {
-    "quadruped": {"walk": (0.0, math.pi, 1.38 * math.pi, 0.36 * math.pi), "pronk": (0.0, 0.0, 0.0, 0.0),
-                  "trot": (0.0, math.pi, math.pi, 0.0),
-                  "bound": (0.0, 0.0, math.pi, math.pi), "pace": (0.0, math.pi, 0.0, math.pi)},
+    "quadruped": {"walk": (0.0, math.pi, 1.38 * math.pi, 0.36 * math.pi), "trot": (0.0, math.pi, math.pi, 0.0),
+                  "bound": (0.0, 0.0, math.pi, math.pi), "pronk": (0.0, 0.0, 0.0, 0.0)},
     "biped": {"hop": (0.0, 0.0), "walk": (0.0, math.pi)},
 }
-"""Each gait's phases (leg order) to start its orbit's search from (the walk's: Q1's relative phases)."""
+"""Each gait's phases (leg order, rad) to start its orbit's search from: the classifier's templates
+(analysis/gait.py; the models room does not import it), the walk's from Q1's relative phases."""
 GAIT_STARTS: dict[str, dict[str, float]] = {"quadruped": {"walk": 0.6, "trot": 1.5, "bound": 3.0, "pronk": 5.0},
                                             "biped": {"walk": 1.5, "hop": 3.5}}
 """Where each gait of the source's parameters is followed from (Q2, Q3, Q6; B1): inside its band."""
@@ -316,8 +356,9 @@ class GaitOrbit:
         return abs(self.multipliers[0]) < 1.0
 
     def relative_phases(self) -> tuple[float, ...]:
-        """Each leg's phase lead over leg 1 at the section, in cycles [0, 1)."""
-        return tuple((v / (2.0 * math.pi)) % 1.0 for v in self.state[:self.n_legs])
+        """Each leg's phase lead over leg 1 at the section, in cycles [0, 1) (rounded to 12 digits
+        first, so a phase of 0 less rounding reads 0, not 0.999...)."""
+        return tuple(round(v / (2.0 * math.pi), 12) % 1.0 for v in self.state[:self.n_legs])
 
 
 def _return_map(model: ReducedModel, params: Any, y: np.ndarray, rtol: float) -> tuple[np.ndarray, float]:
@@ -331,8 +372,9 @@ def _return_map(model: ReducedModel, params: Any, y: np.ndarray, rtol: float) ->
     def crossing(_t: float, s: np.ndarray) -> float:
         return s[0] - 2.0 * math.pi
     crossing.terminal, crossing.direction = True, 1.0
-    # a stride takes 2 pi / omega at the least speed-up; 50 strides' time bounds any that returns
-    sol = solve_ivp(lambda t, s: model.rhs(s, params), (0.0, 100.0 * math.pi / max(params.omega, 1e-9)), x0,
+    # a cap, not a bound: 50 unloaded strides (2 pi / omega each); a leg that takes longer to return
+    # is treated as stopped (gait_edge follows omega down to 0.05 at the least)
+    sol = solve_ivp(lambda t, s: model.rhs(s, params), (0.0, 100.0 * math.pi / max(params.omega, 0.05)), x0,
                     method="DOP853", rtol=rtol, atol=1e-12, events=crossing)
     if not sol.t_events[0].size:
         raise GaitshiftError(f"leg 1 does not complete a stride at omega = {params.omega:g}: no orbit to follow")
@@ -407,8 +449,9 @@ def settled_guess(model: ReducedModel, params: Any, gait: str, settle: float = 2
 
 JUMP = 0.15
 """Cycles a leg's section phase may move between two orbits followed in omega before the second
-counts as another gait's (a walk's phases move 0.07 a cycle in 0.04 of omega as it merges into the
-trot)."""
+counts as another gait's. A walk's phases move 0.07 a cycle in 0.04 of omega as it merges into the
+trot, so a whole step can exceed it; that is harmless, since the bisection then follows the branch
+in steps that shrink to the tolerance, and only a jump that persists at those is another gait."""
 
 
 @dataclass(frozen=True)
@@ -425,12 +468,23 @@ class GaitEdge:
     """The leading multiplier just past the edge (None where the orbit is lost or holds)."""
 
 
+def start_orbit(model: ReducedModel, params: Any, gait: str, start: float) -> GaitOrbit:
+    """``gait``'s orbit at ``start``, settled from its phases; GaitshiftError where there is no stable
+    one there (for these parameters the gait is elsewhere, or nowhere)."""
+    at = dataclasses.replace(params, omega=start)
+    orbit = gait_orbit(model, at, settled_guess(model, at, gait))
+    if not orbit.stable:
+        raise GaitshiftError(f"no stable {gait} at omega = {start:g} to follow")
+    return orbit
+
+
 def gait_edge(model: ReducedModel, params: Any, gait: str, start: float, direction: str, *,
-              step: float = 0.1, stop: float | None = None, tol: float = 1e-4) -> GaitEdge:
-    """Follow ``gait``'s orbit from ``start`` (settled there from its phases) in ``direction`` in
-    steps of ``step``, each orbit's search starting from the last, to where it turns unstable or is
-    lost; the edge refined by bisection to ``tol``. ``stop``: the range's end (default 10 going up,
-    0.05 going down)."""
+              step: float = 0.1, stop: float | None = None, tol: float = 1e-4,
+              first: GaitOrbit | None = None) -> GaitEdge:
+    """Follow ``gait``'s orbit from ``start`` (``first``, or settled there by ``start_orbit``) in
+    ``direction`` in steps of ``step``, each orbit's search starting from the last, to where it
+    turns unstable or is lost; the edge refined by bisection to ``tol``. ``stop``: the range's end
+    (default 10 going up, 0.05 going down)."""
     if direction not in ("up", "down"):
         raise GaitshiftError(f"direction must be 'up' or 'down', got {direction!r}")
     sign = 1.0 if direction == "up" else -1.0
@@ -450,10 +504,7 @@ def gait_edge(model: ReducedModel, params: Any, gait: str, start: float, directi
                 return None
         return orbit
 
-    first = at(start, None, settled_guess(model, dataclasses.replace(params, omega=start), gait))
-    if first is None or not first.stable:
-        raise GaitshiftError(f"no stable {gait} at omega = {start:g} to follow")
-    good, w = first, start
+    good, w = (first if first is not None else start_orbit(model, params, gait, start)), start
     while True:
         nxt = w + sign * step
         if (nxt - end) * sign > 0:
