@@ -555,7 +555,8 @@ def cmd_stability(args: argparse.Namespace) -> int:
                       "the lowest analysed)"}[found.status])
     if args.gaits:
         print("each gait's orbit (Poincaré section, Newton, multipliers of the return map), followed both ways:", flush=True)
-        _gait_edges(model, params, stability, echo=lambda line: print("  " + line, flush=True))
+        _gait_edges(model, params, stability, echo=lambda line: print("  " + line, flush=True),
+                    progress=lambda line: print("  " + line, file=sys.stderr, flush=True))
     return 0
 
 
@@ -565,11 +566,15 @@ def _gait_side(e: dict[str, Any], end: str) -> str:
     return f"{e['omega']:.3f} ({'turns unstable' if e['reason'] == 'unstable' else 'orbit lost'})"
 
 
-def _gait_edges(model: Any, params: Any, stability: Any, echo: Callable[[str], None] | None) -> dict[str, Any]:
+def _gait_edges(model: Any, params: Any, stability: Any, echo: Callable[[str], None] | None,
+                progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Each gait of GAIT_STARTS followed both ways from one settled orbit to where it turns unstable
-    or is lost; a gait not stable at its start (for these parameters) is 'absent', with the reason."""
+    or is lost; a gait not stable at its start (for these parameters) is 'absent', with the reason.
+    ``progress`` hears which gait is being followed (the walk's long strides take minutes)."""
     out: dict[str, Any] = {}
     for gait, start in stability.GAIT_STARTS[model.legs].items():
+        if progress is not None:
+            progress(f"following the {gait} from ω = {start:g} …")
         try:
             first = stability.start_orbit(model, params, gait, start)
         except GaitshiftError as exc:
