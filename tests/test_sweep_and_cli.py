@@ -152,6 +152,9 @@ def test_reproduce_quick_reports_every_row(tmp_path):
     assert verdicts["B2"] == "refuted"  # the source's Eq. (6) conclusion, checked against numerics
     assert all(verdicts[i] == "reproduced" for i in ("Q1", "Q2", "Q3", "Q4", "K1"))
     assert set(verdicts.values()) <= {"reproduced", "not reproduced", "refuted"}
+    measured = {r.id: r.measured for r in rows}
+    assert "the pronk is linearly stable above ω = 4.030 (Floquet)" in measured["Q7"]
+    assert "the hop is linearly stable above ω = 2.216 (Floquet)" in measured["B1"]
     report = (tmp_path / "report.md").read_text()
     assert all(f"| {i} |" in report for i in ids)
     assert (tmp_path / "fig4_quadruped_speed.png").stat().st_size > 10_000

@@ -184,9 +184,12 @@ def reproduce(out: str | Path, cfg: ReproduceConfig = ReproduceConfig(), *, prog
     down_t = qs.transitions("down")
     up_t = {(a, b): x for x, a, b in qs.transitions("up")}
     moved = [(x, a, b) for x, a, b in down_t if (b, a) in up_t and abs(up_t[(b, a)] - x) > 1.5 * step]
+    # where the pronk itself loses stability (Floquet): a sweep leaves it lower, by its points' finite time
+    pronk_edge = stability.in_phase_edge(quad, quad.make_params()).omega
     add(Row("Q7", "quadruped", "ω decreasing: transitions at other ω",
             f"down: {_fmt_transitions(down_t)}; " + "; ".join(
-                f"{b}→{a} up @{up_t[(b, a)]:g} vs {a}→{b} down @{x:g}" for x, a, b in moved),
+                f"{b}→{a} up @{up_t[(b, a)]:g} vs {a}→{b} down @{x:g}" for x, a, b in moved)
+            + f"; the pronk is linearly stable above ω = {pronk_edge:.3f} (Floquet)",
             "reproduced" if moved else "not reproduced"))
 
     # ---- B1-B2: biped sweep and standstill stability
@@ -196,8 +199,10 @@ def reproduce(out: str | Path, cfg: ReproduceConfig = ReproduceConfig(), *, prog
     figures.speed_figure(out / "fig4_biped_speed.png", bs.rows, "omega", "Biped CPG: v(ω)")
     b_walk, b_hop = bs.first_reaching("up", "walk"), bs.first_reaching("up", "hop")
     b_up = bs.direction("up")
+    hop_edge = stability.in_phase_edge(biped, biped.make_params()).omega
     add(Row("B1", "biped", "stand at small ω, walk from ≈1, both legs together ≈2.5",
-            f"up: {_fmt_transitions(bs.transitions('up'))}; down: {_fmt_transitions(bs.transitions('down'))}",
+            f"up: {_fmt_transitions(bs.transitions('up'))}; down: {_fmt_transitions(bs.transitions('down'))}; "
+            f"the hop is linearly stable above ω = {hop_edge:.3f} (Floquet)",
             "reproduced" if b_up[0]["gait"] == "stand" and near(b_walk, 1.0) and near(b_hop, 2.5)
             else "not reproduced"))
 
