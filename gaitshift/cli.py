@@ -519,11 +519,10 @@ def cmd_stability(args: argparse.Namespace) -> int:
     found = stability.in_phase_edge(model, params)
     edge = found.omega
     orbit: dict[str, Any] = {"gait": gait, "threshold": edge, "status": found.status}
-    if found.status == "edge" and 0.97 * edge >= stability.IN_PHASE_MIN * n0:
-        below = stability.in_phase_stability(model, dataclasses.replace(params, omega=0.97 * edge))
-        orbit["grows_below"] = below.leading_pattern
+    if found.grows_below is not None:
+        orbit["grows_below"] = found.grows_below
         orbit["simulation"] = [{"omega": f * edge, "rate": stability.in_phase_simulated_growth(
-            model, dataclasses.replace(params, omega=f * edge), below.leading_pattern)} for f in (0.97, 1.03)]
+            model, dataclasses.replace(params, omega=f * edge), found.grows_below)} for f in (0.97, 1.03)]
     out["in_phase"] = orbit
     if args.gaits and args.json:
         out["gaits"] = _gait_edges(model, params, stability, echo=None)

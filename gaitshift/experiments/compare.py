@@ -171,10 +171,8 @@ def _in_phase(model: Any, params: Any, settings: RunSettings) -> dict[str, Any]:
     """Where the reduced model's in-phase orbit (pronk, hop) is linearly stable, and the model time a
     sweep point holds: a gait that grows slowly near its edge shows only below it on a grid."""
     from ..reduced import stability
-    edge = stability.in_phase_edge(model, params).omega
-    grows = (stability.in_phase_stability(model, dataclasses.replace(params, omega=0.97 * edge)).leading_pattern
-             if math.isfinite(edge) and 0.97 * edge >= stability.IN_PHASE_MIN * params.m / len(model.leg_names) else None)
-    return {"gait": stability.IN_PHASE_GAIT[model.legs], "stable_above": edge, "grows_below": grows,
+    found = stability.in_phase_edge(model, params)
+    return {"gait": stability.IN_PHASE_GAIT[model.legs], "stable_above": found.omega, "grows_below": found.grows_below,
             "point_model_time": settings.t_transient + settings.t_measure}
 
 

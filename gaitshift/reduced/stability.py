@@ -254,6 +254,8 @@ class InPhaseEdge:
     status: str
     """'edge' (found), 'unstable' (unstable at the top), 'stable' (stable all the way down to
     IN_PHASE_MIN N0) or 'no orbit' (none below the top: the legs stop there)."""
+    grows_below: str | None = None
+    """The pattern that grows 3 % below the edge (None where that is too close to N0 to analyse)."""
 
 
 def in_phase_edge(model: ReducedModel, params: Any, hi: float = 10.0, step: float = 0.5,
@@ -278,13 +280,16 @@ def in_phase_edge(model: ReducedModel, params: Any, hi: float = 10.0, step: floa
     if not rate(hi) < 0:
         return InPhaseEdge(math.nan, "unstable")
     w = hi - step
-    while w > low:
-        if not rate(w) < 0:
-            return InPhaseEdge(float(brentq(rate, w, above, xtol=tol)), "edge")
+    while w > low and rate(w) < 0:
         above, w = w, w - step
-    if not rate(low) < 0:
-        return InPhaseEdge(float(brentq(rate, low, above, xtol=tol)), "edge")
-    return InPhaseEdge(math.nan, "stable")
+    w = max(w, low)
+    if rate(w) < 0:
+        return InPhaseEdge(math.nan, "stable")
+    edge = float(brentq(rate, w, above, xtol=tol))
+    below = 0.97 * edge
+    grows = (in_phase_stability(model, dataclasses.replace(params, omega=below)).leading_pattern
+             if below >= low else None)
+    return InPhaseEdge(edge, "edge", grows)
 
 
 IN_PHASE_GAIT = {"quadruped": "pronk", "biped": "hop"}
@@ -361,54 +366,58 @@ class GaitOrbit:
         return tuple(round(v / (2.0 * math.pi), 12) % 1.0 for v in self.state[:self.n_legs])
 
 
-def _return_map(model: ReducedModel, params: Any, y: np.ndarray, rtol: float) -> tuple[np.ndarray, float]:
-    """One stride from the section: the state on leg 1's next 2 pi crossing (phases reduced by 2 pi)
-    and the time it took."""
+def _to_section(model: ReducedModel, params: Any, x0: np.ndarray, turns: int, rtol: float,
+                what: str) -> tuple[np.ndarray, float]:
+    """From x0 to where leg 1's phase reaches 2 pi ``turns`` (upward), every phase then reduced by
+    that much: (state, time taken). A cap, not a bound, on the time: 50 unloaded strides (2 pi /
+    omega each); a leg that takes longer is treated as stopped (gait_edge follows omega down to 0.05
+    at the least)."""
     from scipy.integrate import solve_ivp
 
-    n_legs = len(model.leg_names)
-    x0 = np.concatenate([[0.0], y])
+    level = 2.0 * math.pi * turns
 
     def crossing(_t: float, s: np.ndarray) -> float:
-        return s[0] - 2.0 * math.pi
+        return s[0] - level
     crossing.terminal, crossing.direction = True, 1.0
-    # a cap, not a bound: 50 unloaded strides (2 pi / omega each); a leg that takes longer to return
-    # is treated as stopped (gait_edge follows omega down to 0.05 at the least)
     sol = solve_ivp(lambda t, s: model.rhs(s, params), (0.0, 100.0 * math.pi / max(params.omega, 0.05)), x0,
                     method="DOP853", rtol=rtol, atol=1e-12, events=crossing)
     if not sol.t_events[0].size:
-        raise GaitshiftError(f"leg 1 does not complete a stride at omega = {params.omega:g}: no orbit to follow")
+        raise GaitshiftError(f"leg 1 stops at omega = {params.omega:g}: {what}")
     end = sol.y_events[0][0].copy()
-    end[:n_legs] -= 2.0 * math.pi
-    return end[1:], float(sol.t_events[0][0])
+    end[:len(model.leg_names)] -= level
+    return end, float(sol.t_events[0][0])
+
+
+def _return_map(model: ReducedModel, params: Any, y: np.ndarray, rtol: float) -> tuple[np.ndarray, float]:
+    """One stride from the section: the state on leg 1's next 2 pi crossing (phases reduced by 2 pi,
+    leg 1's own dropped) and the time it took."""
+    end, t = _to_section(model, params, np.concatenate([[0.0], y]), 1, rtol, "no orbit to follow")
+    return end[1:], t
 
 
 def gait_orbit(model: ReducedModel, params: Any, guess: np.ndarray, *, tol: float = 1e-10,
                rtol: float = 1e-11, max_iter: int = 20) -> GaitOrbit:
     """The locked gait's orbit nearest ``guess`` (a state with leg 1's phase 0) by Newton's method on
-    the return map, its Jacobian by central differences; GaitshiftError where it does not converge
-    (no such orbit nearby: the gait is gone)."""
+    the return map (its Jacobian by forward differences; the multipliers from central ones);
+    GaitshiftError where it does not converge (no such orbit nearby: the gait is gone)."""
     n_legs = len(model.leg_names)
     y = np.asarray(guess, dtype=float)[1:].copy()
     y[:n_legs - 1] = np.mod(y[:n_legs - 1], 2.0 * math.pi)
 
-    def jacobian(y0: np.ndarray, py0: np.ndarray | None = None, h: float = 1e-6) -> np.ndarray:
-        """Central differences, or forward ones from P(y0) = py0 where given (Newton's steps
-        need no more; the multipliers get the central ones)."""
-        cols = []
-        for i in range(y0.size):
-            d = np.zeros_like(y0)
-            d[i] = h
-            plus = _return_map(model, params, y0 + d, rtol)[0]
-            cols.append((plus - py0) / h if py0 is not None else (plus - _return_map(model, params, y0 - d, rtol)[0]) / (2 * h))
-        return np.stack(cols, axis=1)
+    def step_map(v: np.ndarray) -> np.ndarray:
+        return _return_map(model, params, v, rtol)[0]
+
+    def forward_jacobian(y0: np.ndarray, py0: np.ndarray, h: float = 1e-6) -> np.ndarray:
+        """Forward differences from P(y0) = py0: enough for Newton's steps, at half the strides of
+        central ones (the multipliers get those, ``numerical_jacobian``)."""
+        return np.stack([(step_map(y0 + h * e) - py0) / h for e in np.eye(y0.size)], axis=1)
 
     for _ in range(max_iter):
-        py, _t = _return_map(model, params, y, rtol)
+        py, period = _return_map(model, params, y, rtol)
         r = py - y
         if float(np.max(np.abs(r))) < tol:
             break
-        jac = jacobian(y, py)
+        jac = forward_jacobian(y, py)
         try:
             step = np.linalg.solve(jac - np.eye(y.size), -r)
         except np.linalg.LinAlgError:
@@ -416,8 +425,7 @@ def gait_orbit(model: ReducedModel, params: Any, guess: np.ndarray, *, tol: floa
         y = y + step
     else:
         raise GaitshiftError(f"no orbit near the guess at omega = {params.omega:g} (Newton did not converge)")
-    _, period = _return_map(model, params, y, rtol)
-    mu = np.linalg.eigvals(jacobian(y))
+    mu = np.linalg.eigvals(numerical_jacobian(step_map, y))
     mu = mu[np.argsort(-np.abs(mu), kind="stable")]
     return GaitOrbit(float(params.omega), n_legs, tuple(float(v) for v in np.concatenate([[0.0], y])), period,
                      tuple(complex(v) for v in mu))
@@ -431,20 +439,9 @@ def settled_guess(model: ReducedModel, params: Any, gait: str, settle: float = 2
     n_legs = len(model.leg_names)
     x0 = np.zeros(len(model.state_names))
     x0[:n_legs] = GAIT_PHASES[model.legs][gait]
-    sol = solve_ivp(lambda t, s: model.rhs(s, params), (0.0, settle), x0, method="DOP853", rtol=1e-9, atol=1e-12)
-    x = sol.y[:, -1]
-    k = math.ceil(x[0] / (2.0 * math.pi))
-
-    def crossing(_t: float, s: np.ndarray) -> float:
-        return s[0] - 2.0 * math.pi * k
-    crossing.terminal, crossing.direction = True, 1.0
-    sol = solve_ivp(lambda t, s: model.rhs(s, params), (0.0, 1e3), x, method="DOP853", rtol=1e-9, atol=1e-12,
-                    events=crossing)
-    if not sol.t_events[0].size:
-        raise GaitshiftError(f"leg 1 stops at omega = {params.omega:g}: no {gait} to follow")
-    y = sol.y_events[0][0].copy()
-    y[:n_legs] -= 2.0 * math.pi * k
-    return y
+    x = solve_ivp(lambda t, s: model.rhs(s, params), (0.0, settle), x0, method="DOP853", rtol=1e-9,
+                  atol=1e-12).y[:, -1]
+    return _to_section(model, params, x, math.ceil(x[0] / (2.0 * math.pi)), 1e-9, f"no {gait} to follow")[0]
 
 
 JUMP = 0.15
