@@ -87,6 +87,16 @@ def check_compiled_sources() -> None:
                              "in gaitshift/experiments/__pycache__, or under NUMBA_CACHE_DIR) and run again")
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _blend(share, measured, filtered):
+    """episode._read: the filter's output, the body's own reading, or the share's blend."""
+    if share == 1.0:
+        return filtered
+    if share == 0.0:
+        return measured
+    return (1.0 - share) * measured + share * filtered
+
+
 @njit(cache=True, nogil=True)
 def _period_one(i, k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
                 trunk, root, twist_adr, touch_adr, fall_h, up_min, dt,
@@ -116,18 +126,16 @@ def _period_one(i, k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
     # the filter state before this row's update: a segment's last row is read again as the
     # first row of its continuation, which must not update the filter twice
     f0, f1, f2, v0, v1, v2 = fg[i, 0], fg[i, 1], fg[i, 2], fv[i, 0], fv[i, 1], fv[i, 2]
-    if filt[i, 0] or filt[i, 1] or filt[i, 2]:
+    if filt[i, 0] != 0.0 or filt[i, 1] != 0.0 or filt[i, 2] != 0.0:
         # semi-implicit Euler in physical time: v += dt (-c v + w2 (meas - g)); g += dt v
         fv[i, 0] += dt * (-fc[i, 0] * fv[i, 0] + fw[i, 0] * (g_x - fg[i, 0])); fg[i, 0] += dt * fv[i, 0]
         fv[i, 1] += dt * (-fc[i, 1] * fv[i, 1] + fw[i, 1] * (g_y - fg[i, 1])); fg[i, 1] += dt * fv[i, 1]
         fv[i, 2] += dt * (-fc[i, 2] * fv[i, 2] + fw[i, 2] * (psi - fg[i, 2])); fg[i, 2] += dt * fv[i, 2]
-        # the channels not filtered keep the body's own reading (the filter state still runs)
-        if filt[i, 0]:
-            g_x = fg[i, 0]
-        if filt[i, 1]:
-            g_y = fg[i, 1]
-        if filt[i, 2]:
-            psi = fg[i, 2]
+        # each channel reads its share of the filter (episode._read); the channels not filtered
+        # keep the body's own reading (the filter state still runs)
+        g_x = _blend(filt[i, 0], g_x, fg[i, 0])
+        g_y = _blend(filt[i, 1], g_y, fg[i, 1])
+        psi = _blend(filt[i, 2], psi, fg[i, 2])
     feet = feet_buf[i]
     for j in range(n):
         # a continued segment starts from the previous one's last foot loads (as the single
@@ -332,7 +340,7 @@ def _control(m, d):
         carray(_voidptr(_i8_at(da + _D_AV)), nu, np.float64), bad,
         carray(_voidptr(x[_A_FIRST]), vn, np.float64), carray(_voidptr(x[_A_USEFIRST]), nsim, np.bool_),
         carray(_voidptr(x[_A_FEET]), vn, np.float64), carray(_voidptr(x[_A_GAINS]), v3, np.float64),
-        carray(_voidptr(x[_A_FILT]), v3, np.bool_), carray(_voidptr(x[_A_FW]), v3, np.float64),
+        carray(_voidptr(x[_A_FILT]), v3, np.float64), carray(_voidptr(x[_A_FW]), v3, np.float64),
         carray(_voidptr(x[_A_FC]), v3, np.float64), carray(_voidptr(x[_A_FG]), v3, np.float64),
         carray(_voidptr(x[_A_FV]), v3, np.float64), carray(_voidptr(x[_A_FWD]), nsim, np.float64),
         carray(_voidptr(x[_A_CXY]), (nsim, 2), np.float64), carray(_voidptr(x[_A_THETA]), vn, np.float64),
@@ -635,7 +643,7 @@ def _context(model: mujoco.MjModel, nsub: int, T: int, rest: tuple, rest2: tuple
         (steps, np.int64), (floats, np.float64), (status, np.int64), (n_ctrl, np.int64), (ramp, np.int64),
         (lift_scale, np.float64), (k_done, np.int64), (fall_time, np.float64), (trunk, np.int64),
         (first_touch, np.float64), (use_first_touch, np.bool_), (feet_buf, np.float64),
-        (gains, np.float64), (filt, np.bool_), (fw, np.float64), (fc, np.float64), (fg, np.float64),
+        (gains, np.float64), (filt, np.float64), (fw, np.float64), (fc, np.float64), (fg, np.float64),
         (fv, np.float64), (fwd, np.float64), (cxy, np.float64), (theta, np.float64), (hip, np.float64),
         (contact, np.bool_), (loads, np.float64), (params, np.float64), (ax, np.float64),
         (ay, np.float64), (apsi, np.float64), (fore, np.bool_), (hip_act, np.int64),
@@ -765,11 +773,11 @@ def _trunk_state(xmat: np.ndarray, qpos: np.ndarray, ids: dict[str, Any], gains:
 
 def _filters(configs: Sequence[Any], states: Sequence[Any], xmat: np.ndarray, qpos: np.ndarray,
              ids: dict[str, Any], gains: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Per-simulation trunk-filter flags, (rad/s)^2 and 1/s coefficients, and start states (a
+    """Per-simulation trunk-filter shares (episode.filter_shares), (rad/s)^2 and 1/s coefficients, and start states (a
     fresh start: the measured state, at rest; a continuation: the state it ended with)."""
     from . import episode as ep
     nsim = len(configs)
-    filt = np.array([ep.filtered_channels(c) for c in configs], dtype=np.bool_).reshape(nsim, 3)
+    filt = np.array([ep.filter_shares(c) for c in configs], dtype=np.float64).reshape(nsim, 3)
     fw, fc = np.zeros((nsim, 3)), np.zeros((nsim, 3))
     fg, fv = np.zeros((nsim, 3)), np.zeros((nsim, 3))
     for i, (c, s) in enumerate(zip(configs, states)):

@@ -155,6 +155,14 @@ class EpisodeConfig:
     or rear already lags more than the k_y spring (docs/embodied.md). Biped off: its pelvis spring
     does the filtering in hardware, and the filter made fresh starts fall more (omega_m 3: 10 of
     10 seeds vs 1 of 10). Old configs' true / false read as every channel the body has (quadruped all, biped roll) / off."""
+    pitch_filter_share: float = per_body(quadruped=0.0, biped=0.0)
+    """Share s of g_y read through the pitch spring's software filter (trunk_filter's low-pass with
+    k_y and gamma_y in mapped time), the rest read directly: g_y = (1 - s) g_measured + s g_filtered.
+    It lags the pitch channel by a part of the spring's lag and, with unit static gain, leaves the
+    calibration as it is. 0: the body's own pitch (the packaged bodies); 1 is trunk_filter with
+    pitch. With a pitch tendon stiff enough to put the pronk's lower edge where the reduced
+    model's is, the bound held past the grid's top; a share of 0.1 brings it back to 4.8-5.0, the
+    lower edge staying at 3.4 (docs/embodied.md 12.19). Where trunk_filter includes pitch, 0."""
     stance_push: float = per_body(quadruped=0.370, biped=0.0)
     """Leg extension in stance as a fraction of H: the lift target is stance_push H sin theta while
     sin theta < 0 (controllers.cpg). Quadruped 0.370 (fit, docs/embodied.md 12.8): the stance legs push
@@ -246,6 +254,11 @@ class EpisodeConfig:
                 f"pitch_reflex {self.pitch_reflex:g} reads the trunk's pitch through gain_pitch, which is 0: "
                 f"set gain_pitch to the gain calibrate_gains gives with pitch_reflex={self.pitch_reflex:g} "
                 "(--set gain_pitch=...), or pitch_reflex=0")
+        if self.pitch_filter_share != 0.0 and FILTER_CHANNELS[self.trunk_filter][1]:
+            raise GaitshiftError(
+                f"pitch_filter_share {self.pitch_filter_share:g} with trunk_filter {self.trunk_filter!r}, which "
+                "already reads all of g_y through the filter: set pitch_filter_share=0, or a trunk_filter "
+                "without pitch")
         if self.trot_stride > 0.0 and not self.trot_stride_to > self.trot_stride_from:
             raise GaitshiftError(
                 f"trot_stride_to ({self.trot_stride_to:g} rad/s) must exceed trot_stride_from "
@@ -329,6 +342,7 @@ NOT_APPLICABLE: dict[str, dict[str, tuple[tuple[Any, ...], str]]] = {
               "fore_push": ((0.0,), "it has no fore legs"),
               "lift_feedforward": ((0.0,), "no suspension tendon couples its lifts"),
               "pitch_reflex": ((0.0,), "Eq. (3)-(4) have no g_y"),
+              "pitch_filter_share": ((0.0,), "Eq. (3)-(4) have no g_y"),
               "trot_stride": ((0.0,), "a biped does not trot"),
               "trot_stride_from": ((0.0,), "a biped does not trot"),
               "trot_stride_to": ((0.0,), "a biped does not trot"),
@@ -357,6 +371,7 @@ RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "stance_push": (0.0, True, 1.0, True), "swing_clear": (0.0, True, math.inf, True),
     "lift_feedforward": (0.0, True, 1.0, True), "transient": (0.0, True, 1.0, False),
     "pitch_reflex": (0.0, True, math.inf, True),
+    "pitch_filter_share": (0.0, True, 1.0, True),
     "trot_stride": (0.0, True, math.inf, True), "trot_stride_from": (0.0, True, math.inf, True),
     "trot_stride_to": (0.0, True, math.inf, True),
 }
@@ -637,9 +652,21 @@ def filter_coefficients(config: EpisodeConfig) -> tuple[list[float], list[float]
     return [k_ * sg * sg for k_ in kk], [g_ * sg for g_ in gg]
 
 
-def filtered_channels(config: EpisodeConfig) -> tuple[bool, bool, bool]:
-    """(roll, pitch, twist): which of g_x, g_y, psi the trunk filter low-passes."""
-    return FILTER_CHANNELS[config.trunk_filter]
+def _read(share: float, measured: float, filtered: float) -> float:
+    """A channel's reading: the filter's output, the body's own, or the share's blend of the two
+    (the compiled engine's arithmetic)."""
+    if share == 1.0:
+        return filtered
+    if share == 0.0:
+        return measured
+    return (1.0 - share) * measured + share * filtered
+
+
+def filter_shares(config: EpisodeConfig) -> tuple[float, float, float]:
+    """(roll, pitch, twist): the share of g_x, g_y, psi read through the trunk filter (1 for the
+    channels trunk_filter names, pitch_filter_share for an unnamed pitch, else 0)."""
+    roll, pitch, twist = FILTER_CHANNELS[config.trunk_filter]
+    return float(roll), (1.0 if pitch else config.pitch_filter_share), float(twist)
 
 
 PROGRESS_EVERY = 200
@@ -721,8 +748,8 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
     snapshot, heading, step, soles = body.snapshot, body.heading, cpg.step_bound, body.sole_heights
     drop_a = np.zeros(n)
     isfinite = math.isfinite
-    mask = filtered_channels(config)
-    filt = any(mask)
+    share = filter_shares(config)
+    filt = any(share)
     fw, fc = filter_coefficients(config)
     g0 = body.trunk_state() if state is None else state.trunk_filter
     fg, fv = list(g0[:3]), (list(g0[3:]) if len(g0) > 3 else [0.0, 0.0, 0.0])
@@ -735,7 +762,7 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
             fv[0] += dt * (-fc[0] * fv[0] + fw[0] * (g_x - fg[0])); fg[0] += dt * fv[0]
             fv[1] += dt * (-fc[1] * fv[1] + fw[1] * (g_y - fg[1])); fg[1] += dt * fv[1]
             fv[2] += dt * (-fc[2] * fv[2] + fw[2] * (psi - fg[2])); fg[2] += dt * fv[2]
-            g_x, g_y, psi = (fg[0] if mask[0] else g_x), (fg[1] if mask[1] else g_y), (fg[2] if mask[2] else psi)
+            g_x, g_y, psi = _read(share[0], g_x, fg[0]), _read(share[1], g_y, fg[1]), _read(share[2], psi, fg[2])
         t_rec[k] = data.time
         theta_rec[k] = theta_a
         foot_rec[k] = touch
