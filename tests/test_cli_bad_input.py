@@ -82,7 +82,8 @@ CASES = [
         ["omega=2", "duration=3", "seed=1", "model=biped", "sigma=-1", "m=nan", "gain_roll=1e300",
          "hip_mode=sideways", "transient=1.5", "noequals", "=3", "record=maybe", "sigma=1e5",
          "lift_feedforward=1.5", "lift_feedforward=-0.1", "pitch_reflex=-1", "swing_clear_omega_ref=-1",
-         "swing_clear_omega_ref=inf", "trot_stride=-0.5", "trot_stride_to=5", "trot_stride_from=nan"]))),
+         "swing_clear_omega_ref=inf", "trot_stride=-0.5", "trot_stride_to=5", "trot_stride_from=nan",
+         "pitch_filter_share=1.5", "pitch_filter_share=nan"]))),
     (RUN + ["--fps", "30", "--width", "320", "--height", "240", "--video"], "sub/dir/v.mp4 --camera", TEXT),
     (REDUCED, "--omega", st.one_of(NEGATIVE, HUGE, NOT_NUMBER)),
     (REDUCED, "--dt", st.one_of(NON_POSITIVE, NOT_NUMBER, st.sampled_from(["1e-9", "0.03", "0.007"]))),
@@ -139,7 +140,8 @@ CASES = [
         ["pitch_reflex=-1", "lift_height=0", "sigma=nan", "model=biped", "model_file=x.xml", "omega=2",
          "swing_clear_omega_ref=5"]))),
     (["modes", "biped"], "--set", st.just("pitch_reflex=0.5")),
-    (["run", "biped", "--duration", "1"], "--set", st.sampled_from(["trot_stride=0.5", "trot_stride_to=20"])),
+    (["run", "biped", "--duration", "1"], "--set", st.sampled_from(["trot_stride=0.5", "trot_stride_to=20",
+                                                                  "pitch_filter_share=0.5"])),
 ]
 
 

@@ -52,16 +52,22 @@ def test_the_pitch_read_is_the_blend_of_the_body_and_the_spring_filter():
     assert np.max(np.abs(got - np.array(measured))) > 0.01
 
 
-def test_the_compiled_engine_reads_the_same_blend():
-    cfg = ep.make_config(model="quadruped", omega=3.4, duration=1.5, seed=2, pitch_filter_share=0.6)
-    ref, got = ep.simulate_reference(cfg, None), run_batch([cfg], nthread=1)[0]
-    for k in ("g_y", "theta", "qpos"):
+def test_a_share_alone_switches_the_filter_on_in_both_loops():
+    """With trunk_filter off, a share runs the filter by itself: a segment continued from a
+    filter-off end state reads the same in the compiled engine as in the Python reference."""
+    off = ep.make_config(model="quadruped", omega=3.4, duration=1.0, seed=2, trunk_filter="off")
+    start = ep.simulate_reference(off, None).end_state
+    cfg = dataclasses.replace(off, pitch_filter_share=0.3, duration=1.5)
+    ref, got = ep.simulate_reference(cfg, start), run_batch([cfg], [start], nthread=1)[0]
+    for k in ("g_x", "g_y", "psi", "theta", "qpos"):
         np.testing.assert_array_equal(ref.trajectory[k], got.trajectory[k], err_msg=k)
+    own = ep.simulate_reference(dataclasses.replace(cfg, pitch_filter_share=0.0), start).trajectory["g_y"]
+    assert np.max(np.abs(ref.trajectory["g_y"] - own)) > 1e-3  # the share did switch the filter on
 
 
 @pytest.mark.parametrize("kw, message", [
-    (dict(model="quadruped", pitch_filter_share=1.5), "pitch_filter_share"),
-    (dict(model="quadruped", pitch_filter_share=-0.1), "pitch_filter_share"),
+    (dict(model="quadruped", pitch_filter_share=1.5), r"pitch_filter_share must be in \[0, 1\], got 1.5"),
+    (dict(model="quadruped", pitch_filter_share=-0.1), r"pitch_filter_share must be in \[0, 1\], got -0.1"),
     (dict(model="quadruped", pitch_filter_share=0.5, trunk_filter="all"), "already reads all of g_y"),
     (dict(model="biped", pitch_filter_share=0.5), "does not apply to the biped"),
 ])

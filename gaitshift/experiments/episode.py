@@ -162,7 +162,8 @@ class EpisodeConfig:
     calibration as it is. 0: the body's own pitch (the packaged bodies); 1 is trunk_filter with
     pitch. With a pitch tendon stiff enough to put the pronk's lower edge where the reduced
     model's is, the bound held past the grid's top; a share of 0.1 brings it back to 4.8-5.0, the
-    lower edge staying at 3.4 (docs/embodied.md 12.19). Where trunk_filter includes pitch, 0."""
+    lower edge at 3.2-3.4, but agreement going down pays (docs/embodied.md 12.19). Where
+    trunk_filter includes pitch, 0."""
     stance_push: float = per_body(quadruped=0.370, biped=0.0)
     """Leg extension in stance as a fraction of H: the lift target is stance_push H sin theta while
     sin theta < 0 (controllers.cpg). Quadruped 0.370 (fit, docs/embodied.md 12.8): the stance legs push
@@ -218,7 +219,7 @@ class EpisodeConfig:
     not act through the swinging legs, as the pitch suspension tendon does (docs/embodied.md 12.13;
     an attitude control through the stance hips, as in Raibert's hopping machines). It reads the
     pitch from the g_y the CPG reads, g_y / K_pitch with K_pitch the gain in force at that omega
-    (``gains``; g_y low-passed where trunk_filter includes pitch), and the static calibration, which
+    (``gains``; g_y low-passed where trunk_filter includes pitch, in part by pitch_filter_share), and the static calibration, which
     runs with it, from the trunk itself: the two agree at rest. 0: off (the packaged bodies). The
     gains must be recalibrated for any other value (``calibrate_gains(..., pitch_reflex=)``; ``fit``
     does)."""
