@@ -525,7 +525,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
             model, dataclasses.replace(params, omega=f * edge), found.grows_below)} for f in (0.97, 1.03)]
     out["in_phase"] = orbit
     if args.gaits and args.json:
-        out["gaits"] = _gait_edges(model, params, stability, echo=None)
+        out["gaits"] = _gait_edges(model, params, stability, echo=None, workers=_stability_workers(args))
     if args.json:
         print(dumps(out))
         return 0
@@ -555,8 +555,13 @@ def cmd_stability(args: argparse.Namespace) -> int:
     if args.gaits:
         print("each gait's orbit (Poincaré section, Newton, multipliers of the return map), followed both ways:", flush=True)
         _gait_edges(model, params, stability, echo=lambda line: print("  " + line, flush=True),
-                    progress=lambda line: print("  " + line, file=sys.stderr, flush=True))
+                    progress=lambda line: print("  " + line, file=sys.stderr, flush=True), workers=_stability_workers(args))
     return 0
+
+
+def _stability_workers(args: argparse.Namespace) -> int:
+    import os
+    return args.workers or os.cpu_count() or 1
 
 
 def _gait_side(e: dict[str, Any], end: str) -> str:
@@ -566,24 +571,32 @@ def _gait_side(e: dict[str, Any], end: str) -> str:
 
 
 def _gait_edges(model: Any, params: Any, stability: Any, echo: Callable[[str], None] | None,
-                progress: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Each gait of GAIT_STARTS followed both ways from one settled orbit to where it turns unstable
-    or is lost; a gait not stable at its start (for these parameters) is 'absent', with the reason.
-    ``progress`` hears which gait is being followed (the walk's long strides take minutes)."""
-    out: dict[str, Any] = {}
-    for gait, start in stability.GAIT_STARTS[model.legs].items():
+                progress: Callable[[str], None] | None = None, workers: int = 1) -> dict[str, Any]:
+    """Each gait of GAIT_STARTS followed both ways from its settled orbit to where it turns unstable
+    or is lost, each side a task (``stability.gait_side``) on ``workers`` processes; a gait not
+    stable at its start (for these parameters) is 'absent', with the reason. ``progress`` hears each
+    side as it finishes (the walk's long strides take minutes)."""
+    from .experiments.executor import run_tasks
+    starts = stability.GAIT_STARTS[model.legs]
+    tasks = [(model.name, params, gait, start, way) for gait, start in starts.items() for way in ("down", "up")]
+    if progress is not None:
+        progress(f"following {', '.join(starts)} both ways ({len(tasks)} sides on {min(workers, len(tasks))} "
+                 "worker(s)) …")
+
+    def done(i: int) -> None:
         if progress is not None:
-            progress(f"following the {gait} from ω = {start:g} …")
-        try:
-            first = stability.start_orbit(model, params, gait, start)
-        except GaitshiftError as exc:
-            out[gait] = {"start": start, "absent": str(exc)}
+            progress(f"{tasks[i][2]} {tasks[i][4]}: done")
+    sides = dict(zip(((t[2], t[4]) for t in tasks), run_tasks(stability.gait_side, tasks, workers, done)))
+    out: dict[str, Any] = {}
+    for gait, start in starts.items():
+        down, up = sides[gait, "down"], sides[gait, "up"]
+        if isinstance(down, str):  # no stable orbit at its start: both sides say so
+            out[gait] = {"start": start, "absent": down}
             if echo is not None:
-                echo(f"{gait}: not followed ({exc})")
+                echo(f"{gait}: not followed ({down})")
             continue
         edges: dict[str, Any] = {"start": start}
-        for way in ("down", "up"):
-            e = stability.gait_edge(model, params, gait, start, way, tol=1e-3, first=first)
+        for way, e in (("down", down), ("up", up)):
             edges[way] = {"omega": e.omega, "reason": e.reason,
                           "leading": None if e.leading is None else [e.leading.real, e.leading.imag]}
         out[gait] = edges
@@ -950,6 +963,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--gaits", action="store_true",
                     help="also follow each gait's orbit (Poincare section, Newton) both ways to where it turns "
                          "unstable: the gaits' true bistable ranges (a few minutes)")
+    st.add_argument("--workers", type=_number("--workers", lo=1, integer=True), default=None,
+                    help="--gaits: processes following the gaits' sides at once (default: the CPU count)")
     st.add_argument("--json", action="store_true", help="print one JSON object")
     st.set_defaults(func=cmd_stability)
 

@@ -131,6 +131,7 @@ CASES = [
     (["stability", "biped"], "--set", st.one_of(UNKNOWN_NAME, st.sampled_from(
         ["m=1e300", "m=0", "m=-2", "k_x=1e300", "gamma_x=-1", "omega=1e300"]))),
     (["stability", "quadruped"], "--set", st.sampled_from(["m=1e300", "gamma_y=1e200", "k_y=-1"])),
+    (["stability", "quadruped", "--gaits"], "--workers", st.sampled_from(["0", "-1", "1.5", "two", "nan"])),
     (["reproduce", "--out", "o"], "--seed", BAD_SEED),
     (["render", "nothere", "--video", "v.mp4"], "--fps", BAD_FPS),
     (["render"], "--video v.mp4", st.sampled_from(["nothere", ".", "/nonexistent/run"])),

@@ -189,3 +189,24 @@ def test_the_quadrupeds_trot_turns_unstable_before_its_sweep_leaves_it():
     unstable = stability.gait_orbit(QUAD, _at(QUAD, edge.omega + 0.15), np.asarray(orbit.state))
     assert abs(unstable.multipliers[0]) > 1.2
     assert _cycles_apart(_section_phase(QUAD, edge.omega + 0.15, unstable.state, 1), 0.0) < 0.05
+
+
+def test_a_gaits_sides_in_worker_processes_are_the_serial_ones():
+    """stability --gaits runs each gait's side as a task (stability.gait_side) on worker processes:
+    the biped's hop followed down, and its walk's start with m 6 (no walk there), give in two
+    spawned workers exactly what they give here, in the tasks' order."""
+    import os
+    from gaitshift.experiments.executor import run_tasks
+    tasks = [("reduced-biped", BIPED.make_params(), "hop", 3.5, "down", 1e-2),
+             ("reduced-biped", BIPED.make_params(m=6.0), "walk", 1.5, "up", 1e-2)]
+    here = [stability.gait_side(*t) for t in tasks]
+    seen = []
+    there = run_tasks(stability.gait_side, tasks, workers=2, on_done=seen.append)
+    assert there == here and sorted(seen) == [0, 1]
+    assert isinstance(here[0], stability.GaitEdge) and here[0].reason == "unstable"
+    assert "no walk to follow" in here[1]
+    pids = run_tasks(os.getpid, [(), (), ()], workers=2)
+    assert os.getpid() not in pids  # they did run elsewhere
+    with pytest.raises(ValueError):
+        run_tasks(math.sqrt, [(4.0,), (-1.0,)], workers=2)  # a task's error reaches the caller
+    assert run_tasks(math.sqrt, [(4.0,), (9.0,)], workers=1) == [2.0, 3.0]

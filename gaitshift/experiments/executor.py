@@ -110,6 +110,63 @@ def _kill_pool(pool: ProcessPoolExecutor) -> None:
             pass
 
 
+def _spawn_pool(workers: int) -> ProcessPoolExecutor:
+    """Local workers started by spawn, each dying with this process (``_worker_init``)."""
+    if _QUIET_TRACKER not in sys.warnoptions:
+        sys.warnoptions.append(_QUIET_TRACKER)
+    return ProcessPoolExecutor(max_workers=max(1, workers), mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_worker_init, initargs=(os.getpid(),))
+
+
+def _submit(pool: ProcessPoolExecutor, fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]]) -> list[Any]:
+    """fn(*task) for each task submitted to ``pool``. Children inherit the signal mask: SIGINT stays
+    blocked in them until their initializer has set it to SIG_IGN, so a Ctrl-C during start-up
+    cannot print a child's traceback."""
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        return [pool.submit(fn, *task) for task in tasks]
+    finally:
+        if main_thread:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], workers: int,
+              on_done: Callable[[int], None] | None = None) -> list[Any]:
+    """fn(*task) for each task, in the tasks' order. workers 1: here, one after another; more: in
+    spawned local workers that die with their parent (a Ctrl-C kills them, as a sweep's).
+    ``on_done`` hears each task's index as it finishes. fn must be importable by name."""
+    if workers <= 1 or len(tasks) <= 1:
+        out = []
+        for i, task in enumerate(tasks):
+            out.append(fn(*task))
+            if on_done is not None:
+                on_done(i)
+        return out
+    pool = _spawn_pool(min(workers, len(tasks)))
+    try:
+        futures = _submit(pool, fn, tasks)
+        index = {f: i for i, f in enumerate(futures)}
+        pending = set(futures)
+        try:
+            while pending:
+                done, pending = wait(pending, timeout=0.5, return_when=FIRST_EXCEPTION)
+                for f in done:
+                    if f.exception() is not None:
+                        raise f.exception()
+                    if on_done is not None:
+                        on_done(index[f])
+        except BrokenProcessPool:
+            raise GaitshiftError("a worker died (killed, or out of memory); rerun the command") from None
+        return [f.result() for f in futures]
+    except BaseException:
+        _kill_pool(pool)
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
 def split(lanes: Sequence[Lane], groups: int) -> list[list[Lane]]:
     """Round-robin groups of lane chains (up and down of one map row land in different groups,
     unless the down lane follows the up lane: a loop runs in one group, in order)."""
@@ -175,22 +232,9 @@ _QUIET_TRACKER = "ignore:resource_tracker:UserWarning"
 
 
 def _run_local(tasks: list[tuple[SweepJob, list[Lane]]], workers: int, count: Callable[[], int], bar: tqdm) -> None:
-    if _QUIET_TRACKER not in sys.warnoptions:
-        sys.warnoptions.append(_QUIET_TRACKER)
-    ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=max(1, workers), mp_context=ctx, initializer=_worker_init,
-                               initargs=(os.getpid(),))
-    main_thread = threading.current_thread() is threading.main_thread()
+    pool = _spawn_pool(workers)
     try:
-        # Children inherit the signal mask: SIGINT stays blocked in them until their initializer
-        # has set it to SIG_IGN, so a Ctrl-C during start-up cannot print a child's traceback.
-        if main_thread:
-            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            futures = [pool.submit(run_group, job, g) for job, g in tasks]
-        finally:
-            if main_thread:
-                signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        futures = _submit(pool, run_group, tasks)
         try:
             _watch(futures, count, bar, lambda fs: wait(fs, timeout=0.5, return_when=FIRST_EXCEPTION))
         except BrokenProcessPool:

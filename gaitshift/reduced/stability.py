@@ -520,3 +520,17 @@ def gait_edge(model: ReducedModel, params: Any, gait: str, start: float, directi
         else:
             bad, hi = orbit, mid
     return GaitEdge(gait, direction, lo, "lost" if bad is None else "unstable", None if bad is None else bad.multipliers[0])
+
+
+def gait_side(model_name: str, params: Any, gait: str, start: float, direction: str,
+              tol: float = 1e-3) -> GaitEdge | str:
+    """One side of ``gait``'s stable range: its orbit settled at ``start`` (``start_orbit``) and
+    followed in ``direction`` (``gait_edge``); the reason as text where there is no stable orbit at
+    ``start`` to follow. Takes the model by name, so that a worker process can run it."""
+    from .models import get_model
+    model = get_model(model_name)
+    try:
+        first = start_orbit(model, params, gait, start)
+    except GaitshiftError as exc:
+        return str(exc)
+    return gait_edge(model, params, gait, start, direction, tol=tol, first=first)
