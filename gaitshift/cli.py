@@ -591,6 +591,7 @@ def _gait_edges(model: Any, params: Any, stability: Any, echo: Callable[[str], N
     for gait, start in starts.items():
         down, up = sides[gait, "down"], sides[gait, "up"]
         if isinstance(down, str):  # no stable orbit at its start: both sides say so
+            assert isinstance(up, str), (gait, up)
             out[gait] = {"start": start, "absent": down}
             if echo is not None:
                 echo(f"{gait}: not followed ({down})")

@@ -210,3 +210,6 @@ def test_a_gaits_sides_in_worker_processes_are_the_serial_ones():
     with pytest.raises(ValueError):
         run_tasks(math.sqrt, [(4.0,), (-1.0,)], workers=2)  # a task's error reaches the caller
     assert run_tasks(math.sqrt, [(4.0,), (9.0,)], workers=1) == [2.0, 3.0]
+    from gaitshift.errors import GaitshiftError
+    with pytest.raises(GaitshiftError, match="a worker died"):
+        run_tasks(os._exit, [(1,), (1,)], workers=2)  # a worker that dies is one line, not a traceback

@@ -110,6 +110,11 @@ def _kill_pool(pool: ProcessPoolExecutor) -> None:
             pass
 
 
+_QUIET_TRACKER = "ignore:resource_tracker:UserWarning"
+"""After a kill -9 of the sweep, multiprocessing's resource tracker removes the pool's semaphores
+(its job) and warns that it did; the tracker takes its warning filters from sys.warnoptions."""
+
+
 def _spawn_pool(workers: int) -> ProcessPoolExecutor:
     """Local workers started by spawn, each dying with this process (``_worker_init``)."""
     if _QUIET_TRACKER not in sys.warnoptions:
@@ -146,10 +151,10 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], workers:
         return out
     pool = _spawn_pool(min(workers, len(tasks)))
     try:
-        futures = _submit(pool, fn, tasks)
-        index = {f: i for i, f in enumerate(futures)}
-        pending = set(futures)
         try:
+            futures = _submit(pool, fn, tasks)
+            index = {f: i for i, f in enumerate(futures)}
+            pending = set(futures)
             while pending:
                 done, pending = wait(pending, timeout=0.5, return_when=FIRST_EXCEPTION)
                 for f in done:
@@ -226,16 +231,13 @@ def run_sweeps(jobs: Sequence[tuple[SweepJob, Sequence[Lane]]], *, executor: str
     return [store.rows() for store in stores]
 
 
-_QUIET_TRACKER = "ignore:resource_tracker:UserWarning"
-"""After a kill -9 of the sweep, multiprocessing's resource tracker removes the pool's semaphores
-(its job) and warns that it did; the tracker takes its warning filters from sys.warnoptions."""
 
 
 def _run_local(tasks: list[tuple[SweepJob, list[Lane]]], workers: int, count: Callable[[], int], bar: tqdm) -> None:
     pool = _spawn_pool(workers)
     try:
-        futures = _submit(pool, run_group, tasks)
         try:
+            futures = _submit(pool, run_group, tasks)
             _watch(futures, count, bar, lambda fs: wait(fs, timeout=0.5, return_when=FIRST_EXCEPTION))
         except BrokenProcessPool:
             raise GaitshiftError("a sweep worker died (killed, or out of memory); the points it saved are "

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import GaitshiftError
 from . import biped as _biped, quadruped as _quadruped
-from .models import ReducedModel
+from .models import ReducedModel, get_model
 
 
 def numerical_jacobian(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray, eps: float = 1e-6) -> np.ndarray:
@@ -527,7 +527,6 @@ def gait_side(model_name: str, params: Any, gait: str, start: float, direction: 
     """One side of ``gait``'s stable range: its orbit settled at ``start`` (``start_orbit``) and
     followed in ``direction`` (``gait_edge``); the reason as text where there is no stable orbit at
     ``start`` to follow. Takes the model by name, so that a worker process can run it."""
-    from .models import get_model
     model = get_model(model_name)
     try:
         first = start_orbit(model, params, gait, start)
