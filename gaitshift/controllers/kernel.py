@@ -28,6 +28,18 @@ HIP_PHASE, HIP_GATED, HIP_HOP_GATED = 0.0, 1.0, 2.0
 
 
 @njit(cache=True, nogil=True)
+def trunk_read(share: float, measured: float, filtered: float) -> float:
+    """A trunk channel as the CPG reads it: the software filter's output (share 1), the body's own
+    reading (0), or the share's blend of the two (``EpisodeConfig.pitch_filter_share``). Called by
+    the compiled engine and by its Python reference alike."""
+    if share == 1.0:
+        return filtered
+    if share == 0.0:
+        return measured
+    return (1.0 - share) * measured + share * filtered
+
+
+@njit(cache=True, nogil=True)
 def trot_coordination(t_lf: float, t_rf: float, t_lh: float, t_rh: float) -> float:
     """1 where the phases are a trot's (each diagonal in phase, the fore pair in antiphase), 0 in
     a bound, a pronk or a pace, 1/4 in a quarter-offset walk: (1 + cos(LF - RH)) (1 + cos(RF - LH))

@@ -87,16 +87,6 @@ def check_compiled_sources() -> None:
                              "in gaitshift/experiments/__pycache__, or under NUMBA_CACHE_DIR) and run again")
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _blend(share, measured, filtered):
-    """episode._read: the filter's output, the body's own reading, or the share's blend."""
-    if share == 1.0:
-        return filtered
-    if share == 0.0:
-        return measured
-    return (1.0 - share) * measured + share * filtered
-
-
 @njit(cache=True, nogil=True)
 def _period_one(i, k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
                 trunk, root, twist_adr, touch_adr, fall_h, up_min, dt,
@@ -131,11 +121,11 @@ def _period_one(i, k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
         fv[i, 0] += dt * (-fc[i, 0] * fv[i, 0] + fw[i, 0] * (g_x - fg[i, 0])); fg[i, 0] += dt * fv[i, 0]
         fv[i, 1] += dt * (-fc[i, 1] * fv[i, 1] + fw[i, 1] * (g_y - fg[i, 1])); fg[i, 1] += dt * fv[i, 1]
         fv[i, 2] += dt * (-fc[i, 2] * fv[i, 2] + fw[i, 2] * (psi - fg[i, 2])); fg[i, 2] += dt * fv[i, 2]
-        # each channel reads its share of the filter (episode._read); the channels not filtered
-        # keep the body's own reading (the filter state still runs)
-        g_x = _blend(filt[i, 0], g_x, fg[i, 0])
-        g_y = _blend(filt[i, 1], g_y, fg[i, 1])
-        psi = _blend(filt[i, 2], psi, fg[i, 2])
+        # each channel reads its share of the filter; the channels not filtered keep the body's
+        # own reading (the filter state still runs)
+        g_x = _k.trunk_read(filt[i, 0], g_x, fg[i, 0])
+        g_y = _k.trunk_read(filt[i, 1], g_y, fg[i, 1])
+        psi = _k.trunk_read(filt[i, 2], psi, fg[i, 2])
     feet = feet_buf[i]
     for j in range(n):
         # a continued segment starts from the previous one's last foot loads (as the single

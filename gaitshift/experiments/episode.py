@@ -31,6 +31,7 @@ import gaitshift
 from gaitshift.analysis import gait as gait_mod
 from gaitshift.analysis import metrics as metrics_mod
 from gaitshift.controllers.cpg import FEEDBACK_MODES, HIP_MODES, ControllerParams, CPGController, lift_factor
+from gaitshift.controllers.kernel import trunk_read
 from gaitshift.errors import GaitshiftError
 from gaitshift.output.files import atomic_path, ensure_dir, versions, write_json
 from gaitshift.reduced import biped as reduced_biped, quadruped as reduced_quadruped
@@ -219,8 +220,8 @@ class EpisodeConfig:
     not act through the swinging legs, as the pitch suspension tendon does (docs/embodied.md 12.13;
     an attitude control through the stance hips, as in Raibert's hopping machines). It reads the
     pitch from the g_y the CPG reads, g_y / K_pitch with K_pitch the gain in force at that omega
-    (``gains``; g_y low-passed where trunk_filter includes pitch, in part by pitch_filter_share), and the static calibration, which
-    runs with it, from the trunk itself: the two agree at rest. 0: off (the packaged bodies). The
+    (``gains``; g_y low-passed where trunk_filter includes pitch, in part by pitch_filter_share),
+    and the static calibration, which runs with it, from the trunk itself: the two agree at rest. 0: off (the packaged bodies). The
     gains must be recalibrated for any other value (``calibrate_gains(..., pitch_reflex=)``; ``fit``
     does)."""
     start_ramp: float = 1.0
@@ -653,16 +654,6 @@ def filter_coefficients(config: EpisodeConfig) -> tuple[list[float], list[float]
     return [k_ * sg * sg for k_ in kk], [g_ * sg for g_ in gg]
 
 
-def _read(share: float, measured: float, filtered: float) -> float:
-    """A channel's reading: the filter's output, the body's own, or the share's blend of the two
-    (the compiled engine's arithmetic)."""
-    if share == 1.0:
-        return filtered
-    if share == 0.0:
-        return measured
-    return (1.0 - share) * measured + share * filtered
-
-
 def filter_shares(config: EpisodeConfig) -> tuple[float, float, float]:
     """(roll, pitch, twist): the share of g_x, g_y, psi read through the trunk filter (1 for the
     channels trunk_filter names, pitch_filter_share for an unnamed pitch, else 0)."""
@@ -763,7 +754,8 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
             fv[0] += dt * (-fc[0] * fv[0] + fw[0] * (g_x - fg[0])); fg[0] += dt * fv[0]
             fv[1] += dt * (-fc[1] * fv[1] + fw[1] * (g_y - fg[1])); fg[1] += dt * fv[1]
             fv[2] += dt * (-fc[2] * fv[2] + fw[2] * (psi - fg[2])); fg[2] += dt * fv[2]
-            g_x, g_y, psi = _read(share[0], g_x, fg[0]), _read(share[1], g_y, fg[1]), _read(share[2], psi, fg[2])
+            g_x, g_y, psi = (trunk_read(share[0], g_x, fg[0]), trunk_read(share[1], g_y, fg[1]),
+                             trunk_read(share[2], psi, fg[2]))
         t_rec[k] = data.time
         theta_rec[k] = theta_a
         foot_rec[k] = touch

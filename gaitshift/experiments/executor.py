@@ -231,8 +231,6 @@ def run_sweeps(jobs: Sequence[tuple[SweepJob, Sequence[Lane]]], *, executor: str
     return [store.rows() for store in stores]
 
 
-
-
 def _run_local(tasks: list[tuple[SweepJob, list[Lane]]], workers: int, count: Callable[[], int], bar: tqdm) -> None:
     pool = _spawn_pool(workers)
     try:
