@@ -83,7 +83,9 @@ CASES = [
          "hip_mode=sideways", "transient=1.5", "noequals", "=3", "record=maybe", "sigma=1e5",
          "lift_feedforward=1.5", "lift_feedforward=-0.1", "pitch_reflex=-1", "swing_clear_omega_ref=-1",
          "swing_clear_omega_ref=inf", "trot_stride=-0.5", "trot_stride_to=5", "trot_stride_from=nan",
-         "pitch_filter_share=1.5", "pitch_filter_share=nan"]))),
+         "pitch_filter_share=1.5", "pitch_filter_share=nan", "bound_swing_feedforward=1.5",
+         "bound_swing_feedforward=-0.2", "bound_swing_to=nan"]))),
+    (RUN, "--set", st.sampled_from(["bound_swing_to=10", "bound_swing_from=30"])),
     (RUN + ["--fps", "30", "--width", "320", "--height", "240", "--video"], "sub/dir/v.mp4 --camera", TEXT),
     (REDUCED, "--omega", st.one_of(NEGATIVE, HUGE, NOT_NUMBER)),
     (REDUCED, "--dt", st.one_of(NON_POSITIVE, NOT_NUMBER, st.sampled_from(["1e-9", "0.03", "0.007"]))),
@@ -142,7 +144,8 @@ CASES = [
          "swing_clear_omega_ref=5"]))),
     (["modes", "biped"], "--set", st.just("pitch_reflex=0.5")),
     (["run", "biped", "--duration", "1"], "--set", st.sampled_from(["trot_stride=0.5", "trot_stride_to=20",
-                                                                  "pitch_filter_share=0.5"])),
+                                                                  "pitch_filter_share=0.5",
+                                                                  "bound_swing_feedforward=0.5"])),
 ]
 
 

@@ -52,7 +52,8 @@ def test_controller_takes_every_setting_from_the_config():
     cfg = make_config(model="quadruped", omega=2.0, sigma=5.0, hip_amplitude=0.07, lift_height=0.03, fore_push=0.01,
                       hip_mode="phase", amp_omega_ref=9.0, lift_omega_ref=8.0, m=1.5, feedback="tegotae",
                       stance_push=0.2, swing_clear=0.3, swing_clear_omega_ref=12.0, lift_feedforward=0.2,
-                      trot_stride=0.4, trot_stride_from=6.0, trot_stride_to=11.0)
+                      trot_stride=0.4, trot_stride_from=6.0, trot_stride_to=11.0, bound_swing_feedforward=0.3,
+                      bound_swing_from=5.0, bound_swing_to=20.0)
     model = load_model(model_path("quadruped"))
     p = cfg.controller_params(model, [4, 5, 6, 7])
     assert (p.omega_m, p.sigma, p.m, p.feedback, p.hip_amplitude, p.lift_height, p.fore_push, p.hip_mode,
@@ -69,7 +70,14 @@ def test_controller_takes_every_setting_from_the_config():
     assert len(p.lift_coupling) == len(rows) == 2
     for (c, b), (c0, b0) in zip(p.lift_coupling, rows):
         assert c == c0 and b == tuple(cfg.lift_feedforward * v for v in b0)
-    assert make_config(cfg, lift_feedforward=0.0).controller_params(model, [4, 5, 6, 7]).lift_coupling == ()
+    assert (p.bound_swing_gain, p.bound_swing_from, p.bound_swing_to, p.feedforward_base) == (0.3 / 0.2 - 1.0, 5.0,
+                                                                                            20.0, 1.0)
+    # without the lift feed-forward the rows carry the bound's swing feed-forward alone, where it acts
+    alone = make_config(cfg, lift_feedforward=0.0).controller_params(model, [4, 5, 6, 7])
+    assert (alone.bound_swing_gain, alone.feedforward_base) == (1.0, 0.0)
+    assert all(b == tuple(0.3 * v for v in b0) for (_, b), (_, b0) in zip(alone.lift_coupling, rows))
+    for off in (dict(bound_swing_feedforward=0.0), dict(omega=4.0)):  # off, or above bound_swing_to (5 x 4 rad/s)
+        assert make_config(cfg, lift_feedforward=0.0, **off).controller_params(model, [4, 5, 6, 7]).lift_coupling == ()
     # the pitch reflex: R rad of hip per rad of pitch, passed on per unit of g_y = K_pitch pitch (the
     # gain in force, scaled by the lift factor at this omega), so the hip offset is -R pitch; off by default
     assert (q0 := make_config(model="quadruped")).pitch_reflex == 0.0 and \
@@ -93,6 +101,28 @@ def test_trot_stride_settings_are_checked():
     with pytest.raises(GaitshiftError, match="does not apply to the biped"):
         make_config(model="biped", trot_stride=0.5)
     assert make_config(model="quadruped", trot_stride=0.0, trot_stride_to=5.0).trot_stride_to == 5.0  # off
+
+
+def test_bound_swing_settings_are_checked():
+    with pytest.raises(GaitshiftError, match=r"bound_swing_to \(10 rad/s\) must exceed bound_swing_from \(16"):
+        make_config(model="quadruped", bound_swing_feedforward=0.5, bound_swing_to=10.0)
+    with pytest.raises(GaitshiftError, match=r"bound_swing_feedforward must be in \[0, 1\], got 1.5"):
+        make_config(model="quadruped", bound_swing_feedforward=1.5)
+    for name in ("bound_swing_feedforward", "bound_swing_from", "bound_swing_to"):
+        with pytest.raises(GaitshiftError, match=f"{name} = 0.5 does not apply to the biped \\(a biped does not bound"):
+            make_config(model="biped", **{name: 0.5})
+    with pytest.raises(GaitshiftError, match="lift_feedforward 1e-310 is too small for bound_swing_feedforward"):
+        make_config(model="quadruped", lift_feedforward=1e-310)
+    assert make_config(model="quadruped", lift_feedforward=1e-310, bound_swing_feedforward=0.0).lift_feedforward > 0
+    # a config.json written before the field ran without it
+    from gaitshift.experiments.episode import stored_settings
+    assert stored_settings({"model": "quadruped"})["bound_swing_feedforward"] == 0.0
+    assert stored_settings({"model": "quadruped", "bound_swing_feedforward": 0.4})["bound_swing_feedforward"] == 0.4
+    off = make_config(model="quadruped", bound_swing_feedforward=0.0, bound_swing_to=10.0)  # references unread
+    assert off.bound_swing_to == 10.0
+    q = make_config(model="quadruped")
+    assert (q.bound_swing_feedforward, q.bound_swing_from, q.bound_swing_to) == (0.4, 16.0, 25.7)  # packaged
+    assert make_config(model="biped").bound_swing_feedforward == 0.0
 
 
 def test_a_per_body_default_names_every_body():

@@ -453,27 +453,29 @@ def test_missing_or_malformed_model_file(tmp_path):
     assert "joint 'twist'" in str(e.value) and "keyframe" not in str(e.value)  # the one it has is not named
 
 
-@pytest.mark.parametrize("feedback, hip_mode, push, clear, feedforward, reflex, clear_ref, stride", [
-    ("trunk", "gated", 0.0, 0.0, 0.0, 0.0, 0.0, 0.9), ("tegotae", "gated", 0.0, 0.0, 0.0, 0.0, 0.0, 0.9),
-    ("trunk", "phase", 0.0, 0.0, 0.0, 0.0, 0.0, 0.9), ("trunk", "hop_gated", 0.0, 0.0, 0.0, 0.0, 0.0, 0.9),
-    ("trunk", "gated", 0.3, 0.0, 0.0, 0.0, 0.0, 0.9), ("trunk", "gated", 0.0, 0.4, 0.0, 0.0, 0.0, 0.9),
-    ("trunk", "gated", 0.2, 0.1, 0.0, 0.0, 0.0, 0.9), ("trunk", "gated", 0.2, 0.1, 0.7, 0.0, 0.0, 0.9),
-    ("trunk", "gated", 0.2, 0.1, 0.0, 0.6, 0.0, 0.9), ("trunk", "gated", 0.2, 0.4, 0.0, 0.0, 60.0, 0.9),
-    ("trunk", "gated", 0.2, 0.1, 0.0, 0.0, 0.0, 0.0), ("trunk", "phase", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)])
+@pytest.mark.parametrize("feedback, hip_mode, push, clear, feedforward, reflex, clear_ref, stride, bound", [
+    ("trunk", "gated", 0.0, 0.0, 0.0, 0.0, 0.0, 0.9, 0.0), ("tegotae", "gated", 0.0, 0.0, 0.0, 0.0, 0.0, 0.9, 0.0),
+    ("trunk", "phase", 0.0, 0.0, 0.0, 0.0, 0.0, 0.9, 0.0), ("trunk", "hop_gated", 0.0, 0.0, 0.0, 0.0, 0.0, 0.9, 0.0),
+    ("trunk", "gated", 0.3, 0.0, 0.0, 0.0, 0.0, 0.9, 0.0), ("trunk", "gated", 0.0, 0.4, 0.0, 0.0, 0.0, 0.9, 0.0),
+    ("trunk", "gated", 0.2, 0.1, 0.0, 0.0, 0.0, 0.9, 0.0), ("trunk", "gated", 0.2, 0.1, 0.7, 0.0, 0.0, 0.9, 0.0),
+    ("trunk", "gated", 0.2, 0.1, 0.0, 0.6, 0.0, 0.9, 0.0), ("trunk", "gated", 0.2, 0.4, 0.0, 0.0, 60.0, 0.9, 0.0),
+    ("trunk", "gated", 0.2, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0), ("trunk", "phase", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    ("trunk", "gated", 0.2, 0.1, 0.014, 0.0, 0.0, 0.9, 0.5), ("trunk", "gated", 0.2, 0.1, 0.0, 0.0, 0.0, 0.9, 0.5)])
 def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clear, feedforward, reflex, clear_ref,
-                                                  stride):
+                                                  stride, bound):
     """The numba kernel and the plain-Python update give the same phases, hip targets, contact
     flags and ctrl over 300 random control periods (1e-12: same operations, same order), with and
     without the stance push, the swing-clearance term (and its slow-stride reference, above this
-    omega), the lift feed-forward, the pitch reflex and the trot's stride (0.9: the packaged
-    value, 0.8 of it at this omega)."""
+    omega), the lift feed-forward, the pitch reflex, the trot's stride (0.9: the packaged
+    value, 0.8 of it at this omega) and the bound's swing feed-forward (a share of it at this omega)."""
     rng = np.random.default_rng(5)
     p = dataclasses.replace(_params(omega=2.0, feedback=feedback, hip_mode=hip_mode, lift_feedforward=feedforward,
-                                    trot_stride=stride),
+                                    trot_stride=stride, bound_swing_feedforward=bound, bound_swing_to=22.0),
                             stance_push=push, swing_clear=clear, pitch_reflex=reflex, swing_clear_omega_ref=clear_ref)
+    assert bound == 0.0 or p.bound_swing_from < p.omega < p.bound_swing_to  # a share of it
     assert clear_ref == 0.0 or p.omega < clear_ref  # the reference case scales the term
     assert stride == 0.0 or p.trot_stride_from < p.omega < p.trot_stride_to  # a share of the stride
-    assert bool(p.lift_coupling) == (feedforward > 0)
+    assert bool(p.lift_coupling) == (feedforward > 0 or bound > 0)
     theta0 = list(rng.uniform(0, 2 * np.pi, 4))
     ref = CPGController(QUADRUPED, p, theta0, weight=104.0)
     fast = CPGController(QUADRUPED, p, theta0, weight=104.0)
@@ -530,7 +532,8 @@ def test_swing_clearance_shrinks_in_slow_strides_only():
     theta0, feet, g = [0.3, 2.0, 4.0, 5.5], [0.0, 0.0, 80.0, 80.0], (0.05, -0.1, -0.02)  # LF, RF swing
     drop = [0.02, 0.03, 0.01, 0.01]
     for omega_m, share in ((1.0, 0.5), (2.5, 1.0)):
-        cfg = EpisodeConfig(omega=omega_m, swing_clear=0.3, lift_feedforward=0.0)  # targets as commanded
+        cfg = EpisodeConfig(omega=omega_m, swing_clear=0.3, lift_feedforward=0.0,
+                            bound_swing_feedforward=0.0)  # targets as commanded
         w = 2.0 * cfg.omega_rad_s if share < 1.0 else 0.5 * cfg.omega_rad_s
         ctrl, cpg = {}, {}
         for name, ref in (("off", 0.0), ("on", w), ("none", 0.0)):
@@ -560,7 +563,7 @@ def test_trot_stride_lengthens_the_sweep_in_a_trot_only():
     assert [trot_stride_factor(10.0, 18.0, w) for w in (5.0, 10.0, 14.0, 18.0, 30.0)] == [0.0, 0.0, 0.5, 1.0, 1.0]
     model = load_model(model_path("quadruped"))
     k, feet, g = 0.9, [80.0] * 4, (0.0, 0.0, 0.0)   # every foot loaded, equal loads
-    cfg = EpisodeConfig(omega=2.5, lift_feedforward=0.0)
+    cfg = EpisodeConfig(omega=2.5, lift_feedforward=0.0, bound_swing_feedforward=0.0)
     assert cfg.omega_rad_s > cfg.trot_stride_to  # the whole stride
     amp = cfg.hip_amplitude * min(1.0, cfg.amp_omega_ref / cfg.omega_rad_s)
     for name, theta0 in (("trot", [4.0, 4.0 - pi, 4.0 - pi, 4.0]), ("bound", [4.0, 4.0, 4.0 - pi, 4.0 - pi])):
@@ -587,6 +590,58 @@ def test_trot_stride_lengthens_the_sweep_in_a_trot_only():
             assert cpg[k].hip[i] == pytest.approx(-1.5 * amp + 1e-4 - f * back, rel=1e-12)  # past it
     with pytest.raises(GaitshiftError, match="four legs"):
         CPGController(SPECS["biped"], dataclasses.replace(_params(model="biped"), trot_stride=0.5), [0.0, 3.0],
+                      weight=85.0)
+
+
+def test_bound_swing_feedforward_raises_only_a_bounds_swinging_lifts():
+    """c_bound is 1 in a bound's phases and 0 in a trot's, a pace's and a pronk's. In a bound's phases
+    (fore pair swinging) below bound_swing_from, each swinging leg's lift target is its commanded
+    lift plus f c_bound x sum over the suspension tendons of (k c_i / kp) (c . commanded lifts),
+    computed here from the model's tendons, where lift_feedforward alone adds lift_feedforward x the
+    same; the stance legs' targets, the hips and the phases are the reflex-off controller's. Between
+    the two references a share of the raise (0.75 a quarter of the way); above bound_swing_to, and in
+    a pronk's phases, every target is the reflex-off one, bit for bit. With lift_feedforward 0 the
+    swinging legs get f c_bound x the same and the others nothing."""
+    from gaitshift.controllers import kernel
+    from gaitshift.controllers.cpg import bound_swing_factor
+    from gaitshift.models.body import suspension_rows
+    pi = np.pi
+    for th, want in (((0, 0, pi, pi), 1.0), ((0, pi, pi, 0), 0.0), ((0, pi, 0, pi), 0.0), ((0, 0, 0, 0), 0.0)):
+        assert kernel.bound_coordination(*th) == pytest.approx(want, abs=1e-15)
+    assert [bound_swing_factor(16.0, 22.0, w) for w in (10.0, 16.0, 17.5, 22.0, 30.0)] == [1.0, 1.0, 0.75, 0.0, 0.0]
+    model = load_model(model_path("quadruped"))
+    lift_act, f = [4, 5, 6, 7], 0.5
+    rows = suspension_rows(model, lift_act)
+    assert rows  # the packaged body's roll and pitch tendons
+    feet, g = [0.0, 0.0, 80.0, 80.0], (0.0, 0.0, 0.0)  # the fore pair in the air, no trunk motion
+    bound, pronk = [1.2, 1.2, 1.2 + pi, 1.2 + pi], [1.2] * 4
+    sigma = EpisodeConfig().sigma
+    for ff in (0.014, 0.0):
+        for w, share, theta0 in ((12.0, 1.0, bound), (17.5, 0.75, bound), (24.0, 0.0, bound), (12.0, 0.0, pronk)):
+            cfg = EpisodeConfig(omega=w / sigma, lift_feedforward=ff, bound_swing_feedforward=0.0, bound_swing_to=22.0)
+            ctrl, cpg = {}, {}
+            for name, c in (("bare", dataclasses.replace(cfg, lift_feedforward=0.0)), ("off", cfg),
+                            ("on", dataclasses.replace(cfg, bound_swing_feedforward=f))):
+                cpg[name] = CPGController(QUADRUPED, c.controller_params(model, lift_act), list(theta0), weight=104.0)
+                ctrl[name] = np.zeros(8)
+                cpg[name].update_reference(*g, feet, 0.01, ctrl[name], [0, 1, 2, 3], lift_act, [0.0] * 4)
+            assert cpg["on"].theta == cpg["off"].theta and cpg["on"].hip == cpg["off"].hip
+            if share == 0.0:
+                assert_array_equal(ctrl["on"], ctrl["off"])
+                continue
+            q = ctrl["bare"][4:]
+            tendon = np.array([sum(k_c[i] * float(np.dot(c, q)) for c, k_c in rows) for i in range(4)])
+            assert np.all(np.abs(tendon[:2]) > 1e-4)  # the bound's lift stretches the pitch tendon
+            swing = np.sin(np.asarray(cpg["on"].theta)) > 0
+            assert swing.tolist() == [True, True, False, False]
+            np.testing.assert_allclose(ctrl["off"][4:] - q, ff * tendon, rtol=1e-9, atol=1e-15)
+            c_bound = kernel.bound_coordination(*cpg["on"].theta)  # the phases after the update
+            assert c_bound > 0.99
+            want = np.where(swing, ff + share * (f - ff) * c_bound, ff) * tendon
+            np.testing.assert_allclose(ctrl["on"][4:] - q, want, rtol=1e-6, atol=1e-15)
+            assert_array_equal(ctrl["on"][:4], ctrl["off"][:4])
+    with pytest.raises(GaitshiftError, match="four legs"):
+        CPGController(SPECS["biped"], dataclasses.replace(_params(model="biped"), bound_swing_gain=1.0), [0.0, 3.0],
                       weight=85.0)
 
 

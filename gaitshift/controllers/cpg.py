@@ -14,7 +14,10 @@ Joint targets (embodied-notes sections 3-4):
 - lift: H * sin theta in swing (sin theta > 0): the CPG decides lift-off; plus swing_clear times
   the hip's drop below its reach (the trunk corner sags while its foot is up, which landed the
   foot early; scaled by min(1, omega / swing_clear_omega_ref) where that reference is set); in
-  stance stance_push * H * sin theta (the leg extends; 0 = it holds its length).
+  stance stance_push * H * sin theta (the leg extends; 0 = it holds its length); then the lift
+  feed-forward (lift_coupling) cancels a share of the suspension tendons' force on the targets,
+  raised on a bound's swinging legs where the CPG's phases are a bound's (bound_swing_gain:
+  ``kernel.bound_coordination``, scheduled by ``bound_swing_factor``).
 - hip: contact-gated. A foot is "in contact" when its load exceeds
   max(contact_min * standing load, contact_mean * mean load). With r = 2 A omega / pi: in contact
   during the stance half (sin theta < 0) the hip target moves backward at r (down to -back_limit A);
@@ -83,6 +86,18 @@ def trot_stride_factor(trot_stride_from: float, trot_stride_to: float, omega: fl
     return (omega - trot_stride_from) / (trot_stride_to - trot_stride_from)
 
 
+def bound_swing_factor(bound_swing_from: float, bound_swing_to: float, omega: float) -> float:
+    """The bound's swing feed-forward as a share of its full value at phase speed omega (rad/s): 1
+    up to ``bound_swing_from``, falling linearly to 0 at ``bound_swing_to`` and 0 above, so it frees
+    the slow bound's swinging feet and leaves the fast bound, whose loss of stability makes the
+    pronk, as it was (``EpisodeConfig.bound_swing_feedforward``)."""
+    if omega <= bound_swing_from:
+        return 1.0
+    if omega >= bound_swing_to:
+        return 0.0
+    return (bound_swing_to - omega) / (bound_swing_to - bound_swing_from)
+
+
 @dataclass(frozen=True, kw_only=True)
 class ControllerParams:
     """Controller constants (SI units unless stated). The settings a user can change come from
@@ -131,10 +146,24 @@ class ControllerParams:
     """Hip target added per unit of g_y on each loaded leg (rad): -R / K_pitch for a reflex of R rad
     of hip per rad of trunk pitch (``EpisodeConfig.pitch_reflex``), so a nose-down trunk moves the
     loaded feet back. 0: off."""
+    bound_swing_gain: float
+    """In a bound's phases each swinging leg's feed-forward rows (``lift_coupling``) are multiplied by
+    feedforward_base + bound_swing_gain x bound_swing_factor x c_bound(theta), c_bound = (1 + cos(LF -
+    RF)) (1 + cos(LH - RH)) (1 - cos(LF - LH)) / 8 (1 in a bound's phases, 0 in a trot's, a pace's or
+    a pronk's), so a swinging leg of a bound cancels bound_swing_feedforward of the tendons' force on
+    it (``EpisodeConfig.controller_params`` derives the gain). 0: off."""
+    bound_swing_from: float
+    bound_swing_to: float
+    """rad/s: the bound's swing feed-forward is whole up to the first and 0 from the second
+    (``bound_swing_factor``)."""
     lift_coupling: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = ()
     """The lift feed-forward: per suspension tendon (c, b), already scaled by the episode's
     ``lift_feedforward``; each lift target gets b_i (c . targets) added (``models.body.
     suspension_rows``). () = none. Derived from the body, not a user setting."""
+    feedforward_base: float = 1.0
+    """lift_coupling's multiplier outside a bound's swinging legs: 1 (rows scaled by lift_feedforward),
+    or 0 where lift_feedforward is 0 and the rows carry the bound's swing feed-forward alone.
+    Derived, not a user setting."""
     back_limit: float = 1.5
     fwd_limit: float = 0.5
     swing_rate: float = 3.0
@@ -153,11 +182,15 @@ class ControllerParams:
         return self.sigma * self.omega_m
 
 
-def coupled_targets(targets: list[float], coupling) -> list[float]:
+def coupled_targets(targets: list[float], coupling, scale: list[float] | None = None) -> list[float]:
     """Lift targets with the feed-forward of ``ControllerParams.lift_coupling`` added:
-    target_i + sum over tendons of b_i (c . targets) (the compiled kernel's arithmetic)."""
+    target_i + scale_i x sum over tendons of b_i (c . targets) (the compiled kernel's arithmetic;
+    ``scale`` None: 1 for every leg)."""
     u = [sum(ci * q for ci, q in zip(c, targets)) for c, _ in coupling]
-    return [q + sum(b[i] * ut for (_, b), ut in zip(coupling, u)) for i, q in enumerate(targets)]
+    add = [sum(b[i] * ut for (_, b), ut in zip(coupling, u)) for i in range(len(targets))]
+    if scale is not None:
+        add = [a * f for a, f in zip(add, scale)]
+    return [q + a for q, a in zip(targets, add)]
 
 
 class CPGController:
@@ -211,12 +244,18 @@ class CPGController:
                                  f"{spec.kind} has {n}: set trot_stride=0")
         self._trot_stride = params.trot_stride * trot_stride_factor(params.trot_stride_from,
                                                                     params.trot_stride_to, om)
+        if params.bound_swing_gain != 0.0 and n != 4:
+            raise GaitshiftError(f"the bound's swing feed-forward reads a bound from four legs' phases and a "
+                                 f"{spec.kind} has {n}: set bound_swing_feedforward=0")
+        self._bound_swing = params.bound_swing_gain * bound_swing_factor(params.bound_swing_from,
+                                                                         params.bound_swing_to, om)
         self._lift = params.lift_height * lift_factor(params.lift_omega_ref, om)
         self._stance_push = params.stance_push
         self._swing_clear = params.swing_clear * swing_clear_factor(params.swing_clear_omega_ref, om)
         if len(params.lift_coupling) > _k.FF_TENDONS or any(len(c) != n or len(b) != n for c, b in params.lift_coupling):
             raise GaitshiftError(f"lift_coupling needs at most {_k.FF_TENDONS} (c, b) rows of {n} legs")
         self._coupling = params.lift_coupling
+        self._ff_base = params.feedforward_base
 
     def model_loads(self, g_x: float, g_y: float, psi: float, foot_loads: list[float]) -> list[float]:
         """N_i from the trunk state (Eq. (1)/(3)-(4)) or from the foot loads (tegotae)."""
@@ -264,6 +303,8 @@ class CPGController:
         p[_k.P_FEEDFORWARD] = float(bool(self._coupling))
         p[_k.P_PITCH_REFLEX] = self._pitch_reflex
         p[_k.P_TROT_STRIDE] = self._trot_stride
+        p[_k.P_BOUND_SWING] = self._bound_swing
+        p[_k.P_FF_BASE] = self._ff_base
         for t, (c, b) in enumerate(self._coupling):
             row = _k.P_FF_ROWS + 2 * _k.FF_LEGS * t
             p[row:row + self.n] = c
@@ -356,5 +397,9 @@ class CPGController:
             else:
                 ctrl[lift_act[i]] = 0.0
         if self._coupling:
-            for a, q in zip(lift_act, coupled_targets([float(ctrl[a]) for a in lift_act], self._coupling)):
+            scale, base = None, self._ff_base
+            if self._bound_swing != 0.0 or base != 1.0:
+                cb = self._bound_swing * _k.bound_coordination(*self.theta) if self._bound_swing != 0.0 else 0.0
+                scale = [base + cb if cb != 0.0 and sin(th) > 0.0 else base for th in self.theta]
+            for a, q in zip(lift_act, coupled_targets([float(ctrl[a]) for a in lift_act], self._coupling, scale)):
                 ctrl[a] = q

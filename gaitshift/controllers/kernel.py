@@ -16,12 +16,14 @@ from gaitshift.reduced.oscillator import leg_load, phase_rate
 # layout of the constant parameter vector passed to the kernel
 P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, P_RATE, \
     P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT, P_STANCE_PUSH, P_SWING_CLEAR, P_FEEDFORWARD, \
-    P_PITCH_REFLEX, P_TROT_STRIDE = range(20)
-# P_TROT_STRIDE holds trot_stride x its share at this omega (cpg.trot_stride_factor)
+    P_PITCH_REFLEX, P_TROT_STRIDE, P_BOUND_SWING, P_FF_BASE = range(22)
+# P_TROT_STRIDE holds trot_stride x its share at this omega (cpg.trot_stride_factor); P_BOUND_SWING the
+# bound's swing feed-forward gain x its share at this omega (cpg.bound_swing_factor); P_FF_BASE the
+# feed-forward rows' multiplier outside a bound's swinging legs (ControllerParams.feedforward_base)
 # the lift feed-forward (controllers.cpg.ControllerParams.lift_coupling): up to FF_TENDONS tendons,
 # each a row of FF_LEGS coefficients c then a row of FF_LEGS weights b; 0 where unused
 FF_TENDONS, FF_LEGS = 4, 4
-P_FF_ROWS = P_TROT_STRIDE + 1
+P_FF_ROWS = P_FF_BASE + 1
 N_PARAMS = P_FF_ROWS + 2 * FF_TENDONS * FF_LEGS
 # P_GATED holds the hip mode's code: HIP_PHASE, HIP_GATED or HIP_HOP_GATED (cpg.HIP_MODES)
 HIP_PHASE, HIP_GATED, HIP_HOP_GATED = 0.0, 1.0, 2.0
@@ -45,6 +47,14 @@ def trot_coordination(t_lf: float, t_rf: float, t_lh: float, t_rh: float) -> flo
     a bound, a pronk or a pace, 1/4 in a quarter-offset walk: (1 + cos(LF - RH)) (1 + cos(RF - LH))
     (1 - cos(LF - RF)) / 8, read from the CPG's own phases each control period."""
     return (1.0 + math.cos(t_lf - t_rh)) * (1.0 + math.cos(t_rf - t_lh)) * (1.0 - math.cos(t_lf - t_rf)) / 8.0
+
+
+@njit(cache=True, nogil=True)
+def bound_coordination(t_lf: float, t_rf: float, t_lh: float, t_rh: float) -> float:
+    """1 where the phases are a bound's (each pair in phase, the fore pair in antiphase with the
+    hind pair), 0 in a trot, a pace or a pronk: (1 + cos(LF - RF)) (1 + cos(LH - RH)) (1 - cos(LF -
+    LH)) / 8, read from the CPG's own phases each control period."""
+    return (1.0 + math.cos(t_lf - t_rf)) * (1.0 + math.cos(t_lh - t_rh)) * (1.0 - math.cos(t_lf - t_lh)) / 8.0
 
 
 @njit(cache=True, nogil=True)
@@ -145,6 +155,18 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
             u1 += p[P_FF_ROWS + 2 * FF_LEGS + j] * q
             u2 += p[P_FF_ROWS + 4 * FF_LEGS + j] * q
             u3 += p[P_FF_ROWS + 6 * FF_LEGS + j] * q
+        # in a bound's phases a swinging leg's rows are multiplied by P_FF_BASE + P_BOUND_SWING c_bound,
+        # the others by P_FF_BASE: the pitch tendon presses a slow bound's swinging pair down
+        # (docs/embodied.md 12.13, 12.20); P_FF_BASE 1 and no bound leave the old arithmetic
+        cb = 0.0
+        if p[P_BOUND_SWING] != 0.0 and n == 4:
+            cb = p[P_BOUND_SWING] * bound_coordination(theta[0], theta[1], theta[2], theta[3])
         for i in range(n):
-            ctrl[lift_act[i]] += (p[P_FF_ROWS + FF_LEGS + i] * u0 + p[P_FF_ROWS + 3 * FF_LEGS + i] * u1
-                                  + p[P_FF_ROWS + 5 * FF_LEGS + i] * u2 + p[P_FF_ROWS + 7 * FF_LEGS + i] * u3)
+            m = p[P_FF_BASE] + cb if (cb != 0.0 and math.sin(theta[i]) > 0.0) else p[P_FF_BASE]
+            if m == 0.0:
+                continue
+            add = (p[P_FF_ROWS + FF_LEGS + i] * u0 + p[P_FF_ROWS + 3 * FF_LEGS + i] * u1
+                   + p[P_FF_ROWS + 5 * FF_LEGS + i] * u2 + p[P_FF_ROWS + 7 * FF_LEGS + i] * u3)
+            if m != 1.0:
+                add *= m
+            ctrl[lift_act[i]] += add

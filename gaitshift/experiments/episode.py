@@ -30,7 +30,8 @@ import numpy as np
 import gaitshift
 from gaitshift.analysis import gait as gait_mod
 from gaitshift.analysis import metrics as metrics_mod
-from gaitshift.controllers.cpg import FEEDBACK_MODES, HIP_MODES, ControllerParams, CPGController, lift_factor
+from gaitshift.controllers.cpg import (FEEDBACK_MODES, HIP_MODES, ControllerParams, CPGController, bound_swing_factor,
+                                      lift_factor)
 from gaitshift.controllers.kernel import trunk_read
 from gaitshift.errors import GaitshiftError
 from gaitshift.output.files import atomic_path, ensure_dir, versions, write_json
@@ -202,8 +203,8 @@ class EpisodeConfig:
     the sweep their bands were fitted with (a wider sweep at every omega lost the trot's slow end
     and the pronk: docs/embodied.md 12.9, 12.11; one scheduled by omega alone lost the bound going
     down at omega_m 2.0: 12.16). Quadruped 0.9, the smallest of those tried (0.7, 0.9, 1.1) whose
-    fastest trot passes 1 body length/s in nine seeds: 1.03-1.07 (0.64 without) at the same nine-seed
-    agreement (12.16); 0: off. A quadruped only. Above about 1.4 (fore legs, with their push) to 1.5
+    fastest trot passed 1 body length/s in nine seeds: 1.03-1.07 (0.64 without) at the same nine-seed
+    agreement (12.16; seven of nine with the bound's swing feed-forward, 12.20); 0: off. A quadruped only. Above about 1.4 (fore legs, with their push) to 1.5
     the packaged body's back limit, -1.5 A (1 + trot_stride), passes the hips' ctrlrange (0.6 rad),
     where MuJoCo clamps the target. A config.json without it (written before it) runs with it at 0
     (``BEFORE_FIELD``)."""
@@ -214,6 +215,29 @@ class EpisodeConfig:
     (1.0) to its last, where the bound takes over (with the whole lengthening at every omega the
     slow trot is lost, 12.16). In rad/s, as the other references: a body at another sigma keeps them
     at the same stride frequencies."""
+    bound_swing_feedforward: float = per_body(quadruped=0.4, biped=0.0)
+    """The bound's swing feed-forward (0-1): in a bound's phases each swinging leg cancels this
+    fraction of the suspension tendons' force on its commanded lift, in place of lift_feedforward,
+    read from the CPG's phases as c_bound = (1 + cos(LF - RF)) (1 + cos(LH - RH)) (1 - cos(LF - LH)) / 8
+    each control period (1 in a bound's, 0 in a trot's, a pace's or a pronk's) and scheduled by omega
+    between bound_swing_from and bound_swing_to (``controllers.cpg.bound_swing_factor``). The pitch
+    tendon presses a slow bound's swinging pair onto the floor (docs/embodied.md 12.13); this lifts
+    it higher, so the slow bound's feet clear the floor (the lowest foot 2.0-2.2 cm, median over the
+    bound cells, against 1.0-1.1) with a bound's duty factor; they stay inverted. Quadruped 0.4, from
+    a fit with bound_swing_to (12.20): at the same agreement over nine seeds, every duty in range in
+    84-89 % of the named cells (73-76 % without) and every foot clear in 40-43 of 48 (37-40). The
+    same on the swinging legs at every omega lost the pronk (12.13, 12.20). 0: off; a fraction between
+    0 and lift_feedforward lowers the swinging legs' share below lift_feedforward. A quadruped only;
+    independent of lift_feedforward (with that 0 it still acts on a bound's swinging legs). The
+    static calibration has no bound's phases, so the gains stand. A config.json without it (written
+    before it) runs with it at 0 (``BEFORE_FIELD``)."""
+    bound_swing_from: float = per_body(quadruped=16.0, biped=0.0)
+    bound_swing_to: float = per_body(quadruped=25.7, biped=0.0)
+    """rad/s: the bound's swing feed-forward is whole up to bound_swing_from and 0 from
+    bound_swing_to. Quadruped 16 (omega_m 2.0 at sigma 8.1, the bound's lowest cell going down) and
+    25.7 (3.2, the fit's 25.68): the slow, inverted bound, and not the fast one, whose loss of
+    stability makes the pronk (with the feed-forward whole at every omega the bound held to 5 and no
+    pronk formed, 12.20)."""
     pitch_reflex: float = per_body(quadruped=0.0, biped=0.0)
     """The pitch reflex, R rad of hip target per rad of trunk pitch on each loaded leg: a nose-down
     trunk moves the loaded feet back, so the stance legs give the trunk a pitch stiffness that does
@@ -266,6 +290,17 @@ class EpisodeConfig:
                 f"trot_stride_to ({self.trot_stride_to:g} rad/s) must exceed trot_stride_from "
                 f"({self.trot_stride_from:g} rad/s): the trot's stride lengthens between them; "
                 "set both, or trot_stride=0")
+        if self.bound_swing_feedforward > 0.0:
+            if 0.0 < self.lift_feedforward < MIN_FEEDFORWARD:
+                raise GaitshiftError(
+                    f"lift_feedforward {self.lift_feedforward:g} is too small for bound_swing_feedforward, which "
+                    f"scales its rows by the ratio of the two: set lift_feedforward to 0 or at least "
+                    f"{MIN_FEEDFORWARD:g}")
+            if not self.bound_swing_to > self.bound_swing_from:
+                raise GaitshiftError(
+                    f"bound_swing_to ({self.bound_swing_to:g} rad/s) must exceed bound_swing_from "
+                    f"({self.bound_swing_from:g} rad/s): the bound's swing feed-forward fades out between "
+                    "them; set both, or bound_swing_feedforward=0")
         updates = self.duration / self.control_period
         if updates < MIN_CONTROL_UPDATES * (1 - 1e-9):
             raise GaitshiftError(
@@ -321,8 +356,22 @@ class EpisodeConfig:
                                 swing_clear_omega_ref=self.swing_clear_omega_ref,
                                 trot_stride=self.trot_stride, trot_stride_from=self.trot_stride_from,
                                 trot_stride_to=self.trot_stride_to,
-                                pitch_reflex=self._pitch_reflex_per_g_y(),
-                                lift_coupling=lift_coupling(model, lift_act, self.lift_feedforward))
+                                bound_swing_from=self.bound_swing_from, bound_swing_to=self.bound_swing_to,
+                                pitch_reflex=self._pitch_reflex_per_g_y(), **self._feedforward(model, lift_act))
+
+    def _feedforward(self, model: mujoco.MjModel, lift_act: list[int]) -> dict[str, Any]:
+        """The lift feed-forward's rows and the bound's swing gain on them: rows scaled by
+        lift_feedforward and a swinging leg of a bound's phases multiplied by 1 + (f / lift_feedforward
+        - 1) s_b c_bound; with lift_feedforward 0, rows scaled by f, 0 outside a bound's swinging legs
+        and s_b c_bound on them (none where s_b is 0 at this omega, so nothing is added)."""
+        ff, f = self.lift_feedforward, self.bound_swing_feedforward
+        share = bound_swing_factor(self.bound_swing_from, self.bound_swing_to, self.omega_rad_s) if f > 0.0 else 0.0
+        if ff > 0.0:
+            return {"bound_swing_gain": f / ff - 1.0 if f > 0.0 else 0.0,
+                    "lift_coupling": lift_coupling(model, lift_act, ff)}
+        if share == 0.0:
+            return {"bound_swing_gain": 0.0, "lift_coupling": ()}
+        return {"bound_swing_gain": 1.0, "feedforward_base": 0.0, "lift_coupling": lift_coupling(model, lift_act, f)}
 
 
 def lift_coupling(model: mujoco.MjModel, lift_act: list[int], fraction: float) -> tuple:
@@ -336,6 +385,8 @@ MAX_SEED = 2**63 - 1
 MAX_SETTING = 1e6
 """Numeric settings beyond this magnitude are refused (no body or controller is meaningful there)."""
 MIN_CONTROL_UPDATES = 10
+MIN_FEEDFORWARD = 1e-6
+"""The smallest nonzero lift_feedforward beside bound_swing_feedforward (their ratio scales the rows)."""
 MAX_PHASE_PER_UPDATE = 1.5
 """rad: the CPG update (one explicit step per control period) must resolve each stride."""
 
@@ -348,6 +399,9 @@ NOT_APPLICABLE: dict[str, dict[str, tuple[tuple[Any, ...], str]]] = {
               "trot_stride": ((0.0,), "a biped does not trot"),
               "trot_stride_from": ((0.0,), "a biped does not trot"),
               "trot_stride_to": ((0.0,), "a biped does not trot"),
+              "bound_swing_feedforward": ((0.0,), "a biped does not bound"),
+              "bound_swing_from": ((0.0,), "a biped does not bound"),
+              "bound_swing_to": ((0.0,), "a biped does not bound"),
               "trunk_filter": (("off", "roll"), "it has no pitch or twist channel")},
 }
 """Settings that mean nothing for a body, with the values they may hold: a user who sets one is
@@ -376,6 +430,8 @@ RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "pitch_filter_share": (0.0, True, 1.0, True),
     "trot_stride": (0.0, True, math.inf, True), "trot_stride_from": (0.0, True, math.inf, True),
     "trot_stride_to": (0.0, True, math.inf, True),
+    "bound_swing_feedforward": (0.0, True, 1.0, True), "bound_swing_from": (0.0, True, math.inf, True),
+    "bound_swing_to": (0.0, True, math.inf, True),
 }
 UNBOUNDED = ("duration",)
 """Numbers exempt from MAX_SETTING (an episode's length has its own size limits)."""
@@ -445,10 +501,10 @@ def parse_settings(texts: Mapping[str, str]) -> dict[str, Any]:
     return out
 
 
-BEFORE_FIELD: dict[str, Any] = {"trot_stride": 0.0}
+BEFORE_FIELD: dict[str, Any] = {"trot_stride": 0.0, "bound_swing_feedforward": 0.0}
 """Fields a config.json written before them lacks, with the value its episodes ran with, where
 today's default differs: such a file reproduces its own numbers (the trot's stride, packaged since
-docs/embodied.md 12.16, was not there before)."""
+docs/embodied.md 12.16, and the bound's swing feed-forward, since 12.20, were not there before)."""
 
 
 def stored_settings(stored: Mapping[str, Any]) -> dict[str, Any]:
