@@ -75,15 +75,27 @@ def swing_clear_factor(swing_clear_omega_ref: float, omega: float) -> float:
     return omega / swing_clear_omega_ref
 
 
+def ramp(x: float, zero_at: float, one_at: float) -> float:
+    """0 at and beyond ``zero_at``, 1 at and beyond ``one_at``, linear between (either may be the
+    larger): the schedules of the trot's stride and the bound's swing feed-forward."""
+    if zero_at <= one_at:
+        if x <= zero_at:
+            return 0.0
+        if x >= one_at:
+            return 1.0
+    else:
+        if x >= zero_at:
+            return 0.0
+        if x <= one_at:
+            return 1.0
+    return (x - zero_at) / (one_at - zero_at)
+
+
 def trot_stride_factor(trot_stride_from: float, trot_stride_to: float, omega: float) -> float:
     """The trot's stride lengthening as a share of its full value at phase speed omega (rad/s): 0 up
     to ``trot_stride_from``, rising linearly to 1 at ``trot_stride_to`` and 1 above, so the stride
     lengthens from the trot's slow end to its fast end (``EpisodeConfig.trot_stride``)."""
-    if omega <= trot_stride_from:
-        return 0.0
-    if omega >= trot_stride_to:
-        return 1.0
-    return (omega - trot_stride_from) / (trot_stride_to - trot_stride_from)
+    return ramp(omega, trot_stride_from, trot_stride_to)
 
 
 def bound_swing_factor(bound_swing_from: float, bound_swing_to: float, omega: float) -> float:
@@ -91,11 +103,7 @@ def bound_swing_factor(bound_swing_from: float, bound_swing_to: float, omega: fl
     up to ``bound_swing_from``, falling linearly to 0 at ``bound_swing_to`` and 0 above, so it frees
     the slow bound's swinging feet and leaves the fast bound, whose loss of stability makes the
     pronk, as it was (``EpisodeConfig.bound_swing_feedforward``)."""
-    if omega <= bound_swing_from:
-        return 1.0
-    if omega >= bound_swing_to:
-        return 0.0
-    return (bound_swing_to - omega) / (bound_swing_to - bound_swing_from)
+    return ramp(omega, bound_swing_to, bound_swing_from)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -397,9 +405,9 @@ class CPGController:
             else:
                 ctrl[lift_act[i]] = 0.0
         if self._coupling:
-            scale, base = None, self._ff_base
-            if self._bound_swing != 0.0 or base != 1.0:
-                cb = self._bound_swing * _k.bound_coordination(*self.theta) if self._bound_swing != 0.0 else 0.0
+            scale = None
+            if self._bound_swing != 0.0:  # (a base other than 1 comes only with it)
+                cb, base = self._bound_swing * _k.bound_coordination(*self.theta), self._ff_base
                 scale = [base + cb if cb != 0.0 and sin(th) > 0.0 else base for th in self.theta]
             for a, q in zip(lift_act, coupled_targets([float(ctrl[a]) for a in lift_act], self._coupling, scale)):
                 ctrl[a] = q

@@ -365,11 +365,10 @@ class EpisodeConfig:
         - 1) s_b c_bound; with lift_feedforward 0, rows scaled by f, 0 outside a bound's swinging legs
         and s_b c_bound on them (none where s_b is 0 at this omega, so nothing is added)."""
         ff, f = self.lift_feedforward, self.bound_swing_feedforward
-        share = bound_swing_factor(self.bound_swing_from, self.bound_swing_to, self.omega_rad_s) if f > 0.0 else 0.0
         if ff > 0.0:
             return {"bound_swing_gain": f / ff - 1.0 if f > 0.0 else 0.0,
                     "lift_coupling": lift_coupling(model, lift_act, ff)}
-        if share == 0.0:
+        if f == 0.0 or bound_swing_factor(self.bound_swing_from, self.bound_swing_to, self.omega_rad_s) == 0.0:
             return {"bound_swing_gain": 0.0, "lift_coupling": ()}
         return {"bound_swing_gain": 1.0, "feedforward_base": 0.0, "lift_coupling": lift_coupling(model, lift_act, f)}
 
