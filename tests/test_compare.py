@@ -111,7 +111,7 @@ def test_agreement_judged_by_contacts():
 def test_body_points_hold_the_reduced_runs_model_time():
     """(t_transient + t_measure) / sigma seconds, at least 20 s (40 s below omega_m 0.9)."""
     from gaitshift.experiments.compare import matched_durations
-    assert matched_durations("quadruped", {}, RunSettings()) == (round(200 / 8.1, 6), 40.0)  # 24.7 s
+    assert matched_durations("quadruped", {}, RunSettings()) == (round(200 / 7.913, 6), 40.0)  # 25.3 s
     assert matched_durations("quadruped", {"sigma": 10.5}, RunSettings()) == (20.0, 40.0)  # 19 s -> 20
     assert matched_durations("biped", {}, RunSettings()) == (50.0, 50.0)          # 200 / 4
     assert matched_durations("biped", {"sigma": 2.0}, RunSettings()) == (100.0, 100.0)

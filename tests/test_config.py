@@ -35,7 +35,7 @@ def test_a_built_config_is_complete_and_typed(body):
 
 def test_body_defaults_are_the_bodies_own():
     q, b = EpisodeConfig(model="quadruped"), EpisodeConfig(model="biped")
-    assert (q.sigma, q.hip_mode, q.fore_push, q.lift_omega_ref) == (8.1, "gated", 0.025, 0.0)
+    assert (q.sigma, q.hip_mode, q.fore_push, q.lift_omega_ref) == (7.913, "gated", 0.025, 0.0)
     assert (b.sigma, b.hip_mode, b.fore_push, b.lift_omega_ref) == (4.0, "hop_gated", 0.0, 9.12)
     assert (q.trunk_filter, b.trunk_filter, q.stance_push, b.stance_push) == ("roll+twist", "off", 0.370, 0.0)
     assert (q.lift_feedforward, b.lift_feedforward) == (0.014, 0.0)
@@ -121,7 +121,7 @@ def test_bound_swing_settings_are_checked():
     off = make_config(model="quadruped", bound_swing_feedforward=0.0, bound_swing_to=10.0)  # references unread
     assert off.bound_swing_to == 10.0
     q = make_config(model="quadruped")
-    assert (q.bound_swing_feedforward, q.bound_swing_from, q.bound_swing_to) == (0.4, 16.0, 25.7)  # packaged
+    assert (q.bound_swing_feedforward, q.bound_swing_from, q.bound_swing_to) == (0.5024, 16.0, 23.59)  # packaged
     assert make_config(model="biped").bound_swing_feedforward == 0.0
 
 

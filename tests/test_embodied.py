@@ -195,7 +195,7 @@ def test_trot_range_shows_diagonal_pairing():
     """The README's main job (omega_m 1.5, 20 s, seed 0) is a trot by its CPG phases and by its real
     foot contacts (LF with RH, RF with LH, pairs in antiphase, the classifier's 0.1 cycle), every
     foot lands once per stride and clears the floor by >= 1 cm, the contact duty factors lie in the animal trot range 0.35-0.6
-    (issue 13; measured 0.53-0.58) and it moves forward (measured 0.35 m/s)."""
+    (issue 13; measured 0.55-0.58) and it moves forward (measured 0.34 m/s)."""
     r = run_episode(EpisodeConfig(omega=1.5, duration=20.0, seed=0))
     m = r.metrics
     assert not m["fell"]
@@ -209,14 +209,14 @@ def test_trot_range_shows_diagonal_pairing():
     assert all(0.35 <= f <= 0.6 for f in m["duty_factor_contacts"])
     assert m["forward_speed_m_s"] > 0.15
     # issue 13: every foot lands once a stride and clears the floor by >= 1 cm in swing
-    # (measured: 1.0 touchdowns per stride, medians of the swing peaks 5.7-8.8 cm)
+    # (measured: 1.0 touchdowns per stride, medians of the swing peaks 5.6-8.3 cm)
     assert all(0.9 <= v <= 1.1 for v in m["touchdowns_per_stride"])
     assert all(v >= 0.01 for v in m["swing_clearance_m"])
-    # and each foot's ground time lies in its phase's stance (measured 0.83-0.94 of it; a foot
+    # and each foot's ground time lies in its phase's stance (measured 0.85-0.92 of it; a foot
     # unrelated to its phase gives 0.5, and the slow bound's feet, inverted, 0.20-0.43: docs 12.12)
     assert all(v > 0.75 for v in m["contact_in_stance"])
     # the twist the diagonal pairs force has the shape of Eq. (2)'s psi spring driven by the same
-    # phases (measured correlation 0.92), at under half its size (0.43: docs/embodied.md 12.8)
+    # phases (measured correlation 0.93), at under half its size (0.42: docs/embodied.md 12.8)
     assert m["springs_correlation"]["psi"] > 0.8
     assert 0.1 < m["springs_rms_ratio"]["psi"] < 1.0
 
@@ -249,7 +249,7 @@ def test_standstill_threshold_follows_the_stance_push():
 def test_absurd_gains_fall_is_detected_and_reported(tmp_path):
     """A 5 rad hip sweep and 0.5 m lift (servos saturate at their ranges) topples the body: the
     episode ends early with fell = True, no exception, and the outputs still save."""
-    cfg = EpisodeConfig(omega=1.5, duration=10.0, hip_amplitude=5.0, lift_height=0.5)
+    cfg = EpisodeConfig(omega=2.5, duration=10.0, hip_amplitude=5.0, lift_height=0.5)
     r = run_episode(cfg)
     assert r.metrics["fell"] is True
     assert r.metrics["fall_time"] < 10.0
@@ -467,9 +467,9 @@ def test_compiled_update_matches_python_reference(feedback, hip_mode, push, clea
     flags and ctrl over 300 random control periods (1e-12: same operations, same order), with and
     without the stance push, the swing-clearance term (and its slow-stride reference, above this
     omega), the lift feed-forward, the pitch reflex, the trot's stride (0.9: the packaged
-    value, 0.8 of it at this omega) and the bound's swing feed-forward (a share of it at this omega)."""
+    value, 0.85 of it at this omega) and the bound's swing feed-forward (a share of it at this omega)."""
     rng = np.random.default_rng(5)
-    p = dataclasses.replace(_params(omega=2.0, feedback=feedback, hip_mode=hip_mode, lift_feedforward=feedforward,
+    p = dataclasses.replace(_params(omega=2.1, feedback=feedback, hip_mode=hip_mode, lift_feedforward=feedforward,
                                     trot_stride=stride, bound_swing_feedforward=bound, bound_swing_to=22.0),
                             stance_push=push, swing_clear=clear, pitch_reflex=reflex, swing_clear_omega_ref=clear_ref)
     assert bound == 0.0 or p.bound_swing_from < p.omega < p.bound_swing_to  # a share of it

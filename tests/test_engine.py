@@ -26,7 +26,7 @@ CASES = [
     dict(model="quadruped", omega=3.0, duration=2.0, seed=2, trunk_filter=True),
     dict(model="quadruped", omega=2.0, duration=2.0, seed=1, feedback="tegotae"),
     dict(model="biped", omega=3.0, duration=3.0, seed=0),
-    dict(model="quadruped", omega=1.5, duration=6.0, seed=0, hip_amplitude=5.0, lift_height=0.5),  # falls
+    dict(model="quadruped", omega=2.5, duration=6.0, seed=0, hip_amplitude=5.0, lift_height=0.5),  # falls
     dict(model="quadruped", omega=3.0, duration=2.0, seed=1, pitch_reflex=1.0),
     dict(model="quadruped", omega=3.4, duration=2.0, seed=2, pitch_filter_share=0.6),
     dict(model="quadruped", omega=2.4, duration=2.0, seed=0, bound_swing_feedforward=0.5),

@@ -78,8 +78,8 @@ class CompareConfig:
 
 def matched_durations(body: str, overrides: dict[str, Any], settings: RunSettings) -> tuple[float, float]:
     """Seconds per body point that hold as much model time as a reduced point does: (t_transient +
-    t_measure) / sigma, at least the sweeps' 20 s (40 s below omega_m 0.9). Quadruped (sigma 8.1):
-    24.7 / 40 s; biped (sigma 4): 50 / 50 s. At 20 s the biped's points held 80 model time
+    t_measure) / sigma, at least the sweeps' 20 s (40 s below omega_m 0.9). Quadruped (sigma 7.913):
+    25.3 / 40 s; biped (sigma 4): 50 / 50 s. At 20 s the biped's points held 80 model time
     units against the reduced model's 200, too short for a near-threshold walk or hop to settle."""
     from .episode import make_config
     sigma = make_config(model=body, **overrides).sigma

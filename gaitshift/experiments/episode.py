@@ -2,7 +2,7 @@
 
 Units. ``omega`` is in the reduced model's units (omega_m, so ``--omega 1.5`` means the same
 thing for the reduced and the embodied quadruped); the body's phase speed is sigma * omega rad/s
-(sigma = ``EpisodeConfig.sigma``; default 8.1 for the quadruped, 4 for the biped, i.e. one model
+(sigma = ``EpisodeConfig.sigma``; default 7.913 for the quadruped, 4 for the biped, i.e. one model
 time unit = 1/sigma s). Times, speeds and frequencies in the outputs are physical (s, m/s, Hz).
 
 Continuation. ``run_segment(state, config)`` starts from the end state of the previous sweep point
@@ -111,11 +111,12 @@ class EpisodeConfig:
     gaitshift/models/names.py). None is a meaning, not a gap: the packaged body of the installed
     version (a path would tie a config.json to one checkout). A body of your own may need its own
     read-out gains (``gaitshift fit`` recalibrates them); the default gains are the packaged body's."""
-    sigma: float = per_body(quadruped=8.1, biped=4.0)
-    """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 8.1: the best of sigma 7.6-8.61 by
-    the fit's own score on the compare protocol (holds of the reduced run's model time), chosen on
-    seeds 0-2 and confirmed on six held-out seeds (docs/embodied.md section 12.10; the fit of 12.8,
-    on shorter holds, had 8.61): strides from 1.0 Hz (trot at omega_m 1) to 6.4 Hz (pronk at 5).
+    sigma: float = per_body(quadruped=7.913, biped=4.0)
+    """Time scale (1/s): omega_rad_s = sigma * omega. Quadruped 7.913, from a fit of sigma with the
+    bound's swing feed-forward (docs/embodied.md 12.20-12.21): over nine seeds every transition within
+    10 % of the reduced model's in eight (three at 8.1, where the pronk held two cells too low going
+    down) at the same agreement; 8.1 before (the best of 7.6-8.61 without that feed-forward, 12.10;
+    8.61 before that, 12.8): strides from 1.0 Hz (trot at omega_m 1) to 6.3 Hz (pronk at 5).
     Biped 4: it steps slower (0.8-1.6 Hz strides over its walk range); faster stepping tipped it
     over sideways (docs/embodied.md)."""
     gain_roll: float = per_body(**_gains("k_roll"))
@@ -204,18 +205,20 @@ class EpisodeConfig:
     and the pronk: docs/embodied.md 12.9, 12.11; one scheduled by omega alone lost the bound going
     down at omega_m 2.0: 12.16). Quadruped 0.9, the smallest of those tried (0.7, 0.9, 1.1) whose
     fastest trot passed 1 body length/s in nine seeds: 1.03-1.07 (0.64 without) at the same nine-seed
-    agreement (12.16; seven of nine with the bound's swing feed-forward, 12.20); 0: off. A quadruped only. Above about 1.4 (fore legs, with their push) to 1.5
-    the packaged body's back limit, -1.5 A (1 + trot_stride), passes the hips' ctrlrange (0.6 rad),
-    where MuJoCo clamps the target. A config.json without it (written before it) runs with it at 0
+    agreement (12.16; seven of nine with the bound's swing feed-forward at sigma 8.1, 12.20; at the
+    packaged 7.913 three of nine, the others at 0.94-0.998, and 1.0 lost agreement in two, 12.21); 0:
+    off. A quadruped only. Above about 1.4 (fore legs, with their push) to 1.5 the packaged body's
+    back limit, -1.5 A (1 + trot_stride), passes the hips' ctrlrange (0.6 rad), where MuJoCo clamps
+    the target. A config.json without it (written before it) runs with it at 0
     (``BEFORE_FIELD``)."""
     trot_stride_from: float = per_body(quadruped=9.72, biped=0.0)
     trot_stride_to: float = per_body(quadruped=17.82, biped=0.0)
     """rad/s: the trot's stride lengthening is 0 up to trot_stride_from and full from trot_stride_to.
-    Quadruped 9.72 and 17.82 (omega_m 1.2 and 2.2 at sigma 8.1): from one cell above the trot's first
-    (1.0) to its last, where the bound takes over (with the whole lengthening at every omega the
+    Quadruped 9.72 and 17.82 (omega_m 1.2 and 2.2 at the sigma 8.1 they were fitted at): from one
+    cell above the trot's first (1.0) to its last, where the bound takes over (with the whole lengthening at every omega the
     slow trot is lost, 12.16). In rad/s, as the other references: a body at another sigma keeps them
     at the same stride frequencies."""
-    bound_swing_feedforward: float = per_body(quadruped=0.4, biped=0.0)
+    bound_swing_feedforward: float = per_body(quadruped=0.5024, biped=0.0)
     """The bound's swing feed-forward (0-1): in a bound's phases each swinging leg cancels this
     fraction of the suspension tendons' force on its commanded lift, in place of lift_feedforward,
     read from the CPG's phases as c_bound = (1 + cos(LF - RF)) (1 + cos(LH - RH)) (1 - cos(LF - LH)) / 8
@@ -223,20 +226,21 @@ class EpisodeConfig:
     between bound_swing_from and bound_swing_to (``controllers.cpg.bound_swing_factor``). The pitch
     tendon presses a slow bound's swinging pair onto the floor (docs/embodied.md 12.13); this lifts
     it higher, so the slow bound's feet clear the floor (the lowest foot 2.0-2.2 cm, median over the
-    bound cells, against 1.0-1.1) with a bound's duty factor; they stay inverted. Quadruped 0.4, from
-    a fit with bound_swing_to (12.20): at the same agreement over nine seeds, every duty in range in
-    84-89 % of the named cells (73-76 % without) and every foot clear in 40-43 of 48 (37-40). The
-    same on the swinging legs at every omega lost the pronk (12.13, 12.20). 0: off; a fraction between
+    bound cells, against 1.0-1.1) with a bound's duty factor; they stay inverted. Quadruped 0.5024,
+    from a fit with sigma and bound_swing_to (12.20-12.21; 0.4 at sigma 8.1 before): at the same
+    agreement over nine seeds, every duty in range in 84-87 % of the named cells (73-76 % without)
+    and every foot clear in 41-44 of 48 (37-40). The same on the swinging legs at every omega lost
+    the pronk (12.13, 12.20). 0: off; a fraction between
     0 and lift_feedforward lowers the swinging legs' share below lift_feedforward. A quadruped only;
     independent of lift_feedforward (with that 0 it still acts on a bound's swinging legs). The
     static calibration has no bound's phases, so the gains stand. A config.json without it (written
     before it) runs with it at 0 (``BEFORE_FIELD``)."""
     bound_swing_from: float = per_body(quadruped=16.0, biped=0.0)
-    bound_swing_to: float = per_body(quadruped=25.7, biped=0.0)
+    bound_swing_to: float = per_body(quadruped=23.59, biped=0.0)
     """rad/s: the bound's swing feed-forward is whole up to bound_swing_from and 0 from
-    bound_swing_to. Quadruped 16 (omega_m 2.0 at sigma 8.1, the bound's lowest cell going down) and
-    25.7 (3.2, the fit's 25.68): the slow, inverted bound, and not the fast one, whose loss of
-    stability makes the pronk (with the feed-forward whole at every omega the bound held to 5 and no
+    bound_swing_to. Quadruped 16 (omega_m 2.0 at sigma 8.1, the bound's lowest cell going down; 2.02
+    at 7.913) and 23.59 (3.0, the fit's, 12.21; 25.7 at sigma 8.1 before): the slow, inverted
+    bound, and not the fast one, whose loss of stability makes the pronk (with the feed-forward whole at every omega the bound held to 5 and no
     pronk formed, 12.20)."""
     pitch_reflex: float = per_body(quadruped=0.0, biped=0.0)
     """The pitch reflex, R rad of hip target per rad of trunk pitch on each loaded leg: a nose-down

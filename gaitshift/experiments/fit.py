@@ -123,7 +123,8 @@ SPACES: dict[str, tuple[Knob, ...]] = {
     # issue 13's search: the controller's lift map and sweep, the stiff twist hinge, the pitch and
     # roll suspension, the servos and the bar feet, around the body packaged since docs/embodied.md
     # 12.8 (the second bar-feet fit's space, with the fore push; section 12 gives what each one does);
-    # sigma around 8.1, the packaged value since 12.10 (the compare protocol's best of 7.6-8.61);
+    # sigma around the packaged 7.913 (12.21; 8.1 from 12.10, the best of 7.6-8.61 without the
+    # bound's swing feed-forward);
     # the twist hinge 120-280 N m/rad, so the packaged 150 is inside it (12.17; 150-340 frees the trot's feet, 12.1)
     "quadruped": (
         Knob("foot:*_foot:halfwidth", 0.01, 0.032),
