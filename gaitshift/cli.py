@@ -20,6 +20,8 @@ EMBODIED_MODELS = ("embodied-quadruped", "embodied-biped")
 
 FEEDBACK_CHOICES = ("trunk", "tegotae")
 """= controllers.cpg.FEEDBACK_MODES (spelled here so that --help needs no numba import; tested)."""
+SPEED_MEASURES = ("mean", "fastest")
+"""= experiments.fit.SPEED_MEASURES (spelled here so that --help needs no mujoco import; tested)."""
 RUN_MODELS = ("quadruped", "biped")
 REDUCED_MODELS = ("quadruped", "biped", "kik", "reduced-quadruped", "reduced-biped", "reduced-kik")
 SWEEP_MODELS = ("reduced-quadruped", "reduced-biped", "reduced-kik") + EMBODIED_MODELS
@@ -901,7 +903,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
                     stop=args.stop, step=args.step, segment_duration=args.duration,
                     slow_duration=args.slow_duration, replicates=args.replicates, loop=args.loop, seed=args.seed,
                     holdout_seed=args.holdout_seed, feedback=args.feedback, batch=args.batch,
-                    speed_weight=args.speed_weight, duty_weight=args.duty_weight,
+                    speed_weight=args.speed_weight, speed_measure=args.speed_measure, duty_weight=args.duty_weight,
                     clearance_weight=args.clearance_weight, inverted_weight=args.inverted_weight,
                     validate_top=args.validate_top,
                     validation_seed=args.validation_seed, reference_draws=args.reference_draws,
@@ -1087,6 +1089,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "the phase swings; 0: reported, unscored)")
     f.add_argument("--speed-weight", type=_number("--speed-weight", lo=0), default=0.0,
                    help="score weight of the trot's shortfall from 1 body length/s (0: speed unscored)")
+    f.add_argument("--speed-measure", choices=SPEED_MEASURES, default="mean",
+                   help="the trot speed --speed-weight scores: the mean over the trot cells, or each "
+                        "replicate's fastest trot cell (the compare report's 'fastest trot')")
     f.add_argument("--batch", type=_number("--batch", lo=1, hi=64, integer=True), default=4,
                    help="candidates proposed and swept together, their lanes stepping in the same batches")
     _add_seed(f, "seed of the sampler and the training replicates")

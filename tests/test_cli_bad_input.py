@@ -217,8 +217,10 @@ def test_size_limits_show_the_figure_and_the_flag(tmp_path):
 
 
 def test_help_shows_defaults_and_choices(capsys):
+    from gaitshift.cli import SPEED_MEASURES
     from gaitshift.controllers.cpg import FEEDBACK_MODES
-    assert FEEDBACK_CHOICES == FEEDBACK_MODES
+    from gaitshift.experiments.fit import SPEED_MEASURES as FIT_SPEED_MEASURES
+    assert FEEDBACK_CHOICES == FEEDBACK_MODES and SPEED_MEASURES == FIT_SPEED_MEASURES
     with pytest.raises(SystemExit):
         main(["run", "--help"])
     text = " ".join(capsys.readouterr().out.split())

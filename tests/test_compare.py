@@ -68,8 +68,16 @@ def test_every_seed_has_its_tables_and_measures(comparison):
     other = read_csv(out / "seed4" / "embodied" / "sweep.csv")
     assert [r["seed"] for r in first] != [r["seed"] for r in other]  # each lane's seed derives from its sweep's
     report = (out / "report.md").read_text()
-    assert "## Issue 13's measures" in report and "| seed 0 | seed 4 |" in report
+    assert "## Issue 13's measures" in report and "| seeds met | seed 0 | seed 4 |" in report
     assert all(m["measure"] in report for m in stored["4"]["measures"])
+    # the count column: how many of the two seeds meet each judged measure (blank where reported only)
+    for i, m in enumerate(stored["0"]["measures"]):
+        row = next(line for line in report.splitlines() if line.startswith(f"| {m['measure']} | {m['wanted']} |"))
+        count = row.split(" | ")[2]
+        if m["met"] is None:
+            assert count == ""
+        else:
+            assert count == f"{sum(bool(stored[k]['measures'][i]['met']) for k in ('0', '4'))} of 2"
 
 
 def test_a_model_compared_with_itself_scores_one(comparison):

@@ -51,12 +51,30 @@ def test_a_body_that_is_its_reduced_model_meets_every_measure_but_speed():
         return {"walk": 0.6, "trot": 0.5}.get(g, 0.4)
     body = [dict(r, **{f"duty_factor_contacts_{leg}": duty(r["gait"]) for leg in LEGS}) for r in _rows(_reduced_gait)]
     ms = _by_name(fidelity.measures(_reduced(), body))
-    assert all(m["met"] for k, m in ms.items() if k != "trot speed" and m["met"] is not None)
+    assert all(m["met"] for k, m in ms.items() if k not in ("trot speed", "fastest trot") and m["met"] is not None)
     assert ms["trot speed"]["met"] is False and "0.71-0.71" in ms["trot speed"]["measured"]
+    assert ms["fastest trot"]["met"] is False and ms["fastest trot"]["measured"].startswith("0.714 BL/s")
     assert "trot 5/3" in ms["bands of ≥ 3 points, both directions"]["measured"]
     assert "(reduced: stand 3/3, walk 3/3, trot 5/3" in ms["bands of ≥ 3 points, both directions"]["measured"]
     assert ms["trot↔bound, bound↔pronk loops"]["measured"] == "0.6 and 1.0"
     assert "Froude number at walk→trot" in ms
+
+
+def test_the_fastest_trot_is_judged_apart_from_the_slowest():
+    """One trot cell at 1.05 BL/s passes the fastest-trot bar while the every-cell bar still fails;
+    0.998 fails it and prints as 0.998, not as a rounded 1.00; a body with no trot has none."""
+    body = _rows(_reduced_gait)
+    k = next(i for i, r in enumerate(body) if r["gait"] == "trot" and r["direction"] == "down")
+    for v, met in ((1.05, True), (0.998, False)):
+        rows = [dict(r) for r in body]
+        rows[k]["forward_speed_body_lengths_s"] = v
+        ms = _by_name(fidelity.measures(_reduced(), rows))
+        assert ms["fastest trot"]["met"] is met and ms["trot speed"]["met"] is False
+        assert ms["fastest trot"]["measured"] == f"{v:.3f} BL/s (ω_m {rows[k]['omega']:.1f} down)"
+    none = [dict(r, gait_contacts="bound") if r["gait_contacts"] == "trot" else r for r in body]
+    ms = _by_name(fidelity.measures(_reduced(), none))
+    assert ms["fastest trot"] == {"measure": "fastest trot", "wanted": ms["fastest trot"]["wanted"],
+                                  "measured": "no trot", "met": False}
 
 
 def test_each_failure_is_named():

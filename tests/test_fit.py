@@ -65,6 +65,12 @@ def test_a_user_model_without_touch_sensors_is_told_what_it_lacks(tmp_path):
         check_body(FitConfig(**dict(TINY, model_file=str(path))))
 
 
+def test_a_fit_config_refuses_an_unknown_speed_measure():
+    with pytest.raises(GaitshiftError, match="--speed-measure must be one of mean, fastest, got 'median'"):
+        FitConfig(**dict(TINY, speed_measure="median"))
+    assert FitConfig(**TINY).speed_measure == "mean"  # a study from before the field scored the mean
+
+
 def test_score_counts_falls_and_contacts():
     reduced = [{"direction": d, "omega": w, "gait": g} for d in ("up", "down") for w, g in ((1.0, "walk"), (2.0, "trot"))]
     body = [{"lane": 0 if d == "up" else 1, "direction": d, "omega": w, "gait": g, "gait_cpg": g, "gait_contacts": c}
@@ -98,6 +104,24 @@ def test_score_counts_falls_and_contacts():
     assert score(reduced, body, speed_weight=0.5)["score"] == pytest.approx(plain["score"] - 0.5 * 0.6)
     body[2]["forward_speed_body_lengths_s"] = 1.3
     assert score(reduced, body, speed_weight=0.5)["score"] == pytest.approx(score(reduced, body)["score"])
+    # "fastest": each replicate's fastest trot cell, averaged. Replicate 0 (lanes 0, 1) trots at 0.4
+    # and 1.3 once this is 0.4 again; replicate 1 (lanes 2, 3, a copy) at 0.9 only: its fastest 0.9
+    body[2]["forward_speed_body_lengths_s"] = 0.4
+    body[3].update(gait_contacts="trot", forward_speed_body_lengths_s=1.3)
+    second = [dict(r, lane=r["lane"] + 2, forward_speed_body_lengths_s=0.9) for r in body]
+    both = body + second
+    fast = score(reduced, both, speed_measure="fastest")
+    assert fast["fastest_trot_bl_s"] == pytest.approx((1.3 + 0.9) / 2)
+    assert fast["trot_speed_bl_s"] == pytest.approx((0.4 + 1.3 + 0.9 + 0.9) / 4)
+    # their average, 1.1, is past 1 body length/s: no shortfall
+    assert score(reduced, both, speed_weight=0.5, speed_measure="fastest")["score"] == pytest.approx(fast["score"])
+    assert score(reduced, both, speed_weight=0.5)["score"] == pytest.approx(
+        fast["score"] - 0.5 * (1 - 3.5 / 4))  # the mean, 0.875, falls short by 0.125
+    second = [dict(r, forward_speed_body_lengths_s=0.6) for r in second]
+    assert score(reduced, body + second, speed_weight=0.5, speed_measure="fastest")["score"] == pytest.approx(
+        fast["score"] - 0.5 * (1 - (1.3 + 0.6) / 2))  # the replicates' fastest average 0.95
+    body[3].update(gait_contacts="other")
+    del body[3]["forward_speed_body_lengths_s"]
     # feet that invert their phases (mean contact in stance 0.3) in one of the two named stepping cells
     # (body[0] fell, body[1] is "other"): reported, and scored only with a weight
     for r in body:
@@ -188,6 +212,7 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     (["--trials", "5000"], "--allow-large"),
     (["--step", "0"], "--step"),
     (["--inverted-weight", "-1"], "--inverted-weight"),
+    (["--speed-measure", "median"], "--speed-measure"),
     (["--reference-draws", "0"], "--reference-draws"),
     (["--validation-replicates", "-1"], "--validation-replicates"),
     (["--knob", "foot:*_foot:halfwidth=0:0.04:lin"], "PATH=LOW:HIGH"),

@@ -144,6 +144,15 @@ def trot_speeds(body: Sequence[Row]) -> list[float]:
     return [x for x in v if math.isfinite(x)]
 
 
+def fastest_trot(body: Sequence[Row], param: str = "omega") -> tuple[float, float, str] | None:
+    """(body lengths / s, the parameter's value, direction) of the fastest cell whose contact gait
+    is a trot; None where none is."""
+    cells = [(_f(r.get("forward_speed_body_lengths_s")), _f(r.get(param)), str(r.get("direction", "")))
+             for r in body if r.get("gait_contacts") == "trot" and _alive(r)]
+    cells = [c for c in cells if math.isfinite(c[0])]
+    return max(cells, key=lambda c: c[0]) if cells else None
+
+
 def longest_band(rows: Sequence[Row], param: str, direction: str, gait: str) -> int:
     """Most consecutive grid points of ``gait`` (row key ``gait``) in one sweep direction."""
     best = run = 0
@@ -251,6 +260,12 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     add("trot speed", f"≥ {TROT_SPEED_BL:g} body length / s",
         f"{_fmt(min(tv))}-{_fmt(max(tv))} BL/s (mean {_fmt(sum(tv) / len(tv))})" if tv else "no trot",
         bool(tv) and min(tv) >= TROT_SPEED_BL)
+    # the same bar on the body's best trot (an animal's trot has a slow end too); three decimals,
+    # so a 0.998 does not print as a passing 1.00
+    fast = fastest_trot(body, param)
+    add("fastest trot", f"≥ {TROT_SPEED_BL:g} body length / s in one trot cell at least",
+        f"{_fmt(fast[0], 3)} BL/s (ω_m {_fmt(fast[1], 1)} {fast[2]})" if fast else "no trot",
+        bool(fast) and fast[0] >= TROT_SPEED_BL)
     for (lower, upper), which, label in ((("walk", "trot"), "upper", "walk→trot"), (("trot", "bound"), "lower", "trot→bound")):
         w, fr = _froude_at(contacts, param, lower, upper, which)
         if not math.isfinite(w) and lower == "walk":  # no walk band: the first trot out of stand

@@ -241,15 +241,17 @@ def _figures(out: Path, cfg: CompareConfig, legs: tuple[str, ...], reduced: list
 
 
 def _measures_table(by_seed: dict[str, dict[str, Any]]) -> list[str]:
-    """Issue 13's measures, one column per seed (✓ met, ✗ not, blank: reported only)."""
+    """Issue 13's measures, one column per seed (✓ met, ✗ not, blank: reported only), and how many
+    seeds meet each: a seed's measures are draws, so a change is judged by the counts."""
     seeds = list(by_seed)
     first = by_seed[seeds[0]]["measures"]
     mark = {True: "✓ ", False: "✗ ", None: ""}
-    lines = ["| measure | wanted | " + " | ".join(f"seed {k}" for k in seeds) + " |",
-             "|---|---|" + "---|" * len(seeds)]
+    lines = ["| measure | wanted | seeds met | " + " | ".join(f"seed {k}" for k in seeds) + " |",
+             "|---|---|---|" + "---|" * len(seeds)]
     for i, m in enumerate(first):
         cells = [by_seed[k]["measures"][i] for k in seeds]
-        lines.append(f"| {m['measure']} | {m['wanted']} | "
+        met = "" if m["met"] is None else f"{sum(bool(c['met']) for c in cells)} of {len(cells)}"
+        lines.append(f"| {m['measure']} | {m['wanted']} | {met} | "
                      + " | ".join(mark[c["met"]] + c["measured"] for c in cells) + " |")
     return lines
 

@@ -17,7 +17,9 @@ up/down pairs at once. The score is what the embodied issues judge a body by:
             - inverted_weight (0) x (fraction of named stepping cells whose feet invert their
               phases: down while the phase swings, fidelity.feet_inverted)
             - (fraction of points that fell or diverged)
-            - speed_weight (0) x (the trot's shortfall from 1 body length/s, as a fraction)
+            - speed_weight (0) x (the trot's shortfall from 1 body length/s, as a fraction: of the
+              mean over the trot cells, or with speed_measure "fastest" of each replicate's
+              fastest trot cell, averaged, the compare report's "fastest trot")
 
 Optuna's TPE sampler proposes candidates (seeded) in rounds of ``batch``, swept together: their
 lanes step in the same batches, each candidate on its own MjModel and with the random streams it
@@ -118,6 +120,9 @@ def parse_knob(text: str) -> Knob:
     return knob
 
 
+# The trot speeds ``--speed-weight`` can score (FitConfig.speed_measure).
+SPEED_MEASURES = ("mean", "fastest")
+
 # Ranges around the packaged bodies' values (docs/embodied.md gives each value's reason).
 SPACES: dict[str, tuple[Knob, ...]] = {
     # issue 13's search: the controller's lift map and sweep, the stiff twist hinge, the pitch and
@@ -205,6 +210,11 @@ class FitConfig:
     """Score weight of the fraction of named contact gaits with a foot outside the animal duty range."""
     speed_weight: float = 0.0
     """Score weight of the trot's shortfall from fidelity.TROT_SPEED_BL body lengths / s (0: speed unscored)."""
+    speed_measure: str = "mean"
+    """The trot speed speed_weight scores: "mean" over the trot cells (an animal's slow trot counts
+    against it, so the shortfall never vanishes), or "fastest", each replicate's fastest trot cell,
+    averaged over the replicates (the compare report's "fastest trot", issue 13's point 5 as
+    docs/embodied.md 12.21 counts it)."""
     clearance_weight: float = 0.25
     """Score weight of the fraction of stepping cells with a foot that does not step clear
     (``fidelity.feet_short``: fewer than 0.9 touchdowns a stride, or swing peaks below 1 cm)."""
@@ -233,6 +243,9 @@ class FitConfig:
         if self.validation_seed in (self.seed, self.holdout_seed):
             raise GaitshiftError("--validation-seed must differ from --seed and --holdout-seed (its replicates "
                                  "are new starts)")
+        if self.speed_measure not in SPEED_MEASURES:
+            raise GaitshiftError(f"--speed-measure must be one of {', '.join(SPEED_MEASURES)}, "
+                                 f"got {self.speed_measure!r}")
         for name in ("speed_weight", "duty_weight", "clearance_weight", "inverted_weight"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -441,15 +454,21 @@ def trot_speed(body: Sequence[dict[str, Any]]) -> float:
     return float(np.mean(v)) if v else 0.0
 
 
+def fastest_trot_speed(per_replicate: Sequence[Sequence[dict[str, Any]]]) -> float:
+    """Each replicate's fastest trot cell (body lengths / s; 0 where it has no trot), averaged."""
+    fast = [fidelity.fastest_trot(rows) for rows in per_replicate]
+    return float(np.mean([f[0] if f else 0.0 for f in fast])) if fast else 0.0
+
+
 def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], speed_weight: float = 0.0,
           duty_weight: float = 0.25, clearance_weight: float = 0.25,
-          inverted_weight: float = 0.0) -> dict[str, float]:
+          inverted_weight: float = 0.0, speed_measure: str = "mean") -> dict[str, float]:
     """The fit's measures of one candidate's rows (all replicates; lane // 2 names a replicate).
     ``duty_weight`` weighs the fraction of named contact gaits with a foot outside fidelity.ANIMAL_DUTY;
     ``clearance_weight`` the fraction of stepping cells with a foot that does not step clear;
     ``inverted_weight`` the fraction of named stepping cells whose feet invert their phases;
     ``speed_weight`` > 0 also takes off that weight x the trot's shortfall from fidelity.TROT_SPEED_BL (as
-    a fraction of it)."""
+    a fraction of it), the trot's speed read as ``speed_measure`` says (FitConfig.speed_measure)."""
     reps = sorted({int(r["lane"]) // 2 for r in body})
     per = [[r for r in body if int(r["lane"]) // 2 == k] for k in reps]
     contact = [agreement(reduced, by_contacts(rows), "omega", "omega") for rows in per]
@@ -460,11 +479,11 @@ def score(reduced: Sequence[dict[str, Any]], body: Sequence[dict[str, Any]], spe
     duty = fidelity.duty_outside(body)
     short = fidelity.feet_short(body)
     inverted = fidelity.feet_inverted(body)
-    v_trot = trot_speed(body)
-    slow = max(0.0, 1.0 - v_trot / fidelity.TROT_SPEED_BL)
+    v_trot, v_fast = trot_speed(body), fastest_trot_speed(per)
+    slow = max(0.0, 1.0 - (v_fast if speed_measure == "fastest" else v_trot) / fidelity.TROT_SPEED_BL)
     return {"score": float(np.mean(contact)) + 0.25 * frac - duty_weight * duty - clearance_weight * short
             - inverted_weight * inverted - bad - speed_weight * slow,
-            "trot_speed_bl_s": v_trot,
+            "trot_speed_bl_s": v_trot, "fastest_trot_bl_s": v_fast,
             "agreement_contacts": float(np.mean(contact)), "agreement_contacts_min": float(np.min(contact)),
             "agreement_cpg": float(np.mean(cpg)), "contacts_match_cpg": frac, "duty_outside": duty,
             "feet_short": short, "feet_inverted": inverted, "fall_fraction": bad}
@@ -522,7 +541,7 @@ def _evaluate_batch(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Se
     for j in range(len(candidates)):
         own = [dict(r, lane=int(r["lane"]) - per * j) for r in rows if per * j <= int(r["lane"]) < per * (j + 1)]
         out.append((score(reduced, own, cfg.speed_weight, cfg.duty_weight, cfg.clearance_weight,
-                          cfg.inverted_weight), own))
+                          cfg.inverted_weight, cfg.speed_measure), own))
     return out
 
 
@@ -600,7 +619,8 @@ def _claim(out: Path, cfg: FitConfig) -> None:
         # a folder from before clearance (or inversion) was measured scored it 0
         # (and one from before --loop swept its down lanes fresh); one from before reference_draws
         # was judged against one reduced draw with the fit's seed: no default reads as that
-        held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "clearance_weight": 0.0,
+        held = dict({"batch": None, "duty_weight": 0.25, "speed_weight": 0.0, "speed_measure": "mean",
+                     "clearance_weight": 0.0,
                      "inverted_weight": 0.0, "validate_top": None, "validation_seed": None, "loop": False,
                      "validation_replicates": None},
                     **json.loads(path.read_text()))
@@ -739,11 +759,11 @@ def _config_dict(cfg: FitConfig) -> dict[str, Any]:
 def _report(out: Path, cfg: FitConfig, s: dict[str, Any], reduced: Sequence[dict[str, Any]]) -> None:
     def row(name: str, m: dict[str, float] | None) -> str:
         if not m:
-            return f"| {name} | – | – | – | – | – | – | – | – | – |"
+            return f"| {name} | – | – | – | – | – | – | – | – | – | – |"
         return (f"| {name} | {m['score']:.3f} | {m['agreement_contacts']:.2f} (min {m['agreement_contacts_min']:.2f}) | "
                 f"{m['agreement_cpg']:.2f} | {m['contacts_match_cpg']:.2f} | {m.get('duty_outside', math.nan):.2f} | "
                 f"{m.get('feet_short', math.nan):.2f} | {m.get('feet_inverted', math.nan):.2f} | "
-                f"{m.get('trot_speed_bl_s', math.nan):.2f} | "
+                f"{m.get('trot_speed_bl_s', math.nan):.2f} | {m.get('fastest_trot_bl_s', math.nan):.3f} | "
                 f"{m['fall_fraction']:.2f} |")
     lines = [f"# gaitshift fit {cfg.body}", "",
              f"{s['trials']} trials (Optuna TPE, seed {cfg.seed}); grid ω_m {cfg.start:g}–{cfg.stop:g} by "
@@ -756,8 +776,9 @@ def _report(out: Path, cfg: FitConfig, s: dict[str, Any], reduced: Sequence[dict
              "`reference.csv`):", "",
              "```", *gait_table(reduced, "omega"), "```", "",
              "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | "
-             "duty outside animal range | feet not stepping clear | feet inverted | trot speed (BL/s) | falls |",
-             "|---|---|---|---|---|---|---|---|---|---|",
+             "duty outside animal range | feet not stepping clear | feet inverted | trot speed (BL/s) | "
+             "fastest trot (BL/s) | falls |",
+             "|---|---|---|---|---|---|---|---|---|---|---|",
              row(f"best (trial {s['best_trial']}), training", s["train"]),
              row("best, held-out", s["holdout"]),
              row("packaged body, training", s["baseline_train"]),
