@@ -105,7 +105,7 @@ def test_score_counts_falls_and_contacts():
     body[2]["forward_speed_body_lengths_s"] = 1.3
     assert score(reduced, body, speed_weight=0.5)["score"] == pytest.approx(score(reduced, body)["score"])
     # "fastest": each replicate's fastest trot cell, averaged. Replicate 0 (lanes 0, 1) trots at 0.4
-    # and 1.3 once this is 0.4 again; replicate 1 (lanes 2, 3, a copy) at 0.9 only: its fastest 0.9
+    # and 1.3; replicate 1 (lanes 2, 3, a copy of it) at 0.9 in both cells
     body[2]["forward_speed_body_lengths_s"] = 0.4
     body[3].update(gait_contacts="trot", forward_speed_body_lengths_s=1.3)
     second = [dict(r, lane=r["lane"] + 2, forward_speed_body_lengths_s=0.9) for r in body]

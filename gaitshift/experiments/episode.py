@@ -215,8 +215,8 @@ class EpisodeConfig:
     trot_stride_to: float = per_body(quadruped=17.82, biped=0.0)
     """rad/s: the trot's stride lengthening is 0 up to trot_stride_from and full from trot_stride_to.
     Quadruped 9.72 and 17.82 (omega_m 1.2 and 2.2 at the sigma 8.1 they were fitted at): from one
-    cell above the trot's first (1.0) to its last, where the bound takes over (with the whole lengthening at every omega the
-    slow trot is lost, 12.16). In rad/s, as the other references: a body at another sigma keeps them
+    cell above the trot's first (1.0) to its last, where the bound takes over (with the whole
+    lengthening at every omega the slow trot is lost, 12.16). In rad/s, as the other references: a body at another sigma keeps them
     at the same stride frequencies."""
     bound_swing_feedforward: float = per_body(quadruped=0.5024, biped=0.0)
     """The bound's swing feed-forward (0-1): in a bound's phases each swinging leg cancels this
@@ -225,13 +225,13 @@ class EpisodeConfig:
     each control period (1 in a bound's, 0 in a trot's, a pace's or a pronk's) and scheduled by omega
     between bound_swing_from and bound_swing_to (``controllers.cpg.bound_swing_factor``). The pitch
     tendon presses a slow bound's swinging pair onto the floor (docs/embodied.md 12.13); this lifts
-    it higher, so the slow bound's feet clear the floor (the lowest foot 2.0-2.2 cm, median over the
+    it higher, so the slow bound's feet clear the floor (the lowest foot 2.0-2.3 cm, median over the
     bound cells, against 1.0-1.1) with a bound's duty factor; they stay inverted. Quadruped 0.5024,
     from a fit with sigma and bound_swing_to (12.20-12.21; 0.4 at sigma 8.1 before): at the same
     agreement over nine seeds, every duty in range in 84-87 % of the named cells (73-76 % without)
     and every foot clear in 41-44 of 48 (37-40). The same on the swinging legs at every omega lost
-    the pronk (12.13, 12.20). 0: off; a fraction between
-    0 and lift_feedforward lowers the swinging legs' share below lift_feedforward. A quadruped only;
+    the pronk (12.13, 12.20). 0: off; a fraction between 0 and lift_feedforward lowers the
+    swinging legs' share below lift_feedforward. A quadruped only;
     independent of lift_feedforward (with that 0 it still acts on a bound's swinging legs). The
     static calibration has no bound's phases, so the gains stand. A config.json without it (written
     before it) runs with it at 0 (``BEFORE_FIELD``)."""
@@ -240,8 +240,8 @@ class EpisodeConfig:
     """rad/s: the bound's swing feed-forward is whole up to bound_swing_from and 0 from
     bound_swing_to. Quadruped 16 (omega_m 2.0 at sigma 8.1, the bound's lowest cell going down; 2.02
     at 7.913) and 23.59 (3.0, the fit's, 12.21; 25.7 at sigma 8.1 before): the slow, inverted
-    bound, and not the fast one, whose loss of stability makes the pronk (with the feed-forward whole at every omega the bound held to 5 and no
-    pronk formed, 12.20)."""
+    bound, and not the fast one, whose loss of stability makes the pronk (with the feed-forward
+    whole at every omega the bound held to 5 and no pronk formed, 12.20)."""
     pitch_reflex: float = per_body(quadruped=0.0, biped=0.0)
     """The pitch reflex, R rad of hip target per rad of trunk pitch on each loaded leg: a nose-down
     trunk moves the loaded feet back, so the stance legs give the trunk a pitch stiffness that does
