@@ -121,6 +121,17 @@ def test_a_cpg_that_steps_while_the_feet_stay_down_counts_against_the_feet():
     assert fidelity.stepping_cells(still) == [] and fidelity.feet_short(still) == 0.0
 
 
+def test_a_share_just_under_ninety_percent_does_not_read_as_ninety():
+    """43 of 48 stepping cells (89.58 %) fail the 90 % and print 89.6 %, not a rounded 90 %; 44 of
+    48 (91.7 %) print 92 %."""
+    for same, shown, met in ((43, "43 of 48 (89.6 %)", False), (44, "44 of 48 (92 %)", True)):
+        body = _rows(lambda w, d: "trot")[:48]  # every cell a stepping cell
+        for r in body[same:]:
+            r["gait_contacts"] = "other"
+        m = _by_name(fidelity.measures(_reduced(), body))["contact gait = CPG gait"]
+        assert (m["measured"], m["met"]) == (shown, met)
+
+
 def test_bands_are_set_beside_the_reduced_models_own():
     """Where the reduced model itself walks at one grid point only (as on the 0.2 grid), a body that
     is that map fails the band point too, and the measure says the reduced model's bands."""

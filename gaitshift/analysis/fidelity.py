@@ -190,8 +190,11 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
 
     # 1. footfalls are gaits
     m = contacts_match_cpg(body)
+    pct = 100 * m["fraction"]
+    # a share just under the 90 % would round to it: one decimal there, so the figure shows the miss
     add("contact gait = CPG gait", "≥ 90 % of stepping cells",
-        f"{m['same']} of {m['cells']} ({_fmt(100 * m['fraction'], 0)} %)", m["cells"] > 0 and m["fraction"] >= 0.9)
+        f"{m['same']} of {m['cells']} ({_fmt(pct, 1 if 89.5 <= pct < 90 else 0)} %)",
+        m["cells"] > 0 and m["fraction"] >= 0.9)
     step = stepping_cells(body)
     lands = sum(_lands(r) for r in step)
     low = sorted({_f(r[param]) for r in step if not _lands(r)})
