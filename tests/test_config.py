@@ -64,6 +64,13 @@ def test_controller_takes_every_setting_from_the_config():
     assert make_config(model="biped").trot_stride == 0.0
     q = make_config(model="quadruped")  # the packaged trot's stride (docs/embodied.md 12.16)
     assert (q.trot_stride, q.trot_stride_from, q.trot_stride_to) == (0.9, 9.72, 17.82)
+    # the packaged roll leveling (12.22), off in the biped; passed on as set
+    assert (q.roll_leveling, q.roll_leveling_tau, q.roll_leveling_from, q.roll_leveling_to) == (0.04, 2.0, 7.1, 7.9)
+    assert make_config(model="biped").roll_leveling == 0.0
+    lev = make_config(cfg, roll_leveling=0.02, roll_leveling_tau=1.5, roll_leveling_from=3.0,
+                      roll_leveling_to=4.0).controller_params(model, [4, 5, 6, 7])
+    assert (lev.roll_leveling, lev.roll_leveling_tau, lev.roll_leveling_from, lev.roll_leveling_to) == \
+        (0.02, 1.5, 3.0, 4.0)
     # the body's default feed-forward: its fraction of each stiff suspension tendon's rows
     from gaitshift.models.body import suspension_rows
     rows = suspension_rows(model, [4, 5, 6, 7])
@@ -93,14 +100,23 @@ def test_controller_takes_every_setting_from_the_config():
         ControllerParams(omega_m=1.5)
 
 
-def test_trot_stride_settings_are_checked():
-    with pytest.raises(GaitshiftError, match=r"trot_stride_to \(5 rad/s\) must exceed trot_stride_from \(9.72"):
-        make_config(model="quadruped", trot_stride_to=5.0)
-    with pytest.raises(GaitshiftError, match="trot_stride must be a finite number >= 0, got -0.5"):
-        make_config(model="quadruped", trot_stride=-0.5)
-    with pytest.raises(GaitshiftError, match="does not apply to the biped"):
-        make_config(model="biped", trot_stride=0.5)
-    assert make_config(model="quadruped", trot_stride=0.0, trot_stride_to=5.0).trot_stride_to == 5.0  # off
+@pytest.mark.parametrize("model, settings, message", [
+    ("quadruped", dict(trot_stride_to=5.0), r"trot_stride_to \(5 rad/s\) must exceed trot_stride_from \(9.72"),
+    ("quadruped", dict(trot_stride=-0.5), "trot_stride must be a finite number >= 0, got -0.5"),
+    ("biped", dict(trot_stride=0.5), "does not apply to the biped"),
+    ("quadruped", dict(roll_leveling_to=5.0), r"roll_leveling_to \(5 rad/s\) must exceed roll_leveling_from \(7.1"),
+    ("quadruped", dict(roll_leveling=-0.04), "roll_leveling must be a finite number >= 0, got -0.04"),
+    ("quadruped", dict(roll_leveling_tau=0.0), "roll_leveling_tau must be a finite number > 0, got 0"),
+    ("biped", dict(roll_leveling=0.03), r"roll_leveling_to \(0 rad/s\) must exceed roll_leveling_from \(0"),
+])
+def test_the_reflexes_schedules_are_checked(model, settings, message):
+    """A schedule that does not rise, a negative gain, a time constant of 0 and a reflex on a body
+    without its schedule (the biped's roll leveling has none set) are refused in one line; a reflex
+    that is off leaves its schedule unchecked."""
+    with pytest.raises(GaitshiftError, match=message):
+        make_config(model=model, **settings)
+    assert make_config(model="quadruped", trot_stride=0.0, trot_stride_to=5.0).trot_stride_to == 5.0
+    assert make_config(model="quadruped", roll_leveling=0.0, roll_leveling_to=5.0).roll_leveling_to == 5.0
 
 
 def test_bound_swing_settings_are_checked():
@@ -166,20 +182,21 @@ def test_trunk_filter_false_is_off(tmp_path):
     assert make_config(model="quadruped", trunk_filter="TRUE").trunk_filter == "all"
 
 
-def test_a_config_json_from_before_the_trots_stride_runs_as_it_was_written(tmp_path, capsys):
-    """A quadruped config.json without trot_stride (written before it was packaged on) runs with it
-    at 0, as its episodes ran, and says so; a new file keeps the packaged 0.9."""
+@pytest.mark.parametrize("name, packaged", [("trot_stride", 0.9), ("roll_leveling", 0.04)])
+def test_a_config_json_from_before_a_reflex_runs_as_it_was_written(tmp_path, capsys, name, packaged):
+    """A quadruped config.json without trot_stride or roll_leveling (written before it was packaged
+    on) runs with it at 0, as its episodes ran, and says so; a new file keeps the packaged value."""
     new = tmp_path / "new"
     assert main(["run", "quadruped", "--duration", "0.2", "--out", str(new), "--no-progress"]) == 0
     stored = json.loads((new / "config.json").read_text())
-    assert stored["config"]["trot_stride"] == 0.9
+    assert stored["config"][name] == packaged
     old = tmp_path / "old.json"
-    old.write_text(json.dumps(dict(stored, config={k: v for k, v in stored["config"].items() if k != "trot_stride"})))
+    old.write_text(json.dumps(dict(stored, config={k: v for k, v in stored["config"].items() if k != name})))
     capsys.readouterr()
     again = tmp_path / "again"
     assert main(["run", "quadruped", "--config", str(old), "--out", str(again), "--no-progress"]) == 0
-    assert "predates trot_stride" in capsys.readouterr().err
-    assert json.loads((again / "config.json").read_text())["config"] == dict(stored["config"], trot_stride=0.0)
+    assert f"predates {name}" in capsys.readouterr().err
+    assert json.loads((again / "config.json").read_text())["config"] == dict(stored["config"], **{name: 0.0})
 
 
 def test_a_config_json_names_its_body_and_says_when_that_body_has_changed(tmp_path, capsys):

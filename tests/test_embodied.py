@@ -180,15 +180,19 @@ def test_determinism_same_seed_identical_arrays():
     assert not np.array_equal(a.trajectory["theta"][0], c.trajectory["theta"][0])
 
 
-def test_continuation_equals_one_run():
-    """run_segment(end state of 2 s) for 2 s more is bit-identical to one 4 s episode."""
-    cfg = EpisodeConfig(omega=2.5, duration=4.0, seed=1)
+@pytest.mark.parametrize("leveling", [0.0, 0.04])
+def test_continuation_equals_one_run(leveling):
+    """run_segment(end state of 2 s) for 2 s more is bit-identical to one 4 s episode (with the roll
+    leveling too: its low-pass state goes with the end state)."""
+    cfg = EpisodeConfig(omega=2.5, duration=4.0, seed=1, roll_leveling=leveling, roll_leveling_from=5.0,
+                        roll_leveling_to=15.0)
     whole = run_episode(cfg)
     s1, _ = run_segment(None, dataclasses.replace(cfg, duration=2.0))
     s2, _ = run_segment(s1, dataclasses.replace(cfg, duration=2.0))
     assert s2.time == pytest.approx(whole.end_state.time, abs=1e-12)
     assert_array_equal(s2.qpos, whole.end_state.qpos)
     assert s2.theta == whole.end_state.theta
+    assert s2.roll_leveling == whole.end_state.roll_leveling and (s2.roll_leveling != 0.0) == (leveling > 0.0)
 
 
 def test_trot_range_shows_diagonal_pairing():
@@ -643,6 +647,43 @@ def test_bound_swing_feedforward_raises_only_a_bounds_swinging_lifts():
     with pytest.raises(GaitshiftError, match="four legs"):
         CPGController(SPECS["biped"], dataclasses.replace(_params(model="biped"), bound_swing_gain=1.0), [0.0, 3.0],
                       weight=85.0)
+
+
+def test_roll_leveling_moves_every_lift_by_the_mean_roll():
+    """Held at g_x = G for k control periods from a fresh start, the roll leveling's low-pass holds
+    G (1 - (1 - dt / tau)^k) (forward-Euler steps), and every lift target moves by c s that x a_x,i
+    (s the schedule's share: 1, 1/2 midway, 0 below roll_leveling_from): with G > 0, which loads the
+    right legs, the left legs extend and the right ones shorten. Hips and phases do not change; the
+    compiled kernel and the plain-Python update agree to 1e-12, and unbind carries the state."""
+    model = load_model(model_path("quadruped"))
+    cfg = EpisodeConfig(omega=1.5, lift_feedforward=0.0, bound_swing_feedforward=0.0,  # targets as commanded
+                        roll_leveling=0.0)
+    w = cfg.omega_rad_s
+    theta0, feet, g, drop = [0.3, 2.0, 4.0, 5.5], [0.0, 0.0, 80.0, 80.0], (0.3, -0.1, 0.05), [0.02, 0.03, 0.0, 0.0]
+    c, tau, dt, k = 0.04, 0.5, 0.01, 40
+    held = 0.3 * (1.0 - (1.0 - dt / tau) ** k)  # forward-Euler steps of a first-order low-pass
+    hip_act, lift_act = [0, 1, 2, 3], [4, 5, 6, 7]
+    for share, (lo, hi) in ((1.0, (5.0, 10.0)), (0.5, (w - 2.0, w + 2.0)), (0.0, (w + 1.0, w + 5.0))):
+        on = dataclasses.replace(cfg, roll_leveling=c, roll_leveling_tau=tau, roll_leveling_from=lo,
+                                 roll_leveling_to=hi)
+        ctrl = {name: np.zeros(8) for name in ("off", "on", "fast")}
+        cpg = {"off": CPGController(QUADRUPED, cfg.controller_params(model, lift_act), list(theta0), weight=104.0)}
+        for name in ("on", "fast"):
+            cpg[name] = CPGController(QUADRUPED, on.controller_params(model, lift_act), list(theta0), weight=104.0)
+        cpg["fast"].bind(ctrl["fast"], np.asarray(feet, dtype=float), hip_act, lift_act)
+        for _ in range(k):
+            for name in ("off", "on"):
+                cpg[name].update_reference(*g, feet, dt, ctrl[name], hip_act, lift_act, drop)
+            cpg["fast"].step_bound(*g, dt, np.asarray(drop))
+            np.testing.assert_allclose(ctrl["fast"], ctrl["on"], rtol=0, atol=1e-12)
+        a_x = np.array([-1.0, 1.0, -1.0, 1.0])  # LF RF LH RH: g_x > 0 loads the right legs
+        np.testing.assert_allclose(ctrl["on"][4:] - ctrl["off"][4:], c * share * held * a_x, rtol=1e-9, atol=1e-15)
+        assert_array_equal(ctrl["on"][:4], ctrl["off"][:4])
+        assert cpg["on"].theta == cpg["off"].theta and cpg["on"].hip == cpg["off"].hip
+        cpg["fast"].unbind()
+        assert cpg["fast"].leveling == pytest.approx(cpg["on"].leveling, abs=1e-12)
+        assert cpg["on"].leveling == (pytest.approx(held, rel=1e-9) if share > 0.0 else 0.0)
+
 
 
 def test_the_quadrupeds_look_changes_no_number(tmp_path):

@@ -30,13 +30,16 @@ CASES = [
     dict(model="quadruped", omega=3.0, duration=2.0, seed=1, pitch_reflex=1.0),
     dict(model="quadruped", omega=3.4, duration=2.0, seed=2, pitch_filter_share=0.6),
     dict(model="quadruped", omega=2.4, duration=2.0, seed=0, bound_swing_feedforward=0.5),
+    dict(model="quadruped", omega=1.5, duration=2.0, seed=1, roll_leveling=0.04, roll_leveling_from=5.0,
+         roll_leveling_to=15.0),
 ]
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c['model']}-{c['omega']}-{c.get('feedback', 'trunk')}"
                                                       f"{'-reflex' if c.get('pitch_reflex') else ''}"
                                                       f"{'-share' if c.get('pitch_filter_share') else ''}"
-                                                      f"{'-bound' if c.get('bound_swing_feedforward') else ''}")
+                                                      f"{'-bound' if c.get('bound_swing_feedforward') else ''}"
+                                                      f"{'-level' if c.get('roll_leveling') else ''}")
 def test_a_batch_of_one_is_the_plain_loop(case):
     """Fresh start, then a continued segment: every array, metric and end state is identical."""
     cfg = ep.make_config(**case)
@@ -51,7 +54,7 @@ def test_a_batch_of_one_is_the_plain_loop(case):
 
 def test_a_batch_of_n_gives_each_member_its_own_numbers():
     """Different omega, seeds, durations, feedback, a filter, a filter share, the pitch reflex, the
-    bound's swing feed-forward, a fall and a continuation stepped
+    bound's swing feed-forward, the roll leveling, a fall and a continuation stepped
     together on two threads: each equals the same episode alone. The fall stops that simulation
     only."""
     quad = [ep.make_config(**c) for c in CASES if c["model"] == "quadruped"]
@@ -61,7 +64,7 @@ def test_a_batch_of_n_gives_each_member_its_own_numbers():
     together = run_batch(configs, states, nthread=2)
     for cfg, st, res in zip(configs, states, together):
         _same(run_batch([cfg], [st], nthread=1)[0], res)
-    assert [r.metrics["fell"] for r in together] == [False, False, False, True, False, False, False, False]
+    assert [r.metrics["fell"] for r in together] == [False, False, False, True] + [False] * (len(configs) - 4)
     assert together[3].trajectory["time"][-1] == together[3].metrics["fall_time"] < 6.0
 
 

@@ -164,6 +164,16 @@ class ControllerParams:
     bound_swing_to: float
     """rad/s: the bound's swing feed-forward is whole up to the first and 0 from the second
     (``bound_swing_factor``)."""
+    roll_leveling: float
+    """Roll leveling (m of lift per unit of g_x): every lift target moves by roll_leveling x s x
+    g_mean x a_x,i, g_mean the CPG's g_x low-passed with roll_leveling_tau and s the share
+    ``ramp`` gives between roll_leveling_from and roll_leveling_to, so the legs on the side the
+    trunk sags toward extend; 0: off."""
+    roll_leveling_tau: float
+    """s: the time constant of the roll leveling's low-pass (forward-Euler steps of dt / tau)."""
+    roll_leveling_from: float
+    roll_leveling_to: float
+    """rad/s: the roll leveling's share rises from 0 at the first to 1 at the second."""
     lift_coupling: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = ()
     """The lift feed-forward: per suspension tendon (c, b), already scaled by the episode's
     ``lift_feedforward``; each lift target gets b_i (c . targets) added (``models.body.
@@ -205,7 +215,7 @@ class CPGController:
     """Phase oscillators plus the phase-to-joint map. Holds only plain floats and lists."""
 
     def __init__(self, spec: BodySpec, params: ControllerParams, theta0: list[float],
-                 weight: float, hip0: list[float] | None = None) -> None:
+                 weight: float, hip0: list[float] | None = None, leveling0: float = 0.0) -> None:
         if params.feedback not in FEEDBACK_MODES:
             raise GaitshiftError(f"unknown feedback mode {params.feedback!r}; "
                                  f"valid: {', '.join(FEEDBACK_MODES)}")
@@ -221,6 +231,8 @@ class CPGController:
         self.loads = [params.m / n] * n
         """Model loads N_i used in the last update (dimensionless)."""
         self.contact = [True] * n
+        self.leveling = float(leveling0)
+        """The roll leveling's low-passed g_x (its state; 0 on a fresh start)."""
         self.lift_scale = 1.0
         """Multiplies the lift target; the episode ramps it 0 -> 1 over a fresh start."""
         self._ax, self._ay, self._apsi = spec.a_x, spec.a_y, spec.a_psi
@@ -264,6 +276,11 @@ class CPGController:
             raise GaitshiftError(f"lift_coupling needs at most {_k.FF_TENDONS} (c, b) rows of {n} legs")
         self._coupling = params.lift_coupling
         self._ff_base = params.feedforward_base
+        self._leveling = params.roll_leveling * ramp(om, params.roll_leveling_from, params.roll_leveling_to)
+        if self._leveling != 0.0 and not params.roll_leveling_tau > 0.0:
+            raise GaitshiftError(f"roll_leveling_tau {params.roll_leveling_tau:g} s: the roll leveling's low-pass "
+                                 "needs a time constant > 0")
+        self._leveling_tau = params.roll_leveling_tau
 
     def model_loads(self, g_x: float, g_y: float, psi: float, foot_loads: list[float]) -> list[float]:
         """N_i from the trunk state (Eq. (1)/(3)-(4)) or from the foot loads (tegotae)."""
@@ -313,6 +330,8 @@ class CPGController:
         p[_k.P_TROT_STRIDE] = self._trot_stride
         p[_k.P_BOUND_SWING] = self._bound_swing
         p[_k.P_FF_BASE] = self._ff_base
+        p[_k.P_LEVELING], p[_k.P_LEVELING_TAU] = self._leveling, self._leveling_tau
+        p[_k.P_LEVELING_STATE] = self.leveling
         for t, (c, b) in enumerate(self._coupling):
             row = _k.P_FF_ROWS + 2 * _k.FF_LEGS * t
             p[row:row + self.n] = c
@@ -331,11 +350,13 @@ class CPGController:
                         self._k_ctrl, self._k_hip_act, self._k_lift_act, drop)
 
     def unbind(self) -> None:
-        """Copy the compiled state back into the plain lists (theta, hip, contact, loads)."""
+        """Copy the compiled state back into the plain lists (theta, hip, contact, loads) and
+        the roll leveling's state."""
         self.theta = self._k_theta.tolist()
         self.hip = self._k_hip.tolist()
         self.contact = self._k_contact.tolist()
         self.loads = self._k_loads.tolist()
+        self.leveling = float(self._k_p[_k.P_LEVELING_STATE])
 
     # --- plain-Python reference -----------------------------------------------------------
     def update(self, g_x: float, g_y: float, psi: float, foot_loads: list[float], dt: float,
@@ -362,6 +383,10 @@ class CPGController:
         gated, hop, push, fore = self._gated, self._hop, self._push, self._fore
         reflex = self._pitch_reflex
         lift = self.lift_scale * self._lift
+        lev = 0.0
+        if self._leveling != 0.0:
+            self.leveling += dt / self._leveling_tau * (g_x - self.leveling)
+            lev = self._leveling * self.leveling
         sin, cos = math.sin, math.cos
         hip, contact = self.hip, self.contact
         n_loaded = sum(1 for f in foot_loads if f > thresh)
@@ -404,6 +429,8 @@ class CPGController:
                 ctrl[lift_act[i]] = lift * self._stance_push * s
             else:
                 ctrl[lift_act[i]] = 0.0
+            if lev != 0.0:
+                ctrl[lift_act[i]] += lev * self._ax[i]
         if self._coupling:
             scale = None
             if self._bound_swing != 0.0:  # (a base other than 1 comes only with it)

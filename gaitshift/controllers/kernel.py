@@ -16,14 +16,19 @@ from gaitshift.reduced.oscillator import leg_load, phase_rate
 # layout of the constant parameter vector passed to the kernel
 P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, P_RATE, \
     P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT, P_STANCE_PUSH, P_SWING_CLEAR, P_FEEDFORWARD, \
-    P_PITCH_REFLEX, P_TROT_STRIDE, P_BOUND_SWING, P_FF_BASE = range(22)
+    P_PITCH_REFLEX, P_TROT_STRIDE, P_BOUND_SWING, P_FF_BASE, P_LEVELING, P_LEVELING_TAU, \
+    P_LEVELING_STATE = range(25)
 # P_TROT_STRIDE holds trot_stride x its share at this omega (cpg.trot_stride_factor); P_BOUND_SWING the
 # bound's swing feed-forward gain x its share at this omega (cpg.bound_swing_factor); P_FF_BASE the
-# feed-forward rows' multiplier outside a bound's swinging legs (ControllerParams.feedforward_base)
+# feed-forward rows' multiplier outside a bound's swinging legs (ControllerParams.feedforward_base);
+# P_LEVELING the roll leveling's gain x its share at this omega (m per unit of g_x), P_LEVELING_TAU
+# its low-pass's time constant (s; forward-Euler steps dt / tau) and P_LEVELING_STATE that low-pass's
+# output, the mean g_x: the one state kept in this vector (per simulation; a continuation carries it
+# in episode.EpisodeState.roll_leveling)
 # the lift feed-forward (controllers.cpg.ControllerParams.lift_coupling): up to FF_TENDONS tendons,
 # each a row of FF_LEGS coefficients c then a row of FF_LEGS weights b; 0 where unused
 FF_TENDONS, FF_LEGS = 4, 4
-P_FF_ROWS = P_FF_BASE + 1
+P_FF_ROWS = P_LEVELING_STATE + 1
 N_PARAMS = P_FF_ROWS + 2 * FF_TENDONS * FF_LEGS
 # P_GATED holds the hip mode's code: HIP_PHASE, HIP_GATED or HIP_HOP_GATED (cpg.HIP_MODES)
 HIP_PHASE, HIP_GATED, HIP_HOP_GATED = 0.0, 1.0, 2.0
@@ -98,6 +103,12 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
     lo_lim, hi_lim, amp = p[P_LO] * f_amp, p[P_HI] * f_amp, p[P_AMP] * f_amp
     lift = lift_scale * p[P_LIFT]
     mode = p[P_GATED]
+    # roll leveling: every lift target moves by P_LEVELING x the mean g_x x a_x, so the legs on the
+    # side the trunk sags toward extend and the others shorten (0 leaves every number as it was)
+    lev = 0.0
+    if p[P_LEVELING] != 0.0:
+        p[P_LEVELING_STATE] += dt / p[P_LEVELING_TAU] * (g_x - p[P_LEVELING_STATE])
+        lev = p[P_LEVELING] * p[P_LEVELING_STATE]
     n_loaded = 0
     for i in range(n):
         if feet[i] > thresh:
@@ -146,6 +157,8 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
             ctrl[lift_act[i]] = lift * p[P_STANCE_PUSH] * s
         else:
             ctrl[lift_act[i]] = 0.0
+        if lev != 0.0:
+            ctrl[lift_act[i]] += lev * ax[i]
     if p[P_FEEDFORWARD] > 0.5:
         # cancel each suspension tendon's spring on the commanded lifts: target_i += b_i (c . target)
         u0 = u1 = u2 = u3 = 0.0

@@ -472,10 +472,11 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
     for i, (c, s) in enumerate(zip(configs, states)):
         if s is None:
             theta0 = [float(v) for v in np.random.default_rng(c.seed).uniform(0.0, 2.0 * np.pi, n)]
-            hip0 = None
+            hip0, leveling0 = None, 0.0
         else:
-            theta0, hip0 = list(s.theta), list(s.hip)
-        cpg = CPGController(spec, c.controller_params(models[i], probe.lift_act), theta0, probe.weight, hip0)
+            theta0, hip0, leveling0 = list(s.theta), list(s.hip), s.roll_leveling
+        cpg = CPGController(spec, c.controller_params(models[i], probe.lift_act), theta0, probe.weight, hip0,
+                            leveling0)
         cpg.bind(ctrl[i], sensordata[i, ids["touch_adr"]:ids["touch_adr"] + n], probe.hip_act, probe.lift_act)
         sims.append(_Sim(c, int(round(c.duration / dt)), cpg,
                          int(round(c.start_ramp / dt)) if s is None else 0))
@@ -532,6 +533,7 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
     for i, sim in enumerate(sims):
         cpg = sim.cpg
         cpg._k_theta, cpg._k_hip, cpg._k_contact, cpg._k_loads = theta[i], hip[i], contact[i], loads[i]
+        cpg._k_p = params[i]  # (its roll leveling's state)
         cpg.unbind()
         data = batch.get_data(i) if ends is None else ends(i)
         kd = int(k_done[i])

@@ -242,6 +242,23 @@ class EpisodeConfig:
     at 7.913) and 23.59 (3.0, the fit's, 12.21; 25.7 at sigma 8.1 before): the slow, inverted
     bound, and not the fast one, whose loss of stability makes the pronk (with the feed-forward
     whole at every omega the bound held to 5 and no pronk formed, 12.20)."""
+    roll_leveling: float = per_body(quadruped=0.04, biped=0.0)
+    """Roll leveling (m of lift per unit of g_x; 0: off), a posture reflex outside the oscillator:
+    every lift target moves by roll_leveling x s x g_mean x a_x,i, with g_mean the g_x the CPG reads
+    low-passed over roll_leveling_tau and s the share ``controllers.cpg.ramp`` gives between
+    roll_leveling_from and roll_leveling_to, so the legs on the side the trunk sags toward extend and
+    the others shorten, as the vestibulospinal reflex of Kimura's Tekken extends the legs of the lower
+    side. It levels the trunk's mean roll and leaves its stride-by-stride roll, which the CPG reads,
+    nearly whole. The static calibration holds no leveling (its roll pattern is the lean it would
+    cancel), so the gains stand. A config.json without it (written before it) runs with it at 0
+    (``BEFORE_FIELD``)."""
+    roll_leveling_tau: float = per_body(quadruped=2.0, biped=2.0)
+    """s: the time constant of the roll leveling's low-pass, several strides at the slowest stepping
+    omega, so a pace's or a trot's roll, which changes sign each stride, is averaged out."""
+    roll_leveling_from: float = per_body(quadruped=7.1, biped=0.0)
+    roll_leveling_to: float = per_body(quadruped=7.9, biped=0.0)
+    """rad/s: the roll leveling's share is 0 up to roll_leveling_from and whole from
+    roll_leveling_to."""
     pitch_reflex: float = per_body(quadruped=0.0, biped=0.0)
     """The pitch reflex, R rad of hip target per rad of trunk pitch on each loaded leg: a nose-down
     trunk moves the loaded feet back, so the stance legs give the trunk a pitch stiffness that does
@@ -294,6 +311,11 @@ class EpisodeConfig:
                 f"trot_stride_to ({self.trot_stride_to:g} rad/s) must exceed trot_stride_from "
                 f"({self.trot_stride_from:g} rad/s): the trot's stride lengthens between them; "
                 "set both, or trot_stride=0")
+        if self.roll_leveling > 0.0 and not self.roll_leveling_to > self.roll_leveling_from:
+            raise GaitshiftError(
+                f"roll_leveling_to ({self.roll_leveling_to:g} rad/s) must exceed roll_leveling_from "
+                f"({self.roll_leveling_from:g} rad/s): the roll leveling's share rises between them; "
+                "set both, or roll_leveling=0")
         if self.bound_swing_feedforward > 0.0:
             if 0.0 < self.lift_feedforward < MIN_FEEDFORWARD:
                 raise GaitshiftError(
@@ -361,6 +383,8 @@ class EpisodeConfig:
                                 trot_stride=self.trot_stride, trot_stride_from=self.trot_stride_from,
                                 trot_stride_to=self.trot_stride_to,
                                 bound_swing_from=self.bound_swing_from, bound_swing_to=self.bound_swing_to,
+                                roll_leveling=self.roll_leveling, roll_leveling_tau=self.roll_leveling_tau,
+                                roll_leveling_from=self.roll_leveling_from, roll_leveling_to=self.roll_leveling_to,
                                 pitch_reflex=self._pitch_reflex_per_g_y(), **self._feedforward(model, lift_act))
 
     def _feedforward(self, model: mujoco.MjModel, lift_act: list[int]) -> dict[str, Any]:
@@ -435,6 +459,8 @@ RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "trot_stride_to": (0.0, True, math.inf, True),
     "bound_swing_feedforward": (0.0, True, 1.0, True), "bound_swing_from": (0.0, True, math.inf, True),
     "bound_swing_to": (0.0, True, math.inf, True),
+    "roll_leveling": (0.0, True, math.inf, True), "roll_leveling_tau": (0.0, False, math.inf, True),
+    "roll_leveling_from": (0.0, True, math.inf, True), "roll_leveling_to": (0.0, True, math.inf, True),
 }
 UNBOUNDED = ("duration",)
 """Numbers exempt from MAX_SETTING (an episode's length has its own size limits)."""
@@ -504,7 +530,7 @@ def parse_settings(texts: Mapping[str, str]) -> dict[str, Any]:
     return out
 
 
-BEFORE_FIELD: dict[str, Any] = {"trot_stride": 0.0, "bound_swing_feedforward": 0.0}
+BEFORE_FIELD: dict[str, Any] = {"trot_stride": 0.0, "bound_swing_feedforward": 0.0, "roll_leveling": 0.0}
 """Fields a config.json written before them lacks, with the value its episodes ran with, where
 today's default differs: such a file reproduces its own numbers (the trot's stride, packaged since
 docs/embodied.md 12.16, and the bound's swing feed-forward, since 12.20, were not there before)."""
@@ -558,6 +584,8 @@ class EpisodeState:
     hip: tuple[float, ...]
     trunk_filter: tuple[float, ...] = ()
     """(g_x, g_y, psi, and their rates) of the software trunk filter, when it is on."""
+    roll_leveling: float = 0.0
+    """The roll leveling's low-passed g_x (``EpisodeConfig.roll_leveling``; 0 where it is off)."""
 
 
 @dataclass(frozen=True)
@@ -742,7 +770,7 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
         mujoco.mj_resetDataKeyframe(model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home"))
         rng = np.random.default_rng(config.seed)
         theta0 = [float(v) for v in rng.uniform(0.0, 2.0 * np.pi, n)]
-        hip0 = None
+        hip0, leveling0 = None, 0.0
     else:
         if state.model != config.model:
             raise GaitshiftError(f"state is for {state.model!r}, config for {config.model!r}")
@@ -758,12 +786,12 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
         data.qacc_warmstart[:] = state.qacc_warmstart
         data.sensordata[:] = state.sensordata
         data.time = state.time
-        theta0, hip0 = list(state.theta), list(state.hip)
+        theta0, hip0, leveling0 = list(state.theta), list(state.hip), state.roll_leveling
     # Loop invariant: the kinematics and sensors in data match qpos/qvel (mj_step1 done), so the
     # controller reads the current state, not the one a physics step earlier.
     mujoco.mj_step1(model, data)
     ctrl_p = config.controller_params(model, body.lift_act)
-    cpg = CPGController(spec, ctrl_p, theta0, body.weight, hip0)
+    cpg = CPGController(spec, ctrl_p, theta0, body.weight, hip0, leveling0)
 
     # Records, one row per control update (the state *before* the update): preallocated arrays
     # filled by array-to-array copies (no per-step allocation) plus a list of scalar tuples.
@@ -897,7 +925,7 @@ def _result(config: EpisodeConfig, spec: Any, weight: float, dt: float, data: mu
     end = EpisodeState(config.model, float(data.time), data.qpos.copy(), data.qvel.copy(),
                        data.act.copy(), data.ctrl.copy(), data.qacc_warmstart.copy(),
                        data.sensordata.copy(),
-                       tuple(cpg.theta), tuple(cpg.hip), tuple(float(v) for v in filter_state))
+                       tuple(cpg.theta), tuple(cpg.hip), tuple(float(v) for v in filter_state), cpg.leveling)
     metrics = _metrics(config, spec, weight, traj, work, fell, fall_time, diverged,
                        _warning_counts(data), dt)
     if not rec:
