@@ -65,7 +65,7 @@ def test_controller_takes_every_setting_from_the_config():
     q = make_config(model="quadruped")  # the packaged trot's stride (docs/embodied.md 12.16)
     assert (q.trot_stride, q.trot_stride_from, q.trot_stride_to) == (0.9, 9.72, 17.82)
     # the packaged roll leveling (12.22), off in the biped; passed on as set
-    assert (q.roll_leveling, q.roll_leveling_tau, q.roll_leveling_from, q.roll_leveling_to) == (0.04, 2.0, 7.1, 7.9)
+    assert (q.roll_leveling, q.roll_leveling_tau, q.roll_leveling_from, q.roll_leveling_to) == (0.04, 4.0, 7.1, 7.9)
     assert make_config(model="biped").roll_leveling == 0.0
     lev = make_config(cfg, roll_leveling=0.02, roll_leveling_tau=1.5, roll_leveling_from=3.0,
                       roll_leveling_to=4.0).controller_params(model, [4, 5, 6, 7])
@@ -107,12 +107,11 @@ def test_controller_takes_every_setting_from_the_config():
     ("quadruped", dict(roll_leveling_to=5.0), r"roll_leveling_to \(5 rad/s\) must exceed roll_leveling_from \(7.1"),
     ("quadruped", dict(roll_leveling=-0.04), "roll_leveling must be a finite number >= 0, got -0.04"),
     ("quadruped", dict(roll_leveling_tau=0.0), "roll_leveling_tau must be a finite number > 0, got 0"),
-    ("biped", dict(roll_leveling=0.03), r"roll_leveling_to \(0 rad/s\) must exceed roll_leveling_from \(0"),
+    ("biped", dict(roll_leveling=0.03), "roll_leveling = 0.03 does not apply to the biped"),
 ])
 def test_the_reflexes_schedules_are_checked(model, settings, message):
-    """A schedule that does not rise, a negative gain, a time constant of 0 and a reflex on a body
-    without its schedule (the biped's roll leveling has none set) are refused in one line; a reflex
-    that is off leaves its schedule unchecked."""
+    """A schedule that does not rise, a negative gain, a time constant of 0 and a trot's reflex on
+    the biped are refused in one line; a reflex that is off leaves its schedule unchecked."""
     with pytest.raises(GaitshiftError, match=message):
         make_config(model=model, **settings)
     assert make_config(model="quadruped", trot_stride=0.0, trot_stride_to=5.0).trot_stride_to == 5.0

@@ -649,18 +649,22 @@ def test_bound_swing_feedforward_raises_only_a_bounds_swinging_lifts():
                       weight=85.0)
 
 
-def test_roll_leveling_moves_every_lift_by_the_mean_roll():
+def test_roll_leveling_moves_every_lift_by_the_mean_roll_in_a_trot():
     """Held at g_x = G for k control periods from a fresh start, the roll leveling's low-pass holds
-    G (1 - (1 - dt / tau)^k) (forward-Euler steps), and every lift target moves by c s that x a_x,i
-    (s the schedule's share: 1, 1/2 midway, 0 below roll_leveling_from): with G > 0, which loads the
-    right legs, the left legs extend and the right ones shorten. Hips and phases do not change; the
-    compiled kernel and the plain-Python update agree to 1e-12, and unbind carries the state."""
+    G (1 - (1 - dt / tau)^k) (forward-Euler steps), and every lift target moves by c s c_trot that x
+    a_x,i (s the schedule's share: 1, 1/2 midway, 0 below roll_leveling_from; c_trot of the phases at
+    that period): with G > 0, which loads the right legs, the left legs extend and the right ones
+    shorten. Hips and phases do not change; the compiled kernel and the plain-Python update agree to
+    1e-12, and unbind carries the state. In a bound's phases (c_trot 0) no lift moves, and a biped
+    refuses it."""
+    from gaitshift.controllers.kernel import trot_coordination
     model = load_model(model_path("quadruped"))
     cfg = EpisodeConfig(omega=1.5, lift_feedforward=0.0, bound_swing_feedforward=0.0,  # targets as commanded
                         roll_leveling=0.0)
     w = cfg.omega_rad_s
-    theta0, feet, g, drop = [0.3, 2.0, 4.0, 5.5], [0.0, 0.0, 80.0, 80.0], (0.3, -0.1, 0.05), [0.02, 0.03, 0.0, 0.0]
-    c, tau, dt, k = 0.04, 0.5, 0.01, 40
+    # near a trot's phases (LF with RH, RF with LH), so c_trot is well above 0
+    theta0, feet, g, drop = [0.3, 3.5, 3.3, 0.5], [0.0, 80.0, 80.0, 0.0], (0.3, -0.1, 0.05), [0.02, 0.0, 0.0, 0.03]
+    c, tau, dt, k = 0.04, 0.5, 0.01, 10
     held = 0.3 * (1.0 - (1.0 - dt / tau) ** k)  # forward-Euler steps of a first-order low-pass
     hip_act, lift_act = [0, 1, 2, 3], [4, 5, 6, 7]
     for share, (lo, hi) in ((1.0, (5.0, 10.0)), (0.5, (w - 2.0, w + 2.0)), (0.0, (w + 1.0, w + 5.0))):
@@ -677,12 +681,32 @@ def test_roll_leveling_moves_every_lift_by_the_mean_roll():
             cpg["fast"].step_bound(*g, dt, np.asarray(drop))
             np.testing.assert_allclose(ctrl["fast"], ctrl["on"], rtol=0, atol=1e-12)
         a_x = np.array([-1.0, 1.0, -1.0, 1.0])  # LF RF LH RH: g_x > 0 loads the right legs
-        np.testing.assert_allclose(ctrl["on"][4:] - ctrl["off"][4:], c * share * held * a_x, rtol=1e-9, atol=1e-15)
+        c_trot = trot_coordination(*cpg["on"].theta)
+        assert c_trot > 0.5
+        np.testing.assert_allclose(ctrl["on"][4:] - ctrl["off"][4:], c * share * held * c_trot * a_x,
+                                   rtol=1e-9, atol=1e-15)
         assert_array_equal(ctrl["on"][:4], ctrl["off"][:4])
         assert cpg["on"].theta == cpg["off"].theta and cpg["on"].hip == cpg["off"].hip
         cpg["fast"].unbind()
         assert cpg["fast"].leveling == pytest.approx(cpg["on"].leveling, abs=1e-12)
         assert cpg["on"].leveling == (pytest.approx(held, rel=1e-9) if share > 0.0 else 0.0)
+    # a bound's phases (each pair in phase, the pairs half a cycle apart; g_x and psi 0 keep each pair's
+    # loads equal, so the pairs stay in phase): c_trot is 0 and no lift moves, though the state is not
+    on = dataclasses.replace(cfg, roll_leveling=c, roll_leveling_tau=tau, roll_leveling_from=5.0,
+                             roll_leveling_to=10.0)
+    bound = [0.3, 0.3, 0.3 + math.pi, 0.3 + math.pi]
+    ctrl = {name: np.zeros(8) for name in ("off", "on")}
+    for name, conf in (("off", cfg), ("on", on)):
+        ctl = CPGController(QUADRUPED, conf.controller_params(model, lift_act), list(bound), weight=104.0,
+                            leveling0=0.3)
+        for _ in range(k):
+            ctl.update_reference(0.0, -0.1, 0.0, feet, dt, ctrl[name], hip_act, lift_act, drop)
+        assert trot_coordination(*ctl.theta) == 0.0
+    assert ctl.leveling != 0.0
+    assert_array_equal(ctrl["on"], ctrl["off"])
+    with pytest.raises(GaitshiftError, match="roll_leveling 0.04 levels a trot read from four legs' phases"):
+        CPGController(SPECS["biped"], dataclasses.replace(_params(model="biped"), roll_leveling=0.04),
+                      [0.0, 3.0], weight=85.0)
 
 
 

@@ -166,9 +166,10 @@ class ControllerParams:
     (``bound_swing_factor``)."""
     roll_leveling: float
     """Roll leveling (m of lift per unit of g_x): every lift target moves by roll_leveling x s x
-    g_mean x a_x,i, g_mean the CPG's g_x low-passed with roll_leveling_tau and s the share
-    ``ramp`` gives between roll_leveling_from and roll_leveling_to, so the legs on the side the
-    trunk sags toward extend; 0: off."""
+    g_mean x c_trot(theta) x a_x,i, g_mean the CPG's g_x low-passed with roll_leveling_tau, s the
+    share ``ramp`` gives between roll_leveling_from and roll_leveling_to and c_trot the trot's
+    coordination (``kernel.trot_coordination``), so while the phases are a trot's the legs on the
+    side the trunk sags toward extend (a quadruped only); 0: off."""
     roll_leveling_tau: float
     """s: the time constant of the roll leveling's low-pass (forward-Euler steps of dt / tau)."""
     roll_leveling_from: float
@@ -276,6 +277,9 @@ class CPGController:
             raise GaitshiftError(f"lift_coupling needs at most {_k.FF_TENDONS} (c, b) rows of {n} legs")
         self._coupling = params.lift_coupling
         self._ff_base = params.feedforward_base
+        if params.roll_leveling > 0.0 and n != 4:
+            raise GaitshiftError(f"roll_leveling {params.roll_leveling:g} levels a trot read from four legs' phases and a "
+                                 f"{spec.kind} has {n}: set roll_leveling=0")
         self._leveling = params.roll_leveling * ramp(om, params.roll_leveling_from, params.roll_leveling_to)
         if self._leveling != 0.0 and not params.roll_leveling_tau > 0.0:
             raise GaitshiftError(f"roll_leveling_tau {params.roll_leveling_tau:g} s: the roll leveling's low-pass "
@@ -387,6 +391,7 @@ class CPGController:
         if self._leveling != 0.0:
             self.leveling += dt / self._leveling_tau * (g_x - self.leveling)
             lev = self._leveling * self.leveling
+            lev *= _k.trot_coordination(*self.theta)
         sin, cos = math.sin, math.cos
         hip, contact = self.hip, self.contact
         n_loaded = sum(1 for f in foot_loads if f > thresh)

@@ -21,7 +21,7 @@ P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, 
 # P_TROT_STRIDE holds trot_stride x its share at this omega (cpg.trot_stride_factor); P_BOUND_SWING the
 # bound's swing feed-forward gain x its share at this omega (cpg.bound_swing_factor); P_FF_BASE the
 # feed-forward rows' multiplier outside a bound's swinging legs (ControllerParams.feedforward_base);
-# P_LEVELING the roll leveling's gain x its share at this omega (m per unit of g_x), P_LEVELING_TAU
+# P_LEVELING the roll leveling's gain x its share at this omega (m per unit of g_x; x c_trot), P_LEVELING_TAU
 # its low-pass's time constant (s; forward-Euler steps dt / tau) and P_LEVELING_STATE that low-pass's
 # output, the mean g_x: the one state kept in this vector (per simulation; a continuation carries it
 # in episode.EpisodeState.roll_leveling)
@@ -103,12 +103,14 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
     lo_lim, hi_lim, amp = p[P_LO] * f_amp, p[P_HI] * f_amp, p[P_AMP] * f_amp
     lift = lift_scale * p[P_LIFT]
     mode = p[P_GATED]
-    # roll leveling: every lift target moves by P_LEVELING x the mean g_x x a_x, so the legs on the
-    # side the trunk sags toward extend and the others shorten (0 leaves every number as it was)
+    # roll leveling: while the phases are a trot's, every lift target moves by P_LEVELING x the mean
+    # g_x x c_trot x a_x, so the legs on the side the trunk sags toward extend and the others shorten
+    # (0 leaves every number as it was; n == 4 is a guard: the controller refuses it for other bodies)
     lev = 0.0
-    if p[P_LEVELING] != 0.0:
+    if p[P_LEVELING] != 0.0 and n == 4:
         p[P_LEVELING_STATE] += dt / p[P_LEVELING_TAU] * (g_x - p[P_LEVELING_STATE])
         lev = p[P_LEVELING] * p[P_LEVELING_STATE]
+        lev *= trot_coordination(theta[0], theta[1], theta[2], theta[3])
     n_loaded = 0
     for i in range(n):
         if feet[i] > thresh:

@@ -244,21 +244,29 @@ class EpisodeConfig:
     whole at every omega the bound held to 5 and no pronk formed, 12.20)."""
     roll_leveling: float = per_body(quadruped=0.04, biped=0.0)
     """Roll leveling (m of lift per unit of g_x; 0: off), a posture reflex outside the oscillator:
-    every lift target moves by roll_leveling x s x g_mean x a_x,i, with g_mean the g_x the CPG reads
-    low-passed over roll_leveling_tau and s the share ``controllers.cpg.ramp`` gives between
-    roll_leveling_from and roll_leveling_to, so the legs on the side the trunk sags toward extend and
-    the others shorten, as the vestibulospinal reflex of Kimura's Tekken extends the legs of the lower
-    side. It levels the trunk's mean roll and leaves its stride-by-stride roll, which the CPG reads,
-    nearly whole. The static calibration holds no leveling (its roll pattern is the lean it would
-    cancel), so the gains stand. A config.json without it (written before it) runs with it at 0
-    (``BEFORE_FIELD``)."""
-    roll_leveling_tau: float = per_body(quadruped=2.0, biped=2.0)
-    """s: the time constant of the roll leveling's low-pass, several strides at the slowest stepping
-    omega, so a pace's or a trot's roll, which changes sign each stride, is averaged out."""
+    every lift target moves by roll_leveling x s x g_mean x c_trot x a_x,i, with g_mean the g_x the
+    CPG reads low-passed over roll_leveling_tau, s the share ``controllers.cpg.ramp`` gives between
+    roll_leveling_from and roll_leveling_to and c_trot = (1 + cos(LF - RH)) (1 + cos(RF - LH)) (1 -
+    cos(LF - RF)) / 8 from the CPG's phases (1 in a trot's, 0 in a bound's, a pronk's or a pace's, as
+    for trot_stride). So while the phases are a trot's the legs on the side the trunk sags toward
+    extend and the others shorten, as the vestibulospinal reflex of Kimura's Tekken extends the legs
+    of the lower side. It levels the trot's mean lean onto one side (g_x -0.066 at omega_m 1.6 without
+    it) and leaves its stride-by-stride roll, which the CPG reads, nearly whole; in a bound's or a
+    pronk's phases it would only redraw their edges (the bound's top cell read "other" in nine seeds
+    of nine, docs/embodied.md 12.22). Quadruped 0.04: from four probes of the gated reflex on nine
+    seeds each (12.22). The static calibration holds no leveling (its roll pattern is the lean it
+    would cancel), so the gains stand. A quadruped only. A config.json without it (written before it)
+    runs with it at 0 (``BEFORE_FIELD``)."""
+    roll_leveling_tau: float = per_body(quadruped=4.0, biped=4.0)
+    """s: the time constant of the roll leveling's low-pass (forward-Euler steps of dt / tau), 4-9 of
+    the trot's strides, so a trot's roll, which changes sign each stride, is averaged out. Quadruped
+    4 (2 in the other three probes, 12.22)."""
     roll_leveling_from: float = per_body(quadruped=7.1, biped=0.0)
     roll_leveling_to: float = per_body(quadruped=7.9, biped=0.0)
     """rad/s: the roll leveling's share is 0 up to roll_leveling_from and whole from
-    roll_leveling_to."""
+    roll_leveling_to. Quadruped 7.1 and 7.9 (omega_m 0.9 and 1.0, the trot's first cell): below it
+    the low end leans onto one side while the other steps, and levelling that lean turns it into a
+    pace of the phases whose feet stand (12.22)."""
     pitch_reflex: float = per_body(quadruped=0.0, biped=0.0)
     """The pitch reflex, R rad of hip target per rad of trunk pitch on each loaded leg: a nose-down
     trunk moves the loaded feet back, so the stance legs give the trunk a pitch stiffness that does
@@ -429,6 +437,10 @@ NOT_APPLICABLE: dict[str, dict[str, tuple[tuple[Any, ...], str]]] = {
               "bound_swing_feedforward": ((0.0,), "a biped does not bound"),
               "bound_swing_from": ((0.0,), "a biped does not bound"),
               "bound_swing_to": ((0.0,), "a biped does not bound"),
+              "roll_leveling": ((0.0,), "it levels a trot's roll, and a biped does not trot"),
+              "roll_leveling_tau": ((4.0,), "it levels a trot's roll, and a biped does not trot"),
+              "roll_leveling_from": ((0.0,), "it levels a trot's roll, and a biped does not trot"),
+              "roll_leveling_to": ((0.0,), "it levels a trot's roll, and a biped does not trot"),
               "trunk_filter": (("off", "roll"), "it has no pitch or twist channel")},
 }
 """Settings that mean nothing for a body, with the values they may hold: a user who sets one is
