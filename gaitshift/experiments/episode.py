@@ -251,9 +251,9 @@ class EpisodeConfig:
     for trot_stride). So while the phases are a trot's the legs on the side the trunk sags toward
     extend and the others shorten, as the vestibulospinal reflex of Kimura's Tekken extends the legs
     of the lower side. It levels the trot's mean lean onto one side (g_x -0.066 at omega_m 1.6 without
-    it) and leaves its stride-by-stride roll, which the CPG reads, nearly whole; in a bound's or a
-    pronk's phases it would only redraw their edges (the bound's top cell read "other" in nine seeds
-    of nine, docs/embodied.md 12.22). Quadruped 0.04: from four probes of the gated reflex on nine
+    it) and leaves its stride-by-stride roll, which the CPG reads, nearly whole. Ungated, it cost the
+    bound's top cell (4.4 going up read "other" in nine seeds of nine of one probe, 29 of 45 in five
+    others; docs/embodied.md 12.22). Quadruped 0.04: from four probes of the gated reflex on nine
     seeds each (12.22). The static calibration holds no leveling (its roll pattern is the lean it
     would cancel), so the gains stand. A quadruped only. A config.json without it (written before it)
     runs with it at 0 (``BEFORE_FIELD``)."""
@@ -265,8 +265,8 @@ class EpisodeConfig:
     roll_leveling_to: float = per_body(quadruped=7.9, biped=0.0)
     """rad/s: the roll leveling's share is 0 up to roll_leveling_from and whole from
     roll_leveling_to. Quadruped 7.1 and 7.9 (omega_m 0.9 and 1.0, the trot's first cell): below it
-    the low end leans onto one side while the other steps, and levelling that lean turns it into a
-    pace of the phases whose feet stand (12.22)."""
+    7.1 the low end leans onto one side while the other steps, and leveling that lean turns it into
+    a pace of the phases whose feet stand (12.22)."""
     pitch_reflex: float = per_body(quadruped=0.0, biped=0.0)
     """The pitch reflex, R rad of hip target per rad of trunk pitch on each loaded leg: a nose-down
     trunk moves the loaded feet back, so the stance legs give the trunk a pitch stiffness that does
@@ -545,7 +545,8 @@ def parse_settings(texts: Mapping[str, str]) -> dict[str, Any]:
 BEFORE_FIELD: dict[str, Any] = {"trot_stride": 0.0, "bound_swing_feedforward": 0.0, "roll_leveling": 0.0}
 """Fields a config.json written before them lacks, with the value its episodes ran with, where
 today's default differs: such a file reproduces its own numbers (the trot's stride, packaged since
-docs/embodied.md 12.16, and the bound's swing feed-forward, since 12.20, were not there before)."""
+docs/embodied.md 12.16, the bound's swing feed-forward, since 12.20, and the roll leveling, since
+12.22, were not there before)."""
 
 
 def stored_settings(stored: Mapping[str, Any]) -> dict[str, Any]:
