@@ -21,7 +21,8 @@ P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, 
 # P_TROT_STRIDE holds trot_stride x its share at this omega (cpg.trot_stride_factor); P_BOUND_SWING the
 # bound's swing feed-forward gain x its share at this omega (cpg.bound_swing_factor); P_FF_BASE the
 # feed-forward rows' multiplier outside a bound's swinging legs (ControllerParams.feedforward_base);
-# P_LEVELING the roll leveling's gain x its share at this omega (m per unit of g_x; x c_trot), P_LEVELING_TAU
+# P_LEVELING the roll leveling's gain x its share at this omega (m per unit of g_x; c_trot applied each
+# step), P_LEVELING_TAU
 # its low-pass's time constant (s; forward-Euler steps dt / tau) and P_LEVELING_STATE that low-pass's
 # output, the mean g_x: the one state kept in this vector (per simulation; a continuation carries it
 # in episode.EpisodeState.roll_leveling)
