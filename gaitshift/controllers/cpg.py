@@ -278,8 +278,8 @@ class CPGController:
         self._coupling = params.lift_coupling
         self._ff_base = params.feedforward_base
         if params.roll_leveling > 0.0 and n != 4:
-            raise GaitshiftError(f"roll_leveling {params.roll_leveling:g} levels a trot read from four legs' phases and a "
-                                 f"{spec.kind} has {n}: set roll_leveling=0")
+            raise GaitshiftError(f"roll_leveling {params.roll_leveling:g} levels a trot read from four legs' phases "
+                                 f"and a {spec.kind} has {n}: set roll_leveling=0")
         self._leveling = params.roll_leveling * ramp(om, params.roll_leveling_from, params.roll_leveling_to)
         if self._leveling != 0.0 and not params.roll_leveling_tau > 0.0:
             raise GaitshiftError(f"roll_leveling_tau {params.roll_leveling_tau:g} s: the roll leveling's low-pass "
@@ -379,9 +379,11 @@ class CPGController:
             raise GaitshiftError("swing_clear > 0 needs the hips' drops (Body.hip_drops)")
         self.advance_phases(self.model_loads(g_x, g_y, psi, foot_loads), dt)
         thresh = max(self._thresh_min, self._contact_mean * sum(foot_loads) / self.n)
+        # c_trot once, for the trot's stride and the roll leveling
+        c_trot = _k.trot_coordination(*self.theta) if self._trot_stride > 0.0 or self._leveling != 0.0 else 0.0
         f_amp = 1.0
         if self._trot_stride > 0.0:
-            f_amp = 1.0 + self._trot_stride * _k.trot_coordination(*self.theta)
+            f_amp = 1.0 + self._trot_stride * c_trot
         back, fwd = self._rate * dt * f_amp, self._swing_rate * self._rate * dt * f_amp
         lo, hi, amp = self._lo * f_amp, self._hi * f_amp, self._amp * f_amp
         gated, hop, push, fore = self._gated, self._hop, self._push, self._fore
@@ -391,7 +393,7 @@ class CPGController:
         if self._leveling != 0.0:
             self.leveling += dt / self._leveling_tau * (g_x - self.leveling)
             lev = self._leveling * self.leveling
-            lev *= _k.trot_coordination(*self.theta)
+            lev *= c_trot
         sin, cos = math.sin, math.cos
         hip, contact = self.hip, self.contact
         n_loaded = sum(1 for f in foot_loads if f > thresh)

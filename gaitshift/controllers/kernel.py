@@ -22,10 +22,9 @@ P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, 
 # bound's swing feed-forward gain x its share at this omega (cpg.bound_swing_factor); P_FF_BASE the
 # feed-forward rows' multiplier outside a bound's swinging legs (ControllerParams.feedforward_base);
 # P_LEVELING the roll leveling's gain x its share at this omega (m per unit of g_x; c_trot applied each
-# step), P_LEVELING_TAU
-# its low-pass's time constant (s; forward-Euler steps dt / tau) and P_LEVELING_STATE that low-pass's
-# output, the mean g_x: the one state kept in this vector (per simulation; a continuation carries it
-# in episode.EpisodeState.roll_leveling)
+# step), P_LEVELING_TAU its low-pass's time constant (s; forward-Euler steps dt / tau) and
+# P_LEVELING_STATE that low-pass's output, the mean g_x: the one state kept in this vector (per
+# simulation; a continuation carries it in episode.EpisodeState.roll_leveling)
 # the lift feed-forward (controllers.cpg.ControllerParams.lift_coupling): up to FF_TENDONS tendons,
 # each a row of FF_LEGS coefficients c then a row of FF_LEGS weights b; 0 where unused
 FF_TENDONS, FF_LEGS = 4, 4
@@ -93,12 +92,16 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
     for i in range(n):
         total += feet[i]
     thresh = max(p[P_THRESH_MIN], p[P_CONTACT_MEAN] * total / n)
+    # c_trot(theta), read once for the two reflexes that act in a trot's phases (n == 4 is a guard:
+    # the controller refuses both for other bodies)
+    c_trot = 0.0
+    if n == 4 and (p[P_TROT_STRIDE] > 0.0 or p[P_LEVELING] != 0.0):
+        c_trot = trot_coordination(theta[0], theta[1], theta[2], theta[3])
     # the trot's stride: the hip sweep (rates, limits, the phase mode's amplitude) lengthened by
-    # 1 + P_TROT_STRIDE c_trot(theta); x 1.0 leaves every number bit-identical where it is off
-    # (n == 4 is a guard: the controller refuses the stride for other bodies)
+    # 1 + P_TROT_STRIDE c_trot; x 1.0 leaves every number bit-identical where it is off
     f_amp = 1.0
     if p[P_TROT_STRIDE] > 0.0 and n == 4:
-        f_amp = 1.0 + p[P_TROT_STRIDE] * trot_coordination(theta[0], theta[1], theta[2], theta[3])
+        f_amp = 1.0 + p[P_TROT_STRIDE] * c_trot
     back = p[P_RATE] * dt * f_amp
     fwd = p[P_SWING_RATE] * p[P_RATE] * dt * f_amp
     lo_lim, hi_lim, amp = p[P_LO] * f_amp, p[P_HI] * f_amp, p[P_AMP] * f_amp
@@ -106,12 +109,12 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
     mode = p[P_GATED]
     # roll leveling: while the phases are a trot's, every lift target moves by P_LEVELING x the mean
     # g_x x c_trot x a_x, so the legs on the side the trunk sags toward extend and the others shorten
-    # (0 leaves every number as it was; n == 4 is a guard: the controller refuses it for other bodies)
+    # (0 leaves every number as it was)
     lev = 0.0
     if p[P_LEVELING] != 0.0 and n == 4:
         p[P_LEVELING_STATE] += dt / p[P_LEVELING_TAU] * (g_x - p[P_LEVELING_STATE])
         lev = p[P_LEVELING] * p[P_LEVELING_STATE]
-        lev *= trot_coordination(theta[0], theta[1], theta[2], theta[3])
+        lev *= c_trot
     n_loaded = 0
     for i in range(n):
         if feet[i] > thresh:

@@ -264,7 +264,7 @@ class EpisodeConfig:
     roll_leveling_from: float = per_body(quadruped=7.1, biped=0.0)
     roll_leveling_to: float = per_body(quadruped=7.9, biped=0.0)
     """rad/s: the roll leveling's share is 0 up to roll_leveling_from and whole from
-    roll_leveling_to. Quadruped 7.1 and 7.9 (omega_m 0.9 and 1.0, the trot's first cell): below it
+    roll_leveling_to. Quadruped 7.1 and 7.9 (omega_m 0.9 and 1.0, the trot's first cell): below
     7.1 the low end leans onto one side while the other steps, and leveling that lean turns it into
     a pace of the phases whose feet stand (12.22)."""
     pitch_reflex: float = per_body(quadruped=0.0, biped=0.0)
@@ -314,27 +314,19 @@ class EpisodeConfig:
                 f"pitch_filter_share {self.pitch_filter_share:g} with trunk_filter {self.trunk_filter!r}, which "
                 "already reads all of g_y through the filter: set pitch_filter_share=0, or a trunk_filter "
                 "without pitch")
-        if self.trot_stride > 0.0 and not self.trot_stride_to > self.trot_stride_from:
+        # each scheduled reflex, where it is on: its schedule's two references in rad/s must rise
+        for switch, ref, what in (("trot_stride", "trot_stride", "the trot's stride lengthens"),
+                                  ("roll_leveling", "roll_leveling", "the roll leveling's share rises"),
+                                  ("bound_swing_feedforward", "bound_swing", "the bound's swing feed-forward fades out")):
+            lo, hi = getattr(self, f"{ref}_from"), getattr(self, f"{ref}_to")
+            if getattr(self, switch) > 0.0 and not hi > lo:
+                raise GaitshiftError(f"{ref}_to ({hi:g} rad/s) must exceed {ref}_from ({lo:g} rad/s): {what} "
+                                     f"between them; set both, or {switch}=0")
+        if self.bound_swing_feedforward > 0.0 and 0.0 < self.lift_feedforward < MIN_FEEDFORWARD:
             raise GaitshiftError(
-                f"trot_stride_to ({self.trot_stride_to:g} rad/s) must exceed trot_stride_from "
-                f"({self.trot_stride_from:g} rad/s): the trot's stride lengthens between them; "
-                "set both, or trot_stride=0")
-        if self.roll_leveling > 0.0 and not self.roll_leveling_to > self.roll_leveling_from:
-            raise GaitshiftError(
-                f"roll_leveling_to ({self.roll_leveling_to:g} rad/s) must exceed roll_leveling_from "
-                f"({self.roll_leveling_from:g} rad/s): the roll leveling's share rises between them; "
-                "set both, or roll_leveling=0")
-        if self.bound_swing_feedforward > 0.0:
-            if 0.0 < self.lift_feedforward < MIN_FEEDFORWARD:
-                raise GaitshiftError(
-                    f"lift_feedforward {self.lift_feedforward:g} is too small for bound_swing_feedforward, which "
-                    f"scales its rows by the ratio of the two: set lift_feedforward to 0 or at least "
-                    f"{MIN_FEEDFORWARD:g}")
-            if not self.bound_swing_to > self.bound_swing_from:
-                raise GaitshiftError(
-                    f"bound_swing_to ({self.bound_swing_to:g} rad/s) must exceed bound_swing_from "
-                    f"({self.bound_swing_from:g} rad/s): the bound's swing feed-forward fades out between "
-                    "them; set both, or bound_swing_feedforward=0")
+                f"lift_feedforward {self.lift_feedforward:g} is too small for bound_swing_feedforward, which "
+                f"scales its rows by the ratio of the two: set lift_feedforward to 0 or at least "
+                f"{MIN_FEEDFORWARD:g}")
         updates = self.duration / self.control_period
         if updates < MIN_CONTROL_UPDATES * (1 - 1e-9):
             raise GaitshiftError(
