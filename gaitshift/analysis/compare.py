@@ -106,9 +106,11 @@ def springs_echo_by_gait(body: Sequence[Row]) -> list[dict[str, Any]]:
 
 
 def agreement_by_direction(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> dict[str, float]:
-    """Agreement of the two tables in each sweep direction, {"up": ..., "down": ...}."""
+    """Agreement of the two tables in each sweep direction, {"up": ..., "down": ...}; NaN in a
+    direction that one of them does not sweep (a one-way compare)."""
     way = lambda rows, d: [r for r in rows if r["direction"] == d]  # noqa: E731
-    return {d: agreement(way(reduced, d), way(body, d), param, param) for d in ("up", "down")}
+    return {d: agreement(way(reduced, d), way(body, d), param, param) if way(reduced, d) and way(body, d)
+            else math.nan for d in ("up", "down")}
 
 
 def summarize(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> dict[str, Any]:
@@ -116,13 +118,12 @@ def summarize(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega")
     the body's gait from its CPG phases (the controller's intent) and from its foot contacts (what a
     video or a gait diagram shows)."""
     gaits_by = lambda rows, d: [(_f(r[param]), r["gait"]) for r in in_sweep_order(rows, param, d)]  # noqa: E731
-    up = lambda rows: [r for r in rows if r["direction"] == "up"]  # noqa: E731
     contacts = by_contacts(body)
     return {
         "agreement": agreement(reduced, body, param, param),
-        "agreement_up": agreement(up(reduced), up(body), param, param),
+        "agreement_up": agreement_by_direction(reduced, body, param)["up"],
         "agreement_contacts": agreement(reduced, contacts, param, param),
-        "agreement_contacts_up": agreement(up(reduced), up(contacts), param, param),
+        "agreement_contacts_up": agreement_by_direction(reduced, contacts, param)["up"],
         "contacts_match_cpg": contacts_match_cpg(body),
         "transitions": {"reduced": transition_table(reduced, param), "embodied": transition_table(body, param),
                         "embodied_contacts": transition_table(contacts, param)},

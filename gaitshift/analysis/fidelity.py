@@ -181,7 +181,8 @@ def _fmt(x: float, digits: int = 2) -> str:
 
 
 def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> list[dict[str, Any]]:
-    """Issue 13's points 1-5 for one seed's reduced and body sweeps (both directions)."""
+    """Issue 13's points 1-5 for one seed's reduced and body sweeps (both directions; a one-way
+    compare's rows that need both are reported, not judged)."""
     contacts = by_contacts(body)
     out: list[dict[str, Any]] = []
 
@@ -228,10 +229,13 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     # of a gait (its stand and walk on the 0.2 grid), a body that agrees with it cannot have more
     bands = {g: (longest_band(contacts, param, "up", g), longest_band(contacts, param, "down", g)) for g in GAITS}
     own = {g: (longest_band(reduced, param, "up", g), longest_band(reduced, param, "down", g)) for g in GAITS}
+    # a one-way compare (no return sweep) cannot show what needs both directions: those rows are reported
+    one_way = not any(r["direction"] == "down" for r in body)
+    no_return = "— (a one-way compare has no return sweep)"
     add("bands of ≥ 3 points, both directions", "stand, walk, trot, bound, pronk",
         ", ".join(f"{g} {u}/{dn}" for g, (u, dn) in bands.items())
         + " (reduced: " + ", ".join(f"{g} {u}/{dn}" for g, (u, dn) in own.items()) + ")",
-        all(min(b) >= BAND_MIN for b in bands.values()))
+        None if one_way else all(min(b) >= BAND_MIN for b in bands.values()))
     # 3. hysteresis like the reduced model's
     red = {(t["lower"], t["upper"]): t for t in transition_table(reduced, param)}
     bod = {(t["lower"], t["upper"]): t for t in transition_table(contacts, param)}
@@ -239,7 +243,8 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     widths = [_f(bod.get(k, {}).get("width")) for k in loops]
     add("trot↔bound, bound↔pronk loops", f"each ≥ {HYSTERESIS_MIN:g} ω_m (reduced "
         f"{' and '.join(_fmt(_f(red.get(k, {}).get('width')), 1) for k in loops)})",
-        " and ".join(_fmt(w, 1) for w in widths), all(math.isfinite(w) and w >= HYSTERESIS_MIN for w in widths))
+        no_return if one_way else " and ".join(_fmt(w, 1) for w in widths),
+        None if one_way else all(math.isfinite(w) and w >= HYSTERESIS_MIN for w in widths))
     devs, parts = [], []
     for k in loops:
         for way in ("up", "down"):
@@ -248,12 +253,13 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
             devs.append(dev)
             parts.append(f"{k[0]}→{k[1]} {way} {_fmt(b0, 1)} ({_fmt(r0, 1)}, {'—' if not math.isfinite(dev) else f'{100 * dev:+.0f} %'})")
     add("transitions near the reduced ones", f"within {100 * TRANSITION_TOLERANCE:g} % (reduced in brackets)",
-        "; ".join(parts), all(math.isfinite(v) and abs(v) <= TRANSITION_TOLERANCE + 1e-9 for v in devs))
-    # 4. agreement, judged from contacts, each direction
+        no_return if one_way else "; ".join(parts),
+        None if one_way else all(math.isfinite(v) and abs(v) <= TRANSITION_TOLERANCE + 1e-9 for v in devs))
+    # 4. agreement, judged from contacts, each direction (one way: the other prints "—")
     ag, ag_cpg = agreement_by_direction(reduced, contacts, param), agreement_by_direction(reduced, body, param)
     add("agreement with the reduced model, by contacts", f"≥ {AGREEMENT_MIN:g} each direction",
         f"up {_fmt(ag['up'])}, down {_fmt(ag['down'])} (CPG phases: up {_fmt(ag_cpg['up'])}, down {_fmt(ag_cpg['down'])})",
-        all(math.isfinite(v) and v >= AGREEMENT_MIN for v in ag.values()))
+        None if one_way else all(math.isfinite(v) and v >= AGREEMENT_MIN for v in ag.values()))
     # 5. it moves like an animal of its size
     named = [r for r in step if r.get("gait_contacts") not in ("other",)]
     vmin = min((_f(r.get("forward_speed_m_s")) for r in named), default=math.nan)

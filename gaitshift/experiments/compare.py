@@ -278,23 +278,32 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
             by_seed: dict[str, dict[str, Any]]) -> None:
     def fmt(x: float) -> str:
         return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3g}"
+    def two(x: float) -> str:  # an agreement; "—" for a direction the compare did not sweep
+        return "—" if math.isnan(x) else f"{x:.2f}"
+
+    def up_only(x: float) -> str:
+        return "" if not cfg.both_directions or math.isnan(x) else f" (up only: {x:.2f})"
+
     protocol = ("a loop: each down sweep continues from its up sweep's end state" if cfg.loop
                 else "each down sweep starts fresh at the top")
+    # a one-way grid is the sweep the tables call "up", whichever way its step points
+    ways = f"up and down ({protocol})" if cfg.both_directions else "one way (no return sweep: the tables' \"up\")"
     lines = [f"# Embodied vs reduced {cfg.body}", "",
-             f"Grid: ω_m = {cfg.start:g} … {cfg.stop:g} by {cfg.step:g}, up and down ({protocol}); "
+             f"Grid: ω_m = {cfg.start:g} … {cfg.stop:g} by {cfg.step:g}, {ways}; "
              f"body at ω = σ·ω_m rad/s "
              f"with σ = {sigma:g} 1/s (one reduced time unit = {1 / sigma:.3f} s of body time). Body points: "
              f"{cfg.segment_duration:g} s ({cfg.slow_duration:g} s below ω_m 0.9), metrics from the second half.", "",
-             f"**Agreement** (fraction of grid points, both directions, where both models give the same gait), "
-             f"the body judged by its foot contacts: **{s['agreement_contacts']:.2f}** (up only: "
-             f"{s['agreement_contacts_up']:.2f}); by its CPG phases: **{s['agreement']:.2f}** (up only: "
-             f"{s['agreement_up']:.2f}). Contact gait = CPG gait in {s['contacts_match_cpg']['same']} of "
+             f"**Agreement** (fraction of grid points{', both directions,' if cfg.both_directions else ''} where "
+             f"both models give the same gait), the body judged by its foot contacts: "
+             f"**{s['agreement_contacts']:.2f}**{up_only(s['agreement_contacts_up'])}; by its CPG phases: "
+             f"**{s['agreement']:.2f}**{up_only(s['agreement_up'])}. "
+             f"Contact gait = CPG gait in {s['contacts_match_cpg']['same']} of "
              f"{s['contacts_match_cpg']['cells']} stepping cells. Body falls: {s['falls']}.", "",
              "![gaits](gaits.png)", ""]
     if len(by_seed) > 1:
         lines += ["Every seed (agreement by contacts up / down; by CPG phases up / down; contact gait = CPG gait):", ""]
-        lines += [f"- seed {k}: {v['agreement_contacts']['up']:.2f} / {v['agreement_contacts']['down']:.2f}; "
-                  f"{v['agreement_cpg']['up']:.2f} / {v['agreement_cpg']['down']:.2f}; "
+        lines += [f"- seed {k}: {two(v['agreement_contacts']['up'])} / {two(v['agreement_contacts']['down'])}; "
+                  f"{two(v['agreement_cpg']['up'])} / {two(v['agreement_cpg']['down'])}; "
                   f"{v['contacts_match_cpg']['same']} of {v['contacts_match_cpg']['cells']}; falls {v['falls']}"
                   for k, v in by_seed.items()]
         lines += [""]
