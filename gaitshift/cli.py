@@ -803,7 +803,8 @@ config's gains shown beside the calibrated ones (a pitch reflex needs a gain_pit
 
 def cmd_modes(args: argparse.Namespace) -> int:
     import math as _m
-    from .experiments.calibration import calibrate_gains, check_lift_height, lift_transmission, measure_modes
+    from .experiments.calibration import (CALIBRATION_LIFT, calibrate_gains, check_lift_height, lift_transmission,
+                                          measure_modes, static_response)
     from .experiments.episode import make_config
     from .models.body import load_model
     from .models.names import SPECS, model_path
@@ -851,8 +852,16 @@ def cmd_modes(args: argparse.Namespace) -> int:
         raise GaitshiftError(f"the gains calibrated on {args.model_file or 'the packaged body'} are not usable: {exc}") from None
     gains = {"calibrated": calibrated, "config": {n: getattr(config, n) for n in names},
              "set": " ".join(f"--set {n}={calibrated[n]:.6g}" for n in names)}
+    linearity = None
+    if args.linearity:
+        linearity = [dataclasses.asdict(r) for r in static_response(
+            model, spec, lift_height=config.lift_height, lift_feedforward=config.lift_feedforward,
+            pitch_reflex=config.pitch_reflex)]
     if args.json:
-        print(dumps({"model": args.model, "sigma": sigma, "method": args.method, "modes": rows, "gains": gains}))
+        out = {"model": args.model, "sigma": sigma, "method": args.method, "modes": rows, "gains": gains}
+        if linearity is not None:
+            out["static_response"] = linearity
+        print(dumps(out))
         return 0
     print(f"{args.model} trunk modes ({args.method}), mapped with sigma = {sigma:g} 1/s")
     print(f"{'mode':6} {'omega_n rad/s':>13} {'omega_n/sigma':>13} {'zeta':>6} {'spring sqrt(k)':>15} {'spring zeta':>12} "
@@ -866,6 +875,15 @@ def cmd_modes(args: argparse.Namespace) -> int:
           f"{config.lift_feedforward:g}, pitch reflex {config.pitch_reflex:g}): "
           + ", ".join(f"{n} {calibrated[n]:.6g} (the config's {getattr(config, n):.6g})" for n in names))
     print(f"run, sweep and compare read these with: {gains['set']}")
+    if linearity is not None:
+        print("static response by lift (each calibration pattern held 3 s at a fraction of H; the gain a "
+              "calibration at that lift would give; feet still loaded):")
+        print(f"{'mode':6} {'lift/H':>6} {'angle rad':>10} {'gain':>8} {'feet down':>9}")
+        for r in linearity:
+            print(f"{r['mode']:6} {r['lift']:6.2f} {r['angle']:10.4f} {r['gain']:8.3f} {r['feet_down']:9d}")
+        print("a gain that changes with the lift: the body's static response is not linear, and a gait lifting by H "
+              "reads its trunk through another gain than the calibration's (at "
+              f"{CALIBRATION_LIFT:g} H); fewer feet down: the angle no longer answers the lift")
     return 0
 
 
@@ -1018,6 +1036,9 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="episode settings the time mapping and the gains' calibration read (sigma, "
                          "lift_height, lift_feedforward, pitch_reflex) and the config's gains shown beside them")
+    mo.add_argument("--linearity", action="store_true",
+                    help="also hold each calibration pattern at 0.1-1.0 H and print the trunk's angle, the "
+                         "gain a calibration there would give and the feet still down")
     mo.add_argument("--json", action="store_true", help="print one JSON object")
     mo.set_defaults(func=cmd_modes)
 

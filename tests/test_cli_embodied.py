@@ -89,6 +89,22 @@ def test_modes_reports_the_body_beside_the_springs(capsys):
             assert value == pytest.approx(gains["config"][name], abs=tol), (body, name)
 
 
+def test_modes_linearity_prints_the_static_response(capsys):
+    """`modes --linearity` adds each calibration pattern held at 0.1-1.0 H; its rows at the
+    calibration's lift are the gains it calibrates (to the 6 digits they are printed with)."""
+    from gaitshift.experiments.calibration import CALIBRATION_LIFT, LINEARITY_LIFTS
+    assert main(["modes", "quadruped", "--linearity", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    rows = out["static_response"]
+    assert [(r["mode"], r["lift"]) for r in rows] == [(m, a) for m in ("roll", "pitch", "twist") for a in LINEARITY_LIFTS]
+    at = {r["mode"]: r for r in rows if r["lift"] == CALIBRATION_LIFT}
+    for mode in ("roll", "pitch", "twist"):
+        assert at[mode]["gain"] == pytest.approx(out["gains"]["calibrated"][f"gain_{mode}"], rel=5e-6)
+        assert at[mode]["feet_down"] == 4
+    assert main(["modes", "quadruped"]) == 0
+    assert "static response" not in capsys.readouterr().out
+
+
 def test_modes_calibrates_the_gains_of_a_body_of_your_own(tmp_path, capsys):
     """`modes --model-file` gives the gains run / compare need for that body: those of
     calibrate_gains on it with the config's H, feed-forward and reflex (--set, here not the

@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from gaitshift.experiments.calibration import calibrate_gains, static_attitude
+from gaitshift.experiments.calibration import CALIBRATION_LIFT, calibrate_gains, static_attitude, static_response
 from gaitshift.models.body import DEFAULT_GAINS, Body, TrunkGains, load_model
 from gaitshift.experiments.episode import EpisodeConfig
 from gaitshift.models.names import BIPED, QUADRUPED, model_path
@@ -112,6 +112,36 @@ def test_calibration_reproduces_default_gains(quad, biped):
             assert g.k_pitch == pytest.approx(d.k_pitch, abs=0.01)
             assert g.k_twist == pytest.approx(d.k_twist, abs=0.01)
         assert d.k_roll < 0   # a trunk tilts toward a lifted leg: negative gains (notes section 1)
+
+
+def test_static_response_shows_where_the_linear_calibration_holds(quad, biped):
+    """static_response at the calibration's lift gives calibrate_gains' gains (the same hold and
+    formula), and every foot stays down under every pattern there (CALIBRATION_LIFT's premise).
+    Two physical facts of the packaged quadruped: the pitch pattern, carried by linear servos and
+    tendons with every foot down, reads one gain from 0.1 to 1.0 H (within 1 %; a linear response);
+    the twist pattern lifts its diagonal's feet off the floor before H (2 feet down), after which the
+    angle stops answering the lift (it grows < 2 % from 0.8 H to H, where a linear response grows
+    25 %), so no gain read there is a stance's."""
+    held = {}
+    for model, spec in ((quad, QUADRUPED), (biped, BIPED)):
+        c = EpisodeConfig(model=spec.kind)
+        kw = dict(lift_height=c.lift_height, lift_feedforward=c.lift_feedforward, pitch_reflex=c.pitch_reflex)
+        rows = held[spec.kind] = static_response(model, spec, (0.1, CALIBRATION_LIFT, 0.8, 1.0), **kw)
+        g = calibrate_gains(model, spec, **kw)
+        at = {(r.mode, r.lift): r for r in rows}
+        want = {"roll": g.k_roll, "pitch": g.k_pitch, "twist": g.k_twist}
+        modes = {r.mode for r in rows}
+        assert modes == ({"roll", "pitch", "twist"} if spec.kind == "quadruped" else {"roll"})
+        for mode in modes:
+            r = at[(mode, CALIBRATION_LIFT)]
+            assert r.gain == want[mode]
+            assert r.feet_down == spec.n_legs
+    rows = held["quadruped"]
+    pitch = [r.gain for r in rows if r.mode == "pitch"]
+    assert max(pitch) - min(pitch) < 0.01 * abs(pitch[0])
+    twist = {r.lift: r for r in rows if r.mode == "twist"}
+    assert twist[1.0].feet_down == 2
+    assert abs(twist[1.0].angle) < 1.02 * abs(twist[0.8].angle)
 
 
 def test_biped_left_lift_loads_right(biped):

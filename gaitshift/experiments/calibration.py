@@ -5,6 +5,7 @@ models room, which only describes the bodies and reads their state (``models/bod
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -23,14 +24,9 @@ CALIBRATION_LIFT = 0.2
 """Fraction of the lift height H used for calibration: small enough that all feet stay down."""
 
 
-def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float], *,
-                    lift_height: float, lift_feedforward: float, pitch_reflex: float,
-                    settle_s: float = 3.0) -> tuple[float, float, float]:
-    """(roll, pitch, twist) after holding lift targets ``lifts`` * H from the home pose, through
-    the controller's lift feed-forward of ``lift_feedforward`` (the map a gait's targets go through)
-    and with its pitch reflex of ``pitch_reflex`` rad per rad on every hip. The calibration's small
-    lifts keep every foot down; the controller's contact threshold would count the twist pattern's
-    two lifted legs as unloaded, but that pattern barely pitches the trunk."""
+def _hold(model: mujoco.MjModel, spec: BodySpec, lifts: list[float], *, lift_height: float,
+          lift_feedforward: float, pitch_reflex: float, settle_s: float) -> Body:
+    """The body after holding lift targets ``lifts`` * H from the home pose for ``settle_s``."""
     from ..controllers.cpg import coupled_targets
     from .episode import lift_coupling
     data = mujoco.MjData(model)
@@ -46,7 +42,35 @@ def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float], *
         for _ in range(n):
             data.ctrl[body.hip_act] = -pitch_reflex * body.pitch()
             mujoco.mj_step(model, data)
+    return body
+
+
+def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float], *,
+                    lift_height: float, lift_feedforward: float, pitch_reflex: float,
+                    settle_s: float = 3.0) -> tuple[float, float, float]:
+    """(roll, pitch, twist) after holding lift targets ``lifts`` * H from the home pose, through
+    the controller's lift feed-forward of ``lift_feedforward`` (the map a gait's targets go through)
+    and with its pitch reflex of ``pitch_reflex`` rad per rad on every hip. The calibration's small
+    lifts keep every foot down; the controller's contact threshold would count the twist pattern's
+    two lifted legs as unloaded, but that pattern barely pitches the trunk."""
+    body = _hold(model, spec, lifts, lift_height=lift_height, lift_feedforward=lift_feedforward,
+                 pitch_reflex=pitch_reflex, settle_s=settle_s)
     return body.roll(), body.pitch(), body.twist()
+
+
+def _patterns(spec: BodySpec) -> dict[str, tuple[tuple[int, ...], int, Callable[[float], float]]]:
+    """The calibration's lift patterns: per channel, the legs lifted, the attitude's index in
+    ``static_attitude`` and the reduced springs' static deflection for the pattern held at a
+    fraction a of H (Eq. (2) at rest, F = sum(-A_i s_i) over the lifted legs, g = F / k)."""
+    from gaitshift.reduced.biped import BipedParams
+    from gaitshift.reduced.quadruped import QuadrupedParams
+    if spec.kind == "quadruped":
+        p = QuadrupedParams()
+        return {"roll": ((1, 0, 1, 0), 0, lambda a: 2 * a / p.k_x),      # left legs up
+                "pitch": ((1, 1, 0, 0), 1, lambda a: -2 * a / p.k_y),    # fore legs up
+                "twist": ((1, 0, 0, 1), 2, lambda a: -2 * a / p.k_psi)}  # LF + RH up
+    b = BipedParams()
+    return {"roll": ((1, 0), 0, lambda a: a / b.k_x)}  # left leg up
 
 
 def check_lift_height(lift_height: float) -> None:
@@ -62,31 +86,59 @@ def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, *, lift_height: float
     (the patterns commanded through the lift feed-forward the episode will use, its pitch reflex
     on). All three settings are the episode's (``EpisodeConfig``): no default here could match
     every body."""
-    from gaitshift.reduced.biped import BipedParams
-    from gaitshift.reduced.quadruped import QuadrupedParams
-
     check_lift_height(lift_height)
     a = CALIBRATION_LIFT
-
-    def attitude(lifts: list[float], axis: int, mode: str) -> float:
-        angle = static_attitude(model, spec, lifts, lift_height=lift_height, lift_feedforward=lift_feedforward,
-                                pitch_reflex=pitch_reflex)[axis]
+    gains = {}
+    for mode, (pattern, axis, deflection) in _patterns(spec).items():
+        angle = static_attitude(model, spec, [a * on for on in pattern], lift_height=lift_height,
+                                lift_feedforward=lift_feedforward, pitch_reflex=pitch_reflex)[axis]
         if not abs(angle) > 1e-9:  # a trunk that does not turn has no gain to read it by
             raise GaitshiftError(f"the trunk does not {mode} under the calibration's {mode} lift pattern "
                                  f"({angle:g} rad): check that the lift joints carry the trunk")
-        return angle
+        gains[mode] = deflection(a) / angle
+    return TrunkGains(k_roll=gains["roll"], k_pitch=gains.get("pitch", 0.0), k_twist=gains.get("twist", 0.0))
 
-    if spec.kind == "quadruped":
-        p = QuadrupedParams()
-        roll = attitude([a, 0, a, 0], 0, "roll")    # left legs up
-        pitch = attitude([a, a, 0, 0], 1, "pitch")  # fore legs up
-        twist = attitude([a, 0, 0, a], 2, "twist")  # LF + RH up
-        # reduced static deflections: g_x = 2a/k_x, g_y = -2a/k_y, psi = -2a/k_psi
-        return TrunkGains(k_roll=(2 * a / p.k_x) / roll, k_pitch=(-2 * a / p.k_y) / pitch,
-                          k_twist=(-2 * a / p.k_psi) / twist)
-    p = BipedParams()
-    roll = attitude([a, 0], 0, "roll")  # left leg up
-    return TrunkGains(k_roll=(a / p.k_x) / roll, k_pitch=0.0, k_twist=0.0)
+
+LINEARITY_LIFTS = (0.1, 0.2, 0.4, 0.6, 0.8, 1.0)
+"""Fractions of H at which ``static_response`` holds each calibration pattern: from the
+calibration's small lifts to a gait's full lift."""
+
+
+@dataclass(frozen=True)
+class StaticResponse:
+    """One calibration pattern held at a fraction of H (``static_response``)."""
+
+    mode: str
+    lift: float
+    """Fraction of H."""
+    angle: float
+    """The trunk's roll, pitch or twist (rad)."""
+    gain: float
+    """The springs' static deflection for the pattern over ``angle``: the read-out gain a
+    calibration at this lift would give (``calibrate_gains``' at CALIBRATION_LIFT)."""
+    feet_down: int
+    """Feet loaded above ``episode.CONTACT_FRACTION`` of their standing share."""
+
+
+def static_response(model: mujoco.MjModel, spec: BodySpec, lifts: tuple[float, ...] = LINEARITY_LIFTS, *,
+                    lift_height: float, lift_feedforward: float, pitch_reflex: float) -> list[StaticResponse]:
+    """Each calibration pattern held at each fraction of H in ``lifts``: how linear the trunk's
+    static response is over the lifts a gait uses. The reduced springs are linear, so one gain
+    reads every lift; where a body's gain changes with the lift, a gait that lifts by H reads its
+    trunk through another gain than the calibration's, and where feet leave the floor the angle no
+    longer answers the lift (docs/embodied.md 12.23)."""
+    from .episode import CONTACT_FRACTION
+    check_lift_height(lift_height)
+    rows = []
+    for mode, (pattern, axis, deflection) in _patterns(spec).items():
+        for a in lifts:
+            body = _hold(model, spec, [a * on for on in pattern], lift_height=lift_height,
+                         lift_feedforward=lift_feedforward, pitch_reflex=pitch_reflex, settle_s=3.0)
+            angle = (body.roll(), body.pitch(), body.twist())[axis]
+            down = sum(f > CONTACT_FRACTION * body.weight / spec.n_legs for f in body.foot_loads())
+            rows.append(StaticResponse(mode, float(a), float(angle),
+                                       deflection(a) / angle if abs(angle) > 1e-9 else float("nan"), int(down)))
+    return rows
 
 
 # --- trunk modes ------------------------------------------------------------------------------
