@@ -195,10 +195,10 @@ def _add_sweep_run_options(p: argparse.ArgumentParser) -> None:
                    help="worker processes / Dask tasks, or the batch's threads with the serial executor "
                         "(default: CPU count)")
     p.add_argument("--scheduler", help="Dask scheduler address, with --executor dask")
-    p.add_argument("--duration", type=_number("--duration", lo=0, lo_open=True), default=20.0,
+    p.add_argument("--duration", type=_number("--duration", lo=0, lo_open=True), default=BODY_POINT_S["duration"],
                    help="embodied: simulated seconds per point (metrics from the second half)")
-    p.add_argument("--slow-duration", type=_number("--slow-duration", lo=0, lo_open=True), default=40.0,
-                   help="embodied: seconds per point below omega 0.9 (slow strides)")
+    p.add_argument("--slow-duration", type=_number("--slow-duration", lo=0, lo_open=True),
+                   default=BODY_POINT_S["slow_duration"], help="embodied: seconds per point below omega 0.9 (slow strides)")
     _allow_large(p)
 
 
@@ -206,13 +206,42 @@ def _add_seed(p: argparse.ArgumentParser, help: str) -> None:
     p.add_argument("--seed", type=_number("--seed", lo=0, hi=MAX_SEED, integer=True), default=0, help=help)
 
 
+BODY_POINT_S = {"duration": 20.0, "slow_duration": 40.0}
+"""`sweep`'s body seconds per point (embodied models only)."""
+REDUCED_TIME = {"t_transient": 100.0, "t_measure": 100.0, "dt": 0.01}
+"""The reduced runs' time options' defaults (model units)."""
+
+
 def _add_time_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--t-transient", type=_number("--t-transient", lo=0), default=100.0,
+    p.add_argument("--t-transient", type=_number("--t-transient", lo=0), default=REDUCED_TIME["t_transient"],
                    help="discarded time (model units)")
-    p.add_argument("--t-measure", type=_number("--t-measure", lo=0, lo_open=True), default=100.0,
+    p.add_argument("--t-measure", type=_number("--t-measure", lo=0, lo_open=True), default=REDUCED_TIME["t_measure"],
                    help="measured time (model units)")
-    p.add_argument("--dt", type=_number("--dt", lo=0, lo_open=True), default=0.01, help="RK4 step")
+    p.add_argument("--dt", type=_number("--dt", lo=0, lo_open=True), default=REDUCED_TIME["dt"], help="RK4 step")
     _add_seed(p, "seed of the random initial phases and perturbations")
+
+
+def _check_scheduler_address(address: str) -> None:
+    """A malformed or silent --scheduler is refused before anything is made (dask raises a
+    ValueError for the one and times out on the other only once the output folder exists): the
+    address is parsed, and a TCP one must accept a connection within 5 s."""
+    import socket
+    try:
+        from distributed.comm import parse_address, parse_host_port
+    except ImportError:
+        return  # the executor names the missing package
+    try:
+        scheme, loc = parse_address(address)
+        host, port = parse_host_port(loc) if scheme in ("tcp", "tls", "ws", "wss") else (None, None)
+    except (ValueError, TypeError) as e:
+        raise GaitshiftError(f"--scheduler {address!r} is not a scheduler address ({e}); give it as "
+                             "tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786") from None
+    if host is not None:
+        try:
+            socket.create_connection((host, port), timeout=5.0).close()
+        except OSError as e:
+            raise GaitshiftError(f"cannot reach the Dask scheduler at {address} ({e}); start one "
+                                 "(`dask scheduler`) or give its address") from None
 
 
 def _check_workers(args: argparse.Namespace, executor: str) -> None:
@@ -221,6 +250,8 @@ def _check_workers(args: argparse.Namespace, executor: str) -> None:
         raise GaitshiftError("--scheduler is for --executor dask")
     if executor == "dask" and not args.scheduler:
         raise GaitshiftError("--executor dask needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
+    if executor == "dask":
+        _check_scheduler_address(args.scheduler)
     if executor == "local" and args.workers is not None:
         cpus = os.cpu_count() or 1
         if args.workers > cpus and not args.allow_large:
@@ -367,6 +398,10 @@ def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[floa
     from .experiments.episode import NOT_APPLICABLE, NUMERIC_FIELDS, make_config
     from .experiments.sweep import loop_identity
     body = args.model.removeprefix("embodied-")
+    for name, default in REDUCED_TIME.items():
+        if getattr(args, name) != default:
+            raise GaitshiftError(f"--{name.replace('_', '-')} is a reduced model's; {args.model} simulates "
+                                 "--duration (--slow-duration below omega_m 0.9) body seconds per point")
     decided = {**SWEEP_DECIDED, param: "the sweep (--from/--to/--step)",
                **({second[0]: "the map (--map-from/--map-to/--map-step)"} if second else {}),
                **({"model_file": "--model-file"} if args.model_file else {})}
@@ -406,7 +441,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.map_param or any(v is not None for v in (args.map_from, args.map_to, args.map_step)):
         if not args.map_param or None in (args.map_from, args.map_to, args.map_step):
             raise GaitshiftError("a map needs all of --map-param, --map-from, --map-to and --map-step")
-        second = (args.map_param, grid(args.map_from, args.map_to, args.map_step))
+        second = (args.map_param, grid(args.map_from, args.map_to, args.map_step,
+                                       ("--map-from", "--map-to", "--map-step")))
     n_points = _sweep_points(values, args.both_directions, second)
     check_size("the sweep: its points", n_points, "sweep_points", args.allow_large)
     check_memory(f"the table of {n_points:,} points", n_points * 2000.0, args.allow_large)
@@ -445,7 +481,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         else:
             figures.speed_figure(out / "speed.png", rows, param, f"{args.model}: v({param})")
     from .analysis.transitions import gait_table
-    print("\n".join(gait_table(rows, param)))
+    if second:  # a map: one table per value of its second parameter
+        for w in second[1]:
+            print(f"{second[0]} = {w:g}")
+            print("\n".join(gait_table([r for r in rows if abs(float(r[second[0]]) - w) < 1e-9], param)))
+    else:
+        print("\n".join(gait_table(rows, param)))
     print(f"wrote {out / 'sweep.csv'} ({len(rows)} rows)")
     return 0
 
@@ -458,6 +499,13 @@ def _reduced_sweep_job(args: argparse.Namespace, values: tuple[float, ...],
     model = get_model(args.model)
     if args.model_file is not None:
         raise GaitshiftError(f"--model-file is a body's MJCF; {args.model} is a reduced model (use embodied-*)")
+    if args.config is not None:
+        raise GaitshiftError(f"--config is a body's config.json; {args.model} is a reduced model: give its "
+                             "parameters with --set NAME=VALUE")
+    for name, default in BODY_POINT_S.items():
+        if getattr(args, name) != default:
+            raise GaitshiftError(f"--{name.replace('_', '-')} is a body's seconds per point; {args.model} runs "
+                                 "--t-transient + --t-measure model time units per point")
     param = args.param or model.sweep_default
     for name in (param,) + ((second[0],) if second else ()):
         if name not in model.settable_names:
@@ -653,16 +701,18 @@ def _check_frames(args: argparse.Namespace, span_s: float) -> None:
 
 def _write_media(args: argparse.Namespace, config: dict[str, Any], traj: dict[str, Any]) -> None:
     from .experiments import media
+    # with --json, stdout holds the one JSON object: what was written goes to stderr
+    say = sys.stderr if getattr(args, "json", False) else sys.stdout
     if args.video:
         from tqdm import tqdm
         n_frames = media.video_frames(traj, args.fps)
         with tqdm(total=n_frames, desc="rendering", unit="frame", disable=not _progress(args), leave=False) as bar:
             n = media.write_episode_video(args.video, config, traj, _video_options(args),
                                           on_frame=lambda t, f: bar.update(1))
-        print(f"video: {args.video} ({n} frames)")
+        print(f"video: {args.video} ({n} frames)", file=say)
     if args.rrd:
         media.write_episode_recording(args.rrd, config, traj)
-        print(f"recording: {args.rrd} (open with: rerun {args.rrd})")
+        print(f"recording: {args.rrd} (open with: rerun {args.rrd})", file=say)
 
 
 RUN_PARSER_DEFAULTS = {"omega": 1.5, "duration": 20.0, "seed": 0, "feedback": "trunk", "control_period": 0.01,
@@ -674,8 +724,24 @@ RUN_DECIDED = {"model": "the model argument", "omega": "--omega", "duration": "-
                "record": "run (it always records)"}
 
 
-def _protect_run_folder(out: Path, config: dict[str, Any], force: bool) -> None:
-    """An existing run folder of another model or configuration is replaced only with --force."""
+def _stored_ramp(path: str) -> list[float] | None:
+    """The "omega_ramp" of a run's config.json (None: one omega, or a file without it)."""
+    import json
+    try:
+        ramp = json.loads(Path(path).read_text()).get("omega_ramp")
+    except (OSError, UnicodeDecodeError, ValueError, AttributeError):
+        return None  # _config_file names what is wrong with the file
+    if ramp is None:
+        return None
+    if not (isinstance(ramp, list) and ramp and all(isinstance(w, (int, float)) and math.isfinite(w) and w >= 0
+                                                    for w in ramp)):
+        raise GaitshiftError(f"--config {path!r}: its omega_ramp is not a list of omega_m >= 0; give the "
+                             "config.json of a run, or --omega-ramp")
+    return [float(w) for w in ramp]
+
+
+def _protect_run_folder(out: Path, config: dict[str, Any], force: bool, ramp: list[float] | None = None) -> None:
+    """An existing run folder of another model, configuration or ramp is replaced only with --force."""
     import json
     from .output.files import json_safe
     cfg_path = out / "config.json"
@@ -685,9 +751,15 @@ def _protect_run_folder(out: Path, config: dict[str, Any], force: bool) -> None:
         old = json.loads(cfg_path.read_text())["config"]
     except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
         raise GaitshiftError(f"{out} holds an unreadable config.json; use another --out, or --force to replace it") from None
+    try:
+        old_ramp = json.loads(cfg_path.read_text()).get("omega_ramp")
+    except (OSError, UnicodeDecodeError, ValueError, AttributeError):
+        old_ramp = None
     new = json_safe(config)
     old = _completed(old) if isinstance(old, dict) else {}
     diff = [k for k in new if old.get(k) != new[k]] + [k for k in old if k not in new]
+    if (old_ramp or None) != (ramp or None):
+        diff.append("omega_ramp")
     if diff:
         what = f"{old.get('model', '?')} omega {old.get('omega', '?')}"
         raise GaitshiftError(f"{out} holds another run ({what}; differs in {', '.join(diff[:4])}); "
@@ -719,6 +791,10 @@ def _parse_ramp(text: str, duration: float) -> list[float]:
         raise GaitshiftError(f"--omega-ramp {text!r}: write FROM:TO:STEP, e.g. 0.4:4.8:0.4") from None
     if start < 0:
         raise GaitshiftError(f"--omega-ramp {text!r}: omega_m must be >= 0")
+    if step == 0 or (stop - start) * step < 0 or not all(map(math.isfinite, (start, stop, step))):
+        raise GaitshiftError(f"--omega-ramp {text!r}: STEP must be finite and point from FROM to TO (the ramp "
+                             f"goes up to TO and back), e.g. {min(start, stop):g}:{max(start, stop):g}:"
+                             f"{abs(step) or 0.4:g}")
     values = ramp_values(start, stop, step)
     seg = duration / len(values)
     if seg < RAMP_MIN_SEGMENT_S:
@@ -742,13 +818,23 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .experiments.media import check_outputs
     from .output.files import check_creatable, dumps
     overrides = _episode_settings(args.set, RUN_DECIDED)
-    ramp = _parse_ramp(args.omega_ramp, args.duration) if args.omega_ramp else None
+    if args.omega_ramp and args.omega != RUN_PARSER_DEFAULTS["omega"]:
+        raise GaitshiftError(f"--omega {args.omega:g} and --omega-ramp {args.omega_ramp!r}: a ramp sets omega_m "
+                             "segment by segment; give one of them")
+    # a ramp run's config.json holds its ramp: --config replays it unless --omega-ramp gives another
+    stored_ramp = _stored_ramp(args.config) if args.config and not args.omega_ramp else None
     # a --config file is the base; options given on the command line and --set override it
     flags = {"omega": args.omega, "duration": args.duration, "seed": args.seed, "feedback": args.feedback,
              "control_period": args.control_period, "model_file": args.model_file}
     base = _config_file(args.config, args.model, tuple(overrides), own_body=args.model_file is not None)
     given = {k: v for k, v in flags.items() if not base or v != RUN_PARSER_DEFAULTS[k]}
     cfg = make_config(model=args.model, **{**flags, **base, **given, **overrides})
+    if args.omega_ramp:
+        ramp = _parse_ramp(args.omega_ramp, cfg.duration)
+    elif stored_ramp and "omega" not in given:
+        ramp = stored_ramp
+    else:
+        ramp = None
     sizes = cfg.preflight()  # model file, control period: before any folder or simulation
     check_size(f"the episode: {cfg.duration:g} s of body time at the {sizes['timestep']:g} s step",
                sizes["physics_steps"], "episode_physics_steps", args.allow_large, unit=" physics steps",
@@ -756,7 +842,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_memory(f"the trajectory of {cfg.duration:g} s", sizes["bytes"], args.allow_large)
     out = check_creatable(args.out)
     config = dataclasses.asdict(cfg)
-    _protect_run_folder(out, config, args.force)
+    _protect_run_folder(out, config, args.force, ramp)
     if args.video or args.rrd:  # bad media options fail before the simulation
         check_outputs(config, args.video, args.rrd, _video_options(args))
         _check_frames(args, sizes["control_steps"] * sizes["substeps"] * sizes["timestep"])
@@ -766,7 +852,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     else:
         result = _with_bar(args, sizes["control_steps"], "simulating", "step",
                            lambda cb: run_episode(cfg, on_progress=cb))
-    out = save(result, args.out)
+    out = save(result, args.out, ramp)
     if args.json:
         print(dumps(result.metrics))
     elif ramp:
@@ -941,7 +1027,9 @@ def cmd_fit(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
     p = _Parser(prog="gaitshift", description="CPG gait transitions: reduced ODE models and MuJoCo bodies.")
+    p.add_argument("--version", action="version", version=f"gaitshift {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
 
     r = sub.add_parser("reduced", help="one run of a reduced model: gait, v, frequency, phases")

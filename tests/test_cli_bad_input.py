@@ -145,6 +145,20 @@ CASES = [
         ["pitch_reflex=-1", "lift_height=0", "sigma=nan", "model=biped", "model_file=x.xml", "omega=2",
          "swing_clear_omega_ref=5"]))),
     (["modes", "biped"], "--set", st.just("pitch_reflex=0.5")),
+    # a malformed or silent Dask scheduler, before the output folder exists
+    (SWEEP_E + ["--executor", "dask"], "--scheduler",
+     st.sampled_from(["notanaddress", "foo:bar", "tcp://127.0.0.1:8786x", "tcp://127.0.0.1:1"])),
+    # a folder that passes os.access but takes no files (as root), checked before the simulation
+    (RUN, "--video", st.just("/proc/v.mp4")),
+    (RUN, "--rrd", st.just("/proc/v.rrd")),
+    (RUN + ["--duration", "6"], "--omega-ramp", st.sampled_from(["2:1:0.5", "1:2:0", "1:2:-1", "1:nan:1"])),
+    (RUN + ["--duration", "6", "--omega-ramp", "1:2:0.5"], "--omega", st.sampled_from(["2", "0.5"])),
+    # options of the other kind of model, once silently ignored
+    (SWEEP_R, "--duration", st.sampled_from(["2", "60"])),
+    (SWEEP_R, "--slow-duration", st.just("5")),
+    (SWEEP_R, "--config", st.just("config.json")),
+    (SWEEP_E, "--t-transient", st.just("5")),
+    (SWEEP_E, "--dt", st.just("0.005")),
     (["run", "biped", "--duration", "1"], "--set", st.sampled_from(["trot_stride=0.5", "trot_stride_to=20",
                                                                   "pitch_filter_share=0.5",
                                                                   "bound_swing_feedforward=0.5"])),

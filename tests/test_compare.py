@@ -144,28 +144,31 @@ def test_springs_echo_by_gait_takes_medians_per_contact_gait():
 
 
 def test_a_one_way_compare_reports_the_direction_it_swept(tmp_path):
-    """Without both directions (here a grid stepping down) the compare finishes and says so: the
-    one sweep is the tables' "up", the return direction prints "—", the overall agreement is that
-    sweep's, and the measures that need both directions (agreement each way, bands, loops,
-    transitions) are reported, not judged (a crash after the simulations, before this)."""
+    """Without both directions (here a grid stepping down) the compare finishes and says so: its
+    one sweep is "down" in the tables, the direction it did not sweep prints "—", the overall
+    agreement is that sweep's, and the measures that need both directions (agreement each way,
+    bands, loops, transitions) are reported, not judged (a crash after the simulations, before
+    this)."""
     cfg = CompareConfig(body="quadruped", start=2.0, stop=1.0, step=-1.0, both_directions=False,
                         segment_duration=3.0, slow_duration=3.0, recordings=0, seeds=(0, 1),
                         reduced_settings=RunSettings(t_transient=50.0, t_measure=50.0))
     summary = run_compare(tmp_path, cfg, executor="serial", progress=False, echo=lambda s: None)
     body = read_csv(tmp_path / "embodied" / "sweep.csv")
-    assert {r["direction"] for r in body} == {"up"} and len(body) == 2
-    assert summary["agreement_contacts_up"] == summary["agreement_contacts"]
+    assert {r["direction"] for r in body} == {"down"} and len(body) == 2
+    assert [float(r["omega"]) for r in body] == [2.0, 1.0]
     report = (tmp_path / "report.md").read_text()
-    assert "one way (no return sweep" in report and "(up only:" not in report
+    assert "down only (no return sweep)" in report and "(up only:" not in report
+    assert f"**{summary['agreement_contacts']:.2f}**" in report
     seeds = json.loads((tmp_path / "summary.json").read_text())["seeds"]
+    assert seeds["0"]["agreement_contacts"]["down"] == summary["agreement_contacts"]
     for k in ("0", "1"):
-        assert seeds[k]["agreement_contacts"]["down"] is None  # NaN, stored as null
+        assert seeds[k]["agreement_contacts"]["up"] is None  # NaN, stored as null
         rows = {m["measure"]: m for m in seeds[k]["measures"]}
         row = rows["agreement with the reduced model, by contacts"]
-        assert row["met"] is None and "down —" in row["measured"]
+        assert row["met"] is None and "up —" in row["measured"]
         for name in ("bands of ≥ 3 points, both directions", "trot↔bound, bound↔pronk loops",
                      "transitions near the reduced ones"):
             assert rows[name]["met"] is None, name
         assert rows["transitions near the reduced ones"]["measured"].startswith("— (a one-way compare")
     line = next(x for x in report.splitlines() if x.startswith("- seed 1: "))
-    assert line.count("/ —") == 2
+    assert line.startswith("- seed 1: — / ") and "; — / " in line

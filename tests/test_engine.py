@@ -103,6 +103,22 @@ def test_a_caption_is_drawn_into_the_frame():
     assert (band == 0).any() and band.max() > 240 and (frame[40:] == 128).all()  # dark band, light text, rest untouched
 
 
+def test_the_stance_boxes_sit_below_a_ramps_caption():
+    """A ramp's caption band lies within CAPTION_BAND rows, and the stance boxes drawn at that
+    offset start below it (at 640x480 and 320x240 they used to overlap: the fore row was hidden)."""
+    from gaitshift.output.video import CAPTION_BAND, draw_caption, draw_stance_overlay
+    text = "omega_m 1.6 (12.7 rad/s)  contacts trot  phases trot"
+    for h, w in ((480, 640), (240, 320)):
+        frame = np.full((h, w, 3), 128, np.uint8)
+        draw_caption(frame, text)
+        dark = np.flatnonzero((frame[:, :120] == 0).all(axis=2).any(axis=1))
+        assert dark.size and dark.max() < CAPTION_BAND
+        boxes = np.full((h, w, 3), 128, np.uint8)
+        draw_stance_overlay(boxes, np.ones(4, bool), top=CAPTION_BAND)
+        drawn = np.flatnonzero((boxes != 128).any(axis=2).any(axis=1))
+        assert drawn.min() == CAPTION_BAND > dark.max()
+
+
 def test_the_lift_shrinks_at_high_omega_and_the_gains_follow():
     """lift_factor = min(1, ref / omega); the read-out gains scale as 1 / lift (they were calibrated
     at the full lift), so the loop gain of Eq. (3)-(4) stays what the calibration made it."""

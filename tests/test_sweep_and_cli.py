@@ -53,6 +53,25 @@ def test_loop_down_sweep_continues_from_the_up_sweeps_end():
     assert fresh[3]["v"] != loop[3]["v"]
 
 
+def test_a_grid_from_the_top_sweeps_down_first_and_its_tables_say_so():
+    """A lane's direction names which way omega moves: a loop given from the top is a down lane
+    whose return lane ("up") continues from it, and the transitions read each lane in the order it
+    ran: the reduced quadruped's bound, met coming down from 2.6, gives way to the trot coming down,
+    and comes back only going up (before, the top-first lane was labelled "up" and read backwards)."""
+    from gaitshift.analysis.transitions import in_sweep_order, transitions
+    values = grid(2.6, 1.4, -0.4)
+    lanes = lanes_for(values, True, loop=True)
+    assert [(l.direction, l.values, l.follows) for l in lanes] == [
+        ("down", (2.6, 2.2, 1.8, 1.4), None), ("up", (1.4, 1.8, 2.2, 2.6), 0)]
+    runner = ReducedRunner(get_model("quadruped"), settings=RunSettings(100.0, 60.0))
+    rows = continuation(runner, "omega", lanes, seed=1, progress=False)
+    down = in_sweep_order(rows, "omega", "down")
+    assert [r["omega"] for r in down] == [2.6, 2.2, 1.8, 1.4] and down[0]["gait"] == "bound"
+    assert down[-1]["gait"] == "trot" and in_sweep_order(rows, "omega", "up")[-1]["gait"] == "bound"
+    went_down = [(t.before, t.after) for t in transitions(rows, "omega", "down")]
+    assert ("bound", "trot") in went_down
+
+
 def test_a_lane_cannot_follow_a_lane_outside_the_sweep():
     runner = ReducedRunner(get_model("quadruped"), settings=RunSettings(10.0, 10.0))
     with pytest.raises(ValueError, match="not in this sweep"):

@@ -221,16 +221,18 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
 
     def spans(rows: Sequence[Row], source: tuple[str, str]) -> str:
         return ", ".join(f"{g} {_fmt(lo)}-{_fmt(hi)}" for g, (lo, hi) in duty_ranges(rows, source).items())
+    named_cells = bool(duty_ranges(body, CONTACT_DUTY))
     add("contact duty factors in animal ranges", "walk > 0.5, trot 0.35-0.6, bound and pronk < 0.5",
-        f"{_fmt(100 * (1 - d), 0)} % of named contact cells inside ({spans(body, CONTACT_DUTY)}; reduced, by its "
-        f"phases: {spans(reduced, PHASE_DUTY) or '—'})", d == 0.0)
+        (f"{_fmt(100 * (1 - d), 0)} % of named contact cells inside ({spans(body, CONTACT_DUTY)}; reduced, by its "
+         f"phases: {spans(reduced, PHASE_DUTY) or '—'})") if named_cells else "no cell with a named contact gait",
+        d == 0.0 if named_cells else None)
     # 2. every gait of the reduced model, in bands
     # beside the reduced model's own bands on the same grid: where it has fewer than BAND_MIN points
     # of a gait (its stand and walk on the 0.2 grid), a body that agrees with it cannot have more
     bands = {g: (longest_band(contacts, param, "up", g), longest_band(contacts, param, "down", g)) for g in GAITS}
     own = {g: (longest_band(reduced, param, "up", g), longest_band(reduced, param, "down", g)) for g in GAITS}
     # a one-way compare (no return sweep) cannot show what needs both directions: those rows are reported
-    one_way = not any(r["direction"] == "down" for r in body)
+    one_way = len({r["direction"] for r in body}) < 2
     no_return = "— (a one-way compare has no return sweep)"
     add("bands of ≥ 3 points, both directions", "stand, walk, trot, bound, pronk",
         ", ".join(f"{g} {u}/{dn}" for g, (u, dn) in bands.items())

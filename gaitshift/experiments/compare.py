@@ -177,9 +177,11 @@ def _in_phase(model: Any, params: Any, settings: RunSettings) -> dict[str, Any]:
 
 
 def _chosen(body: list[dict[str, Any]], n: int) -> list[tuple[str, float]]:
-    """(gait, omega) at the middle of each named gait's band in the body's up sweep, up to n."""
+    """(gait, omega) at the middle of each named gait's band in the body's up sweep (a one-way
+    compare from the top: its down sweep), up to n."""
     bands: dict[str, list[float]] = {}
-    for r in in_sweep_order(body, "omega", "up"):
+    way = "up" if any(r["direction"] == "up" for r in body) else "down"
+    for r in in_sweep_order(body, "omega", way):
         if r["gait"] not in ("stand", "other", "fell", "diverged"):
             bands.setdefault(r["gait"], []).append(float(r["omega"]))
     return [(g, ws[len(ws) // 2]) for g, ws in list(bands.items())[:n]]
@@ -286,8 +288,8 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
 
     protocol = ("a loop: each down sweep continues from its up sweep's end state" if cfg.loop
                 else "each down sweep starts fresh at the top")
-    # a one-way grid is the sweep the tables call "up", whichever way its step points
-    ways = f"up and down ({protocol})" if cfg.both_directions else "one way (no return sweep: the tables' \"up\")"
+    ways = (f"up and down ({protocol})" if cfg.both_directions
+            else f"{'down' if cfg.step < 0 else 'up'} only (no return sweep)")
     lines = [f"# Embodied vs reduced {cfg.body}", "",
              f"Grid: ω_m = {cfg.start:g} … {cfg.stop:g} by {cfg.step:g}, {ways}; "
              f"body at ω = σ·ω_m rad/s "

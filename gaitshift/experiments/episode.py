@@ -22,7 +22,7 @@ import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -331,8 +331,9 @@ class EpisodeConfig:
         if updates < MIN_CONTROL_UPDATES * (1 - 1e-9):
             raise GaitshiftError(
                 f"duration {self.duration:g} s holds {updates:.3g} control periods of {self.control_period:g} s; "
-                f"an episode needs at least {MIN_CONTROL_UPDATES}: use --control-period <= "
-                f"{self.duration / MIN_CONTROL_UPDATES:g} or a longer --duration")
+                f"an episode needs at least {MIN_CONTROL_UPDATES}: use --duration >= "
+                f"{MIN_CONTROL_UPDATES * self.control_period:g}, or a shorter --control-period (a whole "
+                f"multiple of the body's physics step)")
         # phase advance of the fastest oscillator per control update: sigma (omega + m) period
         rate = self.sigma * (self.omega + self.m)
         if rate * self.control_period > MAX_PHASE_PER_UPDATE:
@@ -1030,11 +1031,14 @@ values: what the body's read-out is compared with (``metrics.springs_echo``)."""
 # Saving
 
 
-def save(result: EpisodeResult, out_dir: str | os.PathLike) -> Path:
-    """Write config.json, metrics.json and trajectory.npz into out_dir, each atomically."""
+def save(result: EpisodeResult, out_dir: str | os.PathLike, omega_ramp: Sequence[float] | None = None) -> Path:
+    """Write config.json, metrics.json and trajectory.npz into out_dir, each atomically; a ramp
+    episode's segments' omega_m go into config.json as "omega_ramp" (null for one omega), so the
+    run is replayed from that file as it ran."""
     out = ensure_dir(out_dir)
     write_json(out / "config.json", {"config": dataclasses.asdict(result.config), "versions": result.versions,
                                       "seed": result.config.seed,
+                                      "omega_ramp": None if omega_ramp is None else [float(w) for w in omega_ramp],
                                       "body_sha256": result.body_sha256 or body_digest(result.config)})
     write_json(out / "metrics.json", dict(result.metrics, versions=result.versions, seed=result.config.seed))
     with atomic_path(out / "trajectory.npz") as tmp, open(tmp, "wb") as fh:

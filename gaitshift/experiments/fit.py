@@ -707,7 +707,9 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
         cfg.judging, [cand, base_cand], reduced, holdout_store, cfg.holdout_seed,
         executor=executor, workers=workers, scheduler=scheduler)
     write_csv(out / "best" / "holdout_sweep.csv", held_rows)
-    best_config = episode.make_config(model=cfg.body, **cand.overrides)
+    # the file names its body by an absolute path, so `run --config` reads it from any folder
+    best_config = episode.make_config(model=cfg.body, **{**cand.overrides,
+                                                         "model_file": str(Path(cand.xml_path).absolute())})
     write_json(out / "best" / "config.json", {"config": dataclasses.asdict(best_config), "versions": versions(),
                                               "seed": cfg.seed, "body_sha256": episode.body_digest(best_config),
                                               "fit": {"trial": best.number, "values": values}})

@@ -62,33 +62,38 @@ class Lane:
         return self.id if self.stream is None else self.stream
 
 
-def grid(start: float, stop: float, step: float) -> tuple[float, ...]:
-    """Values from start to stop (inclusive, to 1e-9 of a step) by step; step's sign must point there."""
-    for name, v in (("--from", start), ("--to", stop), ("--step", step)):
+def grid(start: float, stop: float, step: float,
+         names: tuple[str, str, str] = ("--from", "--to", "--step")) -> tuple[float, ...]:
+    """Values from start to stop (inclusive, to 1e-9 of a step) by step; step's sign must point there.
+    ``names``: the options that gave the three, for the messages (a map's --map-from ...)."""
+    for name, v in zip(names, (start, stop, step)):
         if not math.isfinite(v):
             raise GaitshiftError(f"{name} must be a finite number, got {v}")
     if step == 0:
-        raise GaitshiftError("--step must not be zero")
+        raise GaitshiftError(f"{names[2]} must not be zero")
     if stop != start and (stop - start) * step < 0:
-        raise GaitshiftError(f"--step {step} points away from --to {stop} (from {start}); flip its sign")
+        raise GaitshiftError(f"{names[2]} {step} points away from {names[1]} {stop} (from {start}); flip its sign")
     n = int(math.floor((stop - start) / step + 1e-9)) + 1
     if n > 100_000:
-        raise GaitshiftError(f"the grid would have {n} points; use a larger --step")
+        raise GaitshiftError(f"the grid would have {n} points; use a larger {names[2]}")
     return tuple(round(start + i * step, 12) for i in range(n))
 
 
 def lanes_for(values: Sequence[float], both_directions: bool,
               second: tuple[str, Sequence[float]] | None = None, *, loop: bool = False) -> list[Lane]:
-    """Up lanes (and down lanes) for a 1-D sweep, or for each value of a second parameter; with
-    ``loop`` each down lane continues from its up lane's end state (a hysteresis loop)."""
+    """A lane over ``values`` (and its return lane) for a 1-D sweep, or for each value of a second
+    parameter; with ``loop`` each return lane continues from its first lane's end state (a
+    hysteresis loop). A lane's direction names which way its value moves ("up": rising), so a grid
+    given from the top sweeps "down" first and returns "up"."""
     check_loop(both_directions, loop)
     seconds: list[dict[str, float]] = [{}] if second is None else [{second[0]: s} for s in second[1]]
+    first, back = ("down", "up") if len(values) > 1 and values[-1] < values[0] else ("up", "down")
     lanes: list[Lane] = []
     for fixed in seconds:
-        up = Lane(len(lanes), "up", tuple(values), fixed)
-        lanes.append(up)
+        lane = Lane(len(lanes), first, tuple(values), fixed)
+        lanes.append(lane)
         if both_directions:
-            lanes.append(Lane(len(lanes), "down", tuple(reversed(values)), fixed, follows=up.id if loop else None))
+            lanes.append(Lane(len(lanes), back, tuple(reversed(values)), fixed, follows=lane.id if loop else None))
     return lanes
 
 

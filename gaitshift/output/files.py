@@ -42,6 +42,7 @@ def check_creatable(path: str | os.PathLike, what: str = "output folder") -> Pat
             raise GaitshiftError(f"{what} {p} exists and is not a folder; choose another path")
         if not os.access(p, os.W_OK | os.X_OK):
             raise GaitshiftError(f"{what} {p} is not writable; choose another path")
+        _takes_files(p, f"{what} {p}")
         return p
     q = p.absolute()
     while not q.exists():
@@ -52,7 +53,20 @@ def check_creatable(path: str | os.PathLike, what: str = "output folder") -> Pat
         raise GaitshiftError(f"cannot create {what} {p}: {q} is a file, not a folder; choose another path")
     if not os.access(q, os.W_OK | os.X_OK):
         raise GaitshiftError(f"cannot create {what} {p}: {q} is not writable; choose another path")
+    _takes_files(q, f"cannot create {what} {p}: {q}")
     return p
+
+
+def _takes_files(folder: Path, what: str) -> None:
+    """A folder that passes os.access can still refuse new files (root, where access always
+    answers yes; /proc, a read-only mount): open an unnamed temporary there (Linux O_TMPFILE: no
+    name ever appears; elsewhere a name removed at once)."""
+    import tempfile
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError:
+        raise GaitshiftError(f"{what} does not take new files; choose another path") from None
 
 
 def check_file_target(path: str | os.PathLike, suffixes: Sequence[str], what: str) -> Path:

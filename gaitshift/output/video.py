@@ -259,25 +259,28 @@ def draw_stance_overlay(
     *,
     box: int | None = None,
     margin: int = 8,
+    top: int | None = None,
     stance_rgb: tuple[int, int, int] = (40, 210, 90),
     swing_rgb: tuple[int, int, int] = (45, 45, 50),
 ) -> np.ndarray:
     """Draw one small box per leg in the frame's top-left corner, in place: filled ``stance_rgb``
     for stance, ``swing_rgb`` with a ``stance_rgb`` border for swing. Four legs in the order
-    LF, RF, LH, RH are drawn 2x2 as seen from above (fore row on top). Returns ``frame``."""
+    LF, RF, LH, RH are drawn 2x2 as seen from above (fore row on top); ``top`` (default
+    ``margin``) is the first row's offset, below a caption. Returns ``frame``."""
     stance = np.asarray(stance, dtype=bool).ravel()
     rows, cols = _overlay_grid(stance.size)
     h, w = frame.shape[:2]
     size = max(6, h // 24) if box is None else int(box)
     gap = max(2, size // 4)
-    if margin + cols * (size + gap) > w or margin + rows * (size + gap) > h:
+    top = margin if top is None else int(top)
+    if margin + cols * (size + gap) > w or top + rows * (size + gap) > h:
         return frame  # too small a frame to draw on
     on = np.array(stance_rgb, dtype=np.uint8)
     off = np.array(swing_rgb, dtype=np.uint8)
     edge = max(1, size // 6)
     for k, down in enumerate(stance):
         r, c = divmod(k, cols)
-        y0, x0 = margin + r * (size + gap), margin + c * (size + gap)
+        y0, x0 = top + r * (size + gap), margin + c * (size + gap)
         cell = frame[y0:y0 + size, x0:x0 + size]
         cell[...] = on
         if not down:
@@ -294,9 +297,13 @@ def caption_at(captions: Sequence[tuple[float, str]], t: float) -> str:
     return text
 
 
+CAPTION_BAND = 28
+"""Pixels at the frame's top that a caption's band may cover: the stance boxes start below it."""
+
+
 def draw_caption(frame: np.ndarray, text: str) -> None:
-    """Write ``text`` in white on a dark band at the frame's top-left, in place (Pillow, which
-    imageio already needs)."""
+    """Write ``text`` in white on a dark band at the frame's top-left (within ``CAPTION_BAND``
+    rows), in place (Pillow, which imageio already needs)."""
     if not text:
         return
     from PIL import Image, ImageDraw
@@ -352,8 +359,8 @@ def write_video(
                               track_body=track_body, shadows=shadows) as renderer:
         for i in indices:
             frame = renderer.render_qpos(qpos[i])
-            if footfall is not None:
-                draw_stance_overlay(frame, footfall[i])
+            if footfall is not None:  # below the caption's band, where a ramp has one
+                draw_stance_overlay(frame, footfall[i], top=CAPTION_BAND if captions else None)
             if captions:
                 draw_caption(frame, caption_at(captions, float(times[i])))
             video.write(frame)
