@@ -179,7 +179,8 @@ def _add_grid_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--from", dest="start", type=_finite("--from"), required=True, help="first value of the swept parameter")
     p.add_argument("--to", dest="stop", type=_finite("--to"), required=True, help="last value (inclusive)")
     p.add_argument("--step", type=_finite("--step"), required=True, help="grid step (its sign must point from --from to --to)")
-    p.add_argument("--both-directions", action="store_true", help="also sweep back down from --to")
+    p.add_argument("--both-directions", action="store_true",
+                   help="also sweep back from --to to --from (down, or up for a grid given from the top)")
     p.add_argument("--loop", action="store_true",
                    help="with --both-directions: the down sweep continues from the up sweep's end state (a "
                         "hysteresis loop) instead of starting fresh at --to")
@@ -400,8 +401,9 @@ def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[floa
     body = args.model.removeprefix("embodied-")
     for name, default in REDUCED_TIME.items():
         if getattr(args, name) != default:
-            raise GaitshiftError(f"--{name.replace('_', '-')} is a reduced model's; {args.model} simulates "
-                                 "--duration (--slow-duration below omega_m 0.9) body seconds per point")
+            raise GaitshiftError(f"--{name.replace('_', '-')} {getattr(args, name):g} is a reduced model's; "
+                                 f"{args.model} simulates --duration (--slow-duration below omega_m 0.9) body "
+                                 "seconds per point: drop it")
     decided = {**SWEEP_DECIDED, param: "the sweep (--from/--to/--step)",
                **({second[0]: "the map (--map-from/--map-to/--map-step)"} if second else {}),
                **({"model_file": "--model-file"} if args.model_file else {})}
@@ -500,12 +502,12 @@ def _reduced_sweep_job(args: argparse.Namespace, values: tuple[float, ...],
     if args.model_file is not None:
         raise GaitshiftError(f"--model-file is a body's MJCF; {args.model} is a reduced model (use embodied-*)")
     if args.config is not None:
-        raise GaitshiftError(f"--config is a body's config.json; {args.model} is a reduced model: give its "
-                             "parameters with --set NAME=VALUE")
+        raise GaitshiftError(f"--config {args.config!r} is a body's config.json and {args.model} a reduced model: "
+                             "drop it and give the model's parameters with --set NAME=VALUE")
     for name, default in BODY_POINT_S.items():
         if getattr(args, name) != default:
-            raise GaitshiftError(f"--{name.replace('_', '-')} is a body's seconds per point; {args.model} runs "
-                                 "--t-transient + --t-measure model time units per point")
+            raise GaitshiftError(f"--{name.replace('_', '-')} {getattr(args, name):g} is a body's seconds per point; "
+                                 f"{args.model} runs --t-transient + --t-measure model time units per point: drop it")
     param = args.param or model.sweep_default
     for name in (param,) + ((second[0],) if second else ()):
         if name not in model.settable_names:
@@ -733,8 +735,8 @@ def _stored_ramp(path: str) -> list[float] | None:
         return None  # _config_file names what is wrong with the file
     if ramp is None:
         return None
-    if not (isinstance(ramp, list) and ramp and all(isinstance(w, (int, float)) and math.isfinite(w) and w >= 0
-                                                    for w in ramp)):
+    if not (isinstance(ramp, list) and ramp and all(isinstance(w, (int, float)) and not isinstance(w, bool)
+                                                    and math.isfinite(w) and w >= 0 for w in ramp)):
         raise GaitshiftError(f"--config {path!r}: its omega_ramp is not a list of omega_m >= 0; give the "
                              "config.json of a run, or --omega-ramp")
     return [float(w) for w in ramp]
@@ -748,17 +750,16 @@ def _protect_run_folder(out: Path, config: dict[str, Any], force: bool, ramp: li
     if force or not cfg_path.exists():
         return
     try:
-        old = json.loads(cfg_path.read_text())["config"]
+        stored = json.loads(cfg_path.read_text())
+        old = stored["config"]
     except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
         raise GaitshiftError(f"{out} holds an unreadable config.json; use another --out, or --force to replace it") from None
-    try:
-        old_ramp = json.loads(cfg_path.read_text()).get("omega_ramp")
-    except (OSError, UnicodeDecodeError, ValueError, AttributeError):
-        old_ramp = None
     new = json_safe(config)
     old = _completed(old) if isinstance(old, dict) else {}
     diff = [k for k in new if old.get(k) != new[k]] + [k for k in old if k not in new]
-    if (old_ramp or None) != (ramp or None):
+    # a ramp run's file records its ramp; one written before that (or by a one-omega run) records
+    # none, and then only a new ramp's absence is known, so it is compared only where recorded
+    if isinstance(stored, dict) and "omega_ramp" in stored and stored["omega_ramp"] != ramp:
         diff.append("omega_ramp")
     if diff:
         what = f"{old.get('model', '?')} omega {old.get('omega', '?')}"
@@ -782,7 +783,7 @@ RAMP_MIN_SEGMENT_S = 2.0
 """A ramp segment shorter than this holds less than a few strides at low omega: refused."""
 
 
-def _parse_ramp(text: str, duration: float) -> list[float]:
+def _parse_ramp(text: str) -> list[float]:
     """--omega-ramp FROM:TO:STEP -> the segments' omega_m (up, then back down)."""
     from .experiments.episode import ramp_values
     try:
@@ -791,16 +792,31 @@ def _parse_ramp(text: str, duration: float) -> list[float]:
         raise GaitshiftError(f"--omega-ramp {text!r}: write FROM:TO:STEP, e.g. 0.4:4.8:0.4") from None
     if start < 0:
         raise GaitshiftError(f"--omega-ramp {text!r}: omega_m must be >= 0")
-    if step == 0 or (stop - start) * step < 0 or not all(map(math.isfinite, (start, stop, step))):
-        raise GaitshiftError(f"--omega-ramp {text!r}: STEP must be finite and point from FROM to TO (the ramp "
-                             f"goes up to TO and back), e.g. {min(start, stop):g}:{max(start, stop):g}:"
-                             f"{abs(step) or 0.4:g}")
-    values = ramp_values(start, stop, step)
-    seg = duration / len(values)
-    if seg < RAMP_MIN_SEGMENT_S:
-        raise GaitshiftError(f"--omega-ramp {text!r} makes {len(values)} segments of {seg:.3g} s in --duration "
-                             f"{duration:g}; give --duration >= {RAMP_MIN_SEGMENT_S * len(values):g} or a larger step")
+    if not all(map(math.isfinite, (start, stop, step))) or step == 0 or (stop - start) * step < 0:
+        eg = (f"{min(start, stop):g}:{max(start, stop):g}:{abs(step) if math.isfinite(step) and step else 0.4:g}"
+              if math.isfinite(start) and math.isfinite(stop) else "0.4:4.8:0.4")
+        raise GaitshiftError(f"--omega-ramp {text!r}: FROM, TO and STEP must be finite and STEP must point from "
+                             f"FROM to TO (the ramp goes up to TO and back), e.g. {eg}")
+    try:
+        values = ramp_values(start, stop, step)
+    except GaitshiftError as e:  # grid()'s words name --step
+        raise GaitshiftError(f"--omega-ramp {text!r}: {str(e).replace('--step', 'STEP')}") from None
     return values
+
+
+def _check_ramp(values: list[float], cfg: Any, what: str) -> None:
+    """A ramp's segments, before any folder: each lasts at least RAMP_MIN_SEGMENT_S, and each
+    omega_m is one the episode accepts at that length (its phase advance per control update)."""
+    import dataclasses as _dc
+    seg = cfg.duration / len(values)
+    if seg < RAMP_MIN_SEGMENT_S:
+        raise GaitshiftError(f"{what} makes {len(values)} segments of {seg:.3g} s in --duration {cfg.duration:g}; "
+                             f"give --duration >= {RAMP_MIN_SEGMENT_S * len(values):g} or a larger step")
+    for w in sorted(set(values)):
+        try:
+            _dc.replace(cfg, omega=w, duration=seg)
+        except GaitshiftError as e:
+            raise GaitshiftError(f"{what}: its segment at omega_m {w:g}: {e}") from None
 
 
 def _with_bar(args: argparse.Namespace, total: int, desc: str, unit: str, work: Any) -> Any:
@@ -830,9 +846,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     given = {k: v for k, v in flags.items() if not base or v != RUN_PARSER_DEFAULTS[k]}
     cfg = make_config(model=args.model, **{**flags, **base, **given, **overrides})
     if args.omega_ramp:
-        ramp = _parse_ramp(args.omega_ramp, cfg.duration)
+        ramp = _parse_ramp(args.omega_ramp)
+        _check_ramp(ramp, cfg, f"--omega-ramp {args.omega_ramp!r}")
     elif stored_ramp and "omega" not in given:
         ramp = stored_ramp
+        _check_ramp(ramp, cfg, f"the omega_ramp of --config {args.config!r}")
     else:
         ramp = None
     sizes = cfg.preflight()  # model file, control period: before any folder or simulation

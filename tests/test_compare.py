@@ -70,14 +70,13 @@ def test_every_seed_has_its_tables_and_measures(comparison):
     report = (out / "report.md").read_text()
     assert "## Issue 13's measures" in report and "| seeds met | seed 0 | seed 4 |" in report
     assert all(m["measure"] in report for m in stored["4"]["measures"])
-    # the count column: how many of the two seeds meet each judged measure (blank where reported only)
+    # the count column: how many of the seeds that judge a measure meet it (blank where none judges
+    # it; a seed can leave one unjudged, e.g. the duty factors with no named contact cell)
     for i, m in enumerate(stored["0"]["measures"]):
         row = next(line for line in report.splitlines() if line.startswith(f"| {m['measure']} | {m['wanted']} |"))
         count = row.split(" | ")[2]
-        if m["met"] is None:
-            assert count == ""
-        else:
-            assert count == f"{sum(bool(stored[k]['measures'][i]['met']) for k in ('0', '4'))} of 2"
+        judged = [stored[k]["measures"][i]["met"] for k in ("0", "4") if stored[k]["measures"][i]["met"] is not None]
+        assert count == (f"{sum(judged)} of {len(judged)}" if judged else "")
 
 
 def test_a_model_compared_with_itself_scores_one(comparison):

@@ -104,19 +104,24 @@ def test_a_caption_is_drawn_into_the_frame():
 
 
 def test_the_stance_boxes_sit_below_a_ramps_caption():
-    """A ramp's caption band lies within CAPTION_BAND rows, and the stance boxes drawn at that
-    offset start below it (at 640x480 and 320x240 they used to overlap: the fore row was hidden)."""
-    from gaitshift.output.video import CAPTION_BAND, draw_caption, draw_stance_overlay
+    """The overlays write_video draws (decorate_frame): a ramp's caption band lies within
+    CAPTION_BAND rows and its stance boxes start below it (at 640x480 and 320x240 they used to
+    overlap: the fore row was hidden); without captions the boxes keep the corner."""
+    from gaitshift.output.video import CAPTION_BAND, decorate_frame, draw_caption
     text = "omega_m 1.6 (12.7 rad/s)  contacts trot  phases trot"
+    green = np.array([40, 210, 90], np.uint8)
     for h, w in ((480, 640), (240, 320)):
-        frame = np.full((h, w, 3), 128, np.uint8)
-        draw_caption(frame, text)
-        dark = np.flatnonzero((frame[:, :120] == 0).all(axis=2).any(axis=1))
+        alone = np.full((h, w, 3), 128, np.uint8)
+        draw_caption(alone, text)
+        dark = np.flatnonzero((alone[:, :120] == 0).all(axis=2).any(axis=1))
         assert dark.size and dark.max() < CAPTION_BAND
-        boxes = np.full((h, w, 3), 128, np.uint8)
-        draw_stance_overlay(boxes, np.ones(4, bool), top=CAPTION_BAND)
-        drawn = np.flatnonzero((boxes != 128).any(axis=2).any(axis=1))
-        assert drawn.min() == CAPTION_BAND > dark.max()
+        frame = np.full((h, w, 3), 128, np.uint8)
+        decorate_frame(frame, np.ones(4, bool), text)
+        rows = np.flatnonzero((frame == green).all(axis=2).any(axis=1))
+        assert rows.min() == CAPTION_BAND > dark.max()
+        plain = np.full((h, w, 3), 128, np.uint8)
+        decorate_frame(plain, np.ones(4, bool), None)
+        assert np.flatnonzero((plain == green).all(axis=2).any(axis=1)).min() == 8
 
 
 def test_the_lift_shrinks_at_high_omega_and_the_gains_follow():

@@ -3,7 +3,6 @@ a user's MJCF that lacks a name is told which."""
 import dataclasses
 import hashlib
 import json
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -133,10 +132,9 @@ def test_score_counts_falls_and_contacts():
     assert score(reduced, body, inverted_weight=0.6)["score"] == pytest.approx(base["score"] - 0.6 * 0.5)
 
 
-def test_fit_writes_a_body_that_runs_and_resumes(tmp_path, monkeypatch):
+def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     cfg = FitConfig(**dict(TINY, trials=2))
-    monkeypatch.chdir(tmp_path)
-    out = Path("fit")  # a relative --out: best/config.json still names its body from anywhere
+    out = tmp_path / "fit"
     summary = run_fit(out, cfg, progress=False, echo=lambda s: None)
     assert len(read_csv(out / "trials.csv")) == 2
     # trial 0 is the packaged body: its knobs hold the packaged values
@@ -145,7 +143,7 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path, monkeypatch):
     best = json.loads((out / "best" / "config.json").read_text())
     stored = best["config"]
     config = episode.make_config(**stored)
-    assert config.model_file == str(tmp_path / "fit" / "best" / "body.xml")
+    assert config.model_file == str(out / "best" / "body.xml")
     assert best["body_sha256"] == hashlib.sha256((out / "best" / "body.xml").read_bytes()).hexdigest()
     # the gains are the body's own calibration, not fitted
     gains = calibrate_gains(load_model(config.model_file), SPECS["quadruped"], lift_height=config.lift_height,

@@ -33,7 +33,8 @@ def point(folder: Path, x: str, hue: str) -> dict[str, float]:
         raise ValueError(f"frontier: {folder} compares the {cfg.get('body')}; give quadruped compares")
     default = EpisodeConfig(model="quadruped")
     values = {k: float(cfg["overrides"].get(k, getattr(default, k))) for k in (x, hue)}
-    ag = [v["agreement_contacts"][d] for v in summary["seeds"].values() for d in ("up", "down")]
+    ag = [v["agreement_contacts"][d] for v in summary["seeds"].values() for d in ("up", "down")
+          if v["agreement_contacts"][d] is not None]  # a one-way compare sweeps one direction
     sweeps = [seed_dir(folder, s, cfg["seeds"][0]) / "embodied" / "sweep.csv" for s in cfg["seeds"]]
     trot = [float(r["forward_speed_body_lengths_s"]) for p in sweeps
             for r in csv.DictReader(p.open()) if r["gait_contacts"] == "trot" and r["fell"] == "False"]

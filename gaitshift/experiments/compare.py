@@ -27,7 +27,7 @@ from ..reduced.models import get_model
 from ..reduced.simulate import ReducedRunnerSpec, RunSettings
 from .embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
 from .executor import SweepJob, run_sweep, run_sweeps, store_path
-from .sweep import check_loop, grid, lanes_for, loop_identity
+from .sweep import check_loop, grid, lanes_for, loop_identity, sweep_directions
 
 BODIES = ("quadruped", "biped")
 
@@ -244,7 +244,8 @@ def _figures(out: Path, cfg: CompareConfig, legs: tuple[str, ...], reduced: list
 
 def _measures_table(by_seed: dict[str, dict[str, Any]]) -> list[str]:
     """Issue 13's measures, one column per seed (✓ met, ✗ not, blank: reported only), and how many
-    seeds meet each: a seed's measures are draws, so a change is judged by the counts."""
+    of the seeds that judge it meet each: a seed's measures are draws, so a change is judged by the
+    counts."""
     seeds = list(by_seed)
     first = by_seed[seeds[0]]["measures"]
     mark = {True: "✓ ", False: "✗ ", None: ""}
@@ -252,7 +253,8 @@ def _measures_table(by_seed: dict[str, dict[str, Any]]) -> list[str]:
              "|---|---|---|" + "---|" * len(seeds)]
     for i, m in enumerate(first):
         cells = [by_seed[k]["measures"][i] for k in seeds]
-        met = "" if m["met"] is None else f"{sum(bool(c['met']) for c in cells)} of {len(cells)}"
+        judged = [c for c in cells if c["met"] is not None]
+        met = f"{sum(bool(c['met']) for c in judged)} of {len(judged)}" if judged else ""
         lines.append(f"| {m['measure']} | {m['wanted']} | {met} | "
                      + " | ".join(mark[c["met"]] + c["measured"] for c in cells) + " |")
     return lines
@@ -283,13 +285,14 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
     def two(x: float) -> str:  # an agreement; "—" for a direction the compare did not sweep
         return "—" if math.isnan(x) else f"{x:.2f}"
 
-    def up_only(x: float) -> str:
-        return "" if not cfg.both_directions or math.isnan(x) else f" (up only: {x:.2f})"
+    def up_only(x: float) -> str:  # the up sweep's share, beside both directions'
+        return f" (up only: {x:.2f})" if cfg.both_directions else ""
 
-    protocol = ("a loop: each down sweep continues from its up sweep's end state" if cfg.loop
-                else "each down sweep starts fresh at the top")
-    ways = (f"up and down ({protocol})" if cfg.both_directions
-            else f"{'down' if cfg.step < 0 else 'up'} only (no return sweep)")
+    first, back = sweep_directions(grid(cfg.start, cfg.stop, cfg.step))
+    end = "bottom" if first == "down" else "top"
+    protocol = (f"a loop: each {back} sweep continues from its {first} sweep's end state" if cfg.loop
+                else f"each {back} sweep starts fresh at the {end}")
+    ways = f"{first} and {back} ({protocol})" if cfg.both_directions else f"{first} only (no return sweep)"
     lines = [f"# Embodied vs reduced {cfg.body}", "",
              f"Grid: ω_m = {cfg.start:g} … {cfg.stop:g} by {cfg.step:g}, {ways}; "
              f"body at ω = σ·ω_m rad/s "

@@ -331,8 +331,8 @@ class EpisodeConfig:
         if updates < MIN_CONTROL_UPDATES * (1 - 1e-9):
             raise GaitshiftError(
                 f"duration {self.duration:g} s holds {updates:.3g} control periods of {self.control_period:g} s; "
-                f"an episode needs at least {MIN_CONTROL_UPDATES}: use --duration >= "
-                f"{MIN_CONTROL_UPDATES * self.control_period:g}, or a shorter --control-period (a whole "
+                f"an episode needs at least {MIN_CONTROL_UPDATES}: give it at least "
+                f"{MIN_CONTROL_UPDATES * self.control_period:g} s, or a shorter control period (a whole "
                 f"multiple of the body's physics step)")
         # phase advance of the fastest oscillator per control update: sigma (omega + m) period
         rate = self.sigma * (self.omega + self.m)
@@ -1033,12 +1033,12 @@ values: what the body's read-out is compared with (``metrics.springs_echo``)."""
 
 def save(result: EpisodeResult, out_dir: str | os.PathLike, omega_ramp: Sequence[float] | None = None) -> Path:
     """Write config.json, metrics.json and trajectory.npz into out_dir, each atomically; a ramp
-    episode's segments' omega_m go into config.json as "omega_ramp" (null for one omega), so the
+    episode's segments' omega_m go into config.json as "omega_ramp" (absent for one omega), so the
     run is replayed from that file as it ran."""
     out = ensure_dir(out_dir)
+    ramp = {} if omega_ramp is None else {"omega_ramp": [float(w) for w in omega_ramp]}
     write_json(out / "config.json", {"config": dataclasses.asdict(result.config), "versions": result.versions,
-                                      "seed": result.config.seed,
-                                      "omega_ramp": None if omega_ramp is None else [float(w) for w in omega_ramp],
+                                      "seed": result.config.seed, **ramp,
                                       "body_sha256": result.body_sha256 or body_digest(result.config)})
     write_json(out / "metrics.json", dict(result.metrics, versions=result.versions, seed=result.config.seed))
     with atomic_path(out / "trajectory.npz") as tmp, open(tmp, "wb") as fh:

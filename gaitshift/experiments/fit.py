@@ -61,7 +61,7 @@ from ..models.names import SPECS, model_path
 from ..output.files import ensure_dir, versions, write_csv, write_json, write_text
 from .embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
 from .executor import SweepJob, run_sweep
-from .sweep import Lane, continuation, grid
+from .sweep import Lane, continuation, grid, sweep_directions
 
 KINDS = ("config", "tendon", "joint", "actuators", "foot")
 ATTRS = {"tendon": ("stiffness", "damping"), "joint": ("stiffness", "damping"), "actuators": ("kp", "kv"),
@@ -426,13 +426,14 @@ def make_candidate(cfg: FitConfig, values: dict[str, float], folder: Path) -> Ca
 
 
 def replicate_lanes(values: Sequence[float], replicates: int, loop: bool = False) -> list[Lane]:
-    """Up and down lanes for each replicate: lane ids 2r (up) and 2r + 1 (down) name each one's own
-    random stream (fresh start phases, continuation kicks); with ``loop`` the down lane continues
-    from its up lane's end."""
+    """A lane over the grid and its return lane for each replicate (labelled by omega's direction,
+    ``sweep.sweep_directions``): lane ids 2r and 2r + 1 name each one's own random stream (fresh
+    start phases, continuation kicks); with ``loop`` the return lane continues from the first's end."""
+    first, back = sweep_directions(values)
     lanes = []
     for r in range(replicates):
-        lanes.append(Lane(2 * r, "up", tuple(values)))
-        lanes.append(Lane(2 * r + 1, "down", tuple(reversed(values)), follows=2 * r if loop else None))
+        lanes.append(Lane(2 * r, first, tuple(values)))
+        lanes.append(Lane(2 * r + 1, back, tuple(reversed(values)), follows=2 * r if loop else None))
     return lanes
 
 
@@ -707,9 +708,7 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
         cfg.judging, [cand, base_cand], reduced, holdout_store, cfg.holdout_seed,
         executor=executor, workers=workers, scheduler=scheduler)
     write_csv(out / "best" / "holdout_sweep.csv", held_rows)
-    # the file names its body by an absolute path, so `run --config` reads it from any folder
-    best_config = episode.make_config(model=cfg.body, **{**cand.overrides,
-                                                         "model_file": str(Path(cand.xml_path).absolute())})
+    best_config = episode.make_config(model=cfg.body, **cand.overrides)
     write_json(out / "best" / "config.json", {"config": dataclasses.asdict(best_config), "versions": versions(),
                                               "seed": cfg.seed, "body_sha256": episode.body_digest(best_config),
                                               "fit": {"trial": best.number, "values": values}})

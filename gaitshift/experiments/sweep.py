@@ -79,6 +79,12 @@ def grid(start: float, stop: float, step: float,
     return tuple(round(start + i * step, 12) for i in range(n))
 
 
+def sweep_directions(values: Sequence[float]) -> tuple[str, str]:
+    """The direction of a lane over ``values`` and of its return lane: ("up", "down"), or
+    ("down", "up") for a grid given from the top."""
+    return ("down", "up") if len(values) > 1 and values[-1] < values[0] else ("up", "down")
+
+
 def lanes_for(values: Sequence[float], both_directions: bool,
               second: tuple[str, Sequence[float]] | None = None, *, loop: bool = False) -> list[Lane]:
     """A lane over ``values`` (and its return lane) for a 1-D sweep, or for each value of a second
@@ -87,7 +93,7 @@ def lanes_for(values: Sequence[float], both_directions: bool,
     given from the top sweeps "down" first and returns "up"."""
     check_loop(both_directions, loop)
     seconds: list[dict[str, float]] = [{}] if second is None else [{second[0]: s} for s in second[1]]
-    first, back = ("down", "up") if len(values) > 1 and values[-1] < values[0] else ("up", "down")
+    first, back = sweep_directions(values)
     lanes: list[Lane] = []
     for fixed in seconds:
         lane = Lane(len(lanes), first, tuple(values), fixed)
@@ -98,9 +104,9 @@ def lanes_for(values: Sequence[float], both_directions: bool,
 
 
 def check_loop(both_directions: bool, loop: bool) -> None:
-    """A loop needs a down sweep to continue into."""
+    """A loop needs a return sweep to continue into."""
     if loop and not both_directions:
-        raise GaitshiftError("--loop sweeps back down from the up sweep's end: it needs --both-directions")
+        raise GaitshiftError("--loop sweeps back from the first sweep's end: it needs --both-directions")
 
 
 def loop_identity(loop: bool) -> dict[str, bool]:
@@ -149,7 +155,8 @@ def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed
         n = min(done.get(lane.id, 0), n_points)
         next_index[lane.id] = n
         for j in range(n):
-            rows[(lane.id, j)] = store.load(lane.id, j)["row"]
+            # the lane's own label: a store written when a grid from the top was labelled "up"
+            rows[(lane.id, j)] = dict(store.load(lane.id, j)["row"], direction=lane.direction)
         if n:
             states[lane.id] = store.load(lane.id, n - 1)["end_state"]
         elif lane.follows is None:

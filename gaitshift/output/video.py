@@ -315,6 +315,15 @@ def draw_caption(frame: np.ndarray, text: str) -> None:
     frame[...] = np.asarray(img)
 
 
+def decorate_frame(frame: np.ndarray, stance: np.ndarray | None, caption: str | None) -> None:
+    """The overlays ``write_video`` draws, in place: the stance boxes (below the caption's band in
+    a video with captions: ``caption`` not None) and the caption's text."""
+    if stance is not None:
+        draw_stance_overlay(frame, stance, top=CAPTION_BAND if caption is not None else None)
+    if caption:
+        draw_caption(frame, caption)
+
+
 def write_video(
     path: str | os.PathLike[str],
     model: mujoco.MjModel,
@@ -359,10 +368,8 @@ def write_video(
                               track_body=track_body, shadows=shadows) as renderer:
         for i in indices:
             frame = renderer.render_qpos(qpos[i])
-            if footfall is not None:  # below the caption's band, where a ramp has one
-                draw_stance_overlay(frame, footfall[i], top=CAPTION_BAND if captions else None)
-            if captions:
-                draw_caption(frame, caption_at(captions, float(times[i])))
+            decorate_frame(frame, None if footfall is None else footfall[i],
+                           caption_at(captions, float(times[i])) if captions else None)
             video.write(frame)
             if on_frame is not None:
                 on_frame(float(times[i]), frame)
