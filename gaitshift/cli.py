@@ -455,6 +455,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     executor = args.executor or ("local" if embodied else "serial")
     _check_workers(args, executor)
     check_creatable(args.out)
+    _refuse_other_kind(args.out, "sweep")
     if embodied:
         param = args.param or "omega"
         spec, identity = _embodied_sweep_job(args, param, values, second, executor)
@@ -662,6 +663,7 @@ def _gait_edges(model: Any, params: Any, stability: Any, echo: Callable[[str], N
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from .output.files import check_creatable
     check_creatable(args.out)
+    _refuse_other_kind(args.out, "reproduce")
     from .experiments.reproduce import ReproduceConfig, reproduce
     rows = reproduce(args.out, ReproduceConfig(seed=args.seed, quick=args.quick), progress=_progress(args))
     counts = {v: sum(r.verdict == v for r in rows) for v in ("reproduced", "not reproduced", "refuted")}
@@ -740,6 +742,20 @@ def _stored_ramp(path: str) -> list[float] | None:
         raise GaitshiftError(f"--config {path!r}: its omega_ramp is not a list of omega_m >= 0; give the "
                              "config.json of a run, or --omega-ramp")
     return [float(w) for w in ramp]
+
+
+OUTPUT_MARKERS = {"run": ("trajectory.npz",), "sweep": ("sweep.json", "store/identity.json"),
+                  "compare": ("summary.json",), "fit": ("fit_identity.json", "fit.json"),
+                  "reproduce": ("reproduce.json",)}
+"""The files that say which command wrote a folder (a sweep's store is there before its table)."""
+
+
+def _refuse_other_kind(out: str | Path, kind: str) -> None:
+    """A folder another command wrote is not written into: its files would mix with this one's."""
+    for other, markers in OUTPUT_MARKERS.items():
+        found = next((m for m in markers if (Path(out) / m).exists()), None)
+        if other != kind and found:
+            raise GaitshiftError(f"{out} holds a {other}'s output ({found}); give {kind} another --out")
 
 
 def _protect_run_folder(out: Path, config: dict[str, Any], force: bool, ramp: list[float] | None = None) -> None:
@@ -859,6 +875,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                eta_s=cfg.duration / 100.0)
     check_memory(f"the trajectory of {cfg.duration:g} s", sizes["bytes"], args.allow_large)
     out = check_creatable(args.out)
+    if not args.force:
+        _refuse_other_kind(out, "run")
     config = dataclasses.asdict(cfg)
     _protect_run_folder(out, config, args.force, ramp)
     if args.video or args.rrd:  # bad media options fail before the simulation
@@ -993,6 +1011,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import CompareConfig, matched_durations, run_compare
+    from .output.files import check_creatable
     executor = args.executor or "local"
     _check_workers(args, executor)
     settings_given = _episode_settings(args.set, {"model_file": "--model-file"} if args.model_file else None)
@@ -1007,6 +1026,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
                         segment_duration=args.duration if args.duration is not None else duration,
                         slow_duration=args.slow_duration if args.slow_duration is not None else slow,
                         overrides=overrides, reduced_settings=settings)
+    check_creatable(args.out)
+    _refuse_other_kind(args.out, "compare")
     run_compare(args.out, cfg, executor=executor, workers=args.workers,
                 scheduler=args.scheduler, progress=_progress(args), allow_large=args.allow_large)
     return 0
@@ -1039,6 +1060,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
     check_size(f"the fit: {cfg.trials} trials x {per_trial:,.0f} s of body time", total, "fit_sim_s",
                args.allow_large, unit=" s", eta_s=total / EMBODIED_REALTIME / max(1, args.workers or 1))
     check_creatable(args.out)
+    _refuse_other_kind(args.out, "fit")
     run_fit(args.out, cfg, executor=executor, workers=args.workers, scheduler=args.scheduler,
             progress=_progress(args))
     return 0

@@ -72,6 +72,29 @@ def test_a_grid_from_the_top_sweeps_down_first_and_its_tables_say_so():
     assert ("bound", "trot") in went_down
 
 
+def test_a_folder_another_command_wrote_is_not_written_into(tmp_path, capsys):
+    """A sweep's folder refuses a run, a compare and a fit (their files would mix with its table),
+    a run's refuses a sweep, in one line, before any work; `run --force` replaces what is there."""
+    sweep = tmp_path / "sweep"
+    assert main(["sweep", "reduced-quadruped", "--from", "1", "--to", "2", "--step", "1", "--t-measure", "5",
+                 "--out", str(sweep), "--no-progress"]) == 0
+    before = sorted(p.name for p in sweep.iterdir())
+    capsys.readouterr()
+    for argv in (["run", "quadruped", "--duration", "0.5"], ["compare", "quadruped", "--from", "1", "--to", "2",
+                                                             "--step", "1", "--duration", "0.5"],
+                 ["fit", "quadruped", "--trials", "2"]):
+        assert main(argv + ["--out", str(sweep)]) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "holds a sweep's output (sweep.json)" in err, err
+    assert sorted(p.name for p in sweep.iterdir()) == before
+    run = tmp_path / "run"
+    assert main(["run", "quadruped", "--duration", "0.5", "--out", str(run), "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["sweep", "reduced-quadruped", "--from", "1", "--to", "2", "--step", "1", "--out", str(run)]) == 2
+    assert "holds a run's output (trajectory.npz)" in capsys.readouterr().err
+    assert main(["run", "quadruped", "--duration", "0.5", "--out", str(sweep), "--force", "--no-progress"]) == 0
+
+
 def test_a_lane_cannot_follow_a_lane_outside_the_sweep():
     runner = ReducedRunner(get_model("quadruped"), settings=RunSettings(10.0, 10.0))
     with pytest.raises(ValueError, match="not in this sweep"):
