@@ -400,7 +400,7 @@ def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[floa
     from .experiments.sweep import loop_identity
     body = args.model.removeprefix("embodied-")
     for name, default in REDUCED_TIME.items():
-        if getattr(args, name) != default:
+        if _given(args, name, default):
             raise GaitshiftError(f"--{name.replace('_', '-')} {getattr(args, name):g} is a reduced model's; "
                                  f"{args.model} simulates --duration (--slow-duration below omega_m 0.9) body "
                                  "seconds per point: drop it")
@@ -506,7 +506,7 @@ def _reduced_sweep_job(args: argparse.Namespace, values: tuple[float, ...],
         raise GaitshiftError(f"--config {args.config!r} is a body's config.json and {args.model} a reduced model: "
                              "drop it and give the model's parameters with --set NAME=VALUE")
     for name, default in BODY_POINT_S.items():
-        if getattr(args, name) != default:
+        if _given(args, name, default):
             raise GaitshiftError(f"--{name.replace('_', '-')} {getattr(args, name):g} is a body's seconds per point; "
                                  f"{args.model} runs --t-transient + --t-measure model time units per point: drop it")
     param = args.param or model.sweep_default
@@ -850,7 +850,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .experiments.media import check_outputs
     from .output.files import check_creatable, dumps
     overrides = _episode_settings(args.set, RUN_DECIDED)
-    if args.omega_ramp and args.omega != RUN_PARSER_DEFAULTS["omega"]:
+    if args.omega_ramp and _given(args, "omega", RUN_PARSER_DEFAULTS["omega"]):
         raise GaitshiftError(f"--omega {args.omega:g} and --omega-ramp {args.omega_ramp!r}: a ramp sets omega_m "
                              "segment by segment; give one of them")
     # a ramp run's config.json holds its ramp: --config replays it unless --omega-ramp gives another
@@ -859,12 +859,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     flags = {"omega": args.omega, "duration": args.duration, "seed": args.seed, "feedback": args.feedback,
              "control_period": args.control_period, "model_file": args.model_file}
     base = _config_file(args.config, args.model, tuple(overrides), own_body=args.model_file is not None)
-    given = {k: v for k, v in flags.items() if not base or v != RUN_PARSER_DEFAULTS[k]}
+    given = {k: v for k, v in flags.items() if not base or _given(args, k, RUN_PARSER_DEFAULTS[k])}
     cfg = make_config(model=args.model, **{**flags, **base, **given, **overrides})
     if args.omega_ramp:
         ramp = _parse_ramp(args.omega_ramp)
         _check_ramp(ramp, cfg, f"--omega-ramp {args.omega_ramp!r}")
-    elif stored_ramp and "omega" not in given:
+    elif stored_ramp and not _given(args, "omega", RUN_PARSER_DEFAULTS["omega"]):
         ramp = stored_ramp
         _check_ramp(ramp, cfg, f"the omega_ramp of --config {args.config!r}")
     else:
@@ -1275,6 +1275,25 @@ def _quiet_stdout() -> None:
         pass
 
 
+def _given_options(argv: Sequence[str] | None) -> frozenset[str]:
+    """The destinations the command line set itself (a default given explicitly included): the
+    same line parsed once more with every default suppressed."""
+    aux = build_parser()
+    parsers = [aux] + [p for a in aux._actions if isinstance(a, argparse._SubParsersAction)
+                       for p in a.choices.values()]
+    for p in parsers:
+        for action in p._actions:
+            action.default = argparse.SUPPRESS
+    return frozenset(vars(aux.parse_args(argv)))
+
+
+def _given(args: argparse.Namespace, dest: str, default: Any) -> bool:
+    """Whether the command line gave ``dest`` (a caller without ``main``'s record: whether it
+    differs from ``default``)."""
+    given = getattr(args, "given", None)
+    return dest in given if given is not None else getattr(args, dest) != default
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     import signal
     import threading
@@ -1286,6 +1305,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
+        args.given = _given_options(argv)
         prog = f"gaitshift {args.command}"
         return args.func(args)
     except UsageError as e:

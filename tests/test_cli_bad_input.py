@@ -152,12 +152,12 @@ CASES = [
     (RUN, "--video", st.just("/proc/v.mp4")),
     (RUN, "--rrd", st.just("/proc/v.rrd")),
     (RUN + ["--duration", "6"], "--omega-ramp", st.sampled_from(["2:1:0.5", "1:2:0", "1:2:-1", "1:nan:1"])),
-    (RUN + ["--duration", "6", "--omega-ramp", "1:2:0.5"], "--omega", st.sampled_from(["2", "0.5"])),
+    (RUN + ["--duration", "6", "--omega-ramp", "1:2:0.5"], "--omega", st.sampled_from(["2", "0.5", "1.5"])),
     # options of the other kind of model, once silently ignored
-    (SWEEP_R, "--duration", st.sampled_from(["2", "60"])),
+    (SWEEP_R, "--duration", st.sampled_from(["2", "60", "20"])),  # 20: the default, given
     (SWEEP_R, "--slow-duration", st.just("5")),
     (SWEEP_R, "--config", st.just("config.json")),
-    (SWEEP_E, "--t-transient", st.just("5")),
+    (SWEEP_E, "--t-transient", st.sampled_from(["5", "100"])),
     (SWEEP_E, "--dt", st.just("0.005")),
     (["run", "biped", "--duration", "1"], "--set", st.sampled_from(["trot_stride=0.5", "trot_stride_to=20",
                                                                   "pitch_filter_share=0.5",

@@ -267,6 +267,34 @@ def test_the_run_options_default_to_the_configs_defaults():
     assert RUN_PARSER_DEFAULTS == {k: getattr(cfg, k) for k in RUN_PARSER_DEFAULTS}
 
 
+def test_an_option_given_beside_config_overrides_it_even_at_its_default(tmp_path, capsys):
+    """`run --config C --omega 1.5` runs at 1.5 although C says 2.0: an option on the command line
+    overrides the file whatever its value (main records what the line gave; the parser's default
+    alone leaves the file's value). The same holds for a ramp's config: --omega runs one omega."""
+    import json
+    from gaitshift.cli import main
+    first = tmp_path / "first"
+    assert main(["run", "quadruped", "--omega", "2", "--duration", "0.5", "--out", str(first), "--no-progress"]) == 0
+    cfg = first / "config.json"
+    assert main(["run", "quadruped", "--config", str(cfg), "--out", str(tmp_path / "same"), "--no-progress"]) == 0
+    assert json.loads((tmp_path / "same" / "config.json").read_text())["config"]["omega"] == 2.0
+    assert main(["run", "quadruped", "--config", str(cfg), "--omega", "1.5", "--out", str(tmp_path / "given"),
+                 "--no-progress"]) == 0
+    assert json.loads((tmp_path / "given" / "config.json").read_text())["config"]["omega"] == 1.5
+    ramp = tmp_path / "ramp"
+    assert main(["run", "quadruped", "--omega-ramp", "1:1.5:0.5", "--duration", "6", "--out", str(ramp),
+                 "--no-progress"]) == 0
+    assert json.loads((ramp / "config.json").read_text())["omega_ramp"] == [1.0, 1.5, 1.0]
+    again = tmp_path / "again"  # the ramp replayed from its file, bit for bit
+    assert main(["run", "quadruped", "--config", str(ramp / "config.json"), "--out", str(again), "--no-progress"]) == 0
+    assert json.loads((again / "config.json").read_text())["omega_ramp"] == [1.0, 1.5, 1.0]
+    assert (again / "trajectory.npz").read_bytes() == (ramp / "trajectory.npz").read_bytes()
+    assert main(["run", "quadruped", "--config", str(ramp / "config.json"), "--omega", "1.5", "--duration", "2",
+                 "--out", str(tmp_path / "one"), "--no-progress"]) == 0
+    assert "omega_ramp" not in json.loads((tmp_path / "one" / "config.json").read_text())
+    capsys.readouterr()
+
+
 @pytest.mark.parametrize("setting, needle", [("fore_push=0.1", "fore_push = 0.1 does not apply to the biped"),
                                              ("gain_pitch=-2", "gain_pitch = -2.0 does not apply"),
                                              ("trunk_filter=pitch", "trunk_filter = 'pitch' does not apply")])
