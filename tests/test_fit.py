@@ -401,3 +401,14 @@ def test_every_command_names_everything_a_user_model_lacks(tmp_path, capsys, com
     err = capsys.readouterr().err
     assert "lacks joint 'twist', keyframe 'home'" in err and err.count("\n") == 1
     assert not out.exists()
+
+
+def test_a_fits_lanes_name_omegas_direction():
+    """A fit's replicate lanes are labelled as a sweep's (sweep_directions): a grid from the top
+    is judged as a down sweep returning up, each return lane following its own first lane."""
+    from gaitshift.experiments.fit import replicate_lanes
+    up = replicate_lanes((1.0, 2.0), 2, loop=True)
+    assert [(l.id, l.direction, l.follows) for l in up] == [(0, "up", None), (1, "down", 0), (2, "up", None),
+                                                            (3, "down", 2)]
+    top = replicate_lanes((2.0, 1.0), 1, loop=True)
+    assert [(l.direction, l.values, l.follows) for l in top] == [("down", (2.0, 1.0), None), ("up", (1.0, 2.0), 0)]

@@ -95,6 +95,28 @@ def test_a_folder_another_command_wrote_is_not_written_into(tmp_path, capsys):
     assert main(["run", "quadruped", "--duration", "0.5", "--out", str(sweep), "--force", "--no-progress"]) == 0
 
 
+def test_json_stdout_version_and_map_tables(tmp_path, capsys):
+    """`run --json` with a recording keeps stdout one JSON object (what was written goes to
+    stderr); `--version` names the package's; a map prints one gait table per value of its
+    second parameter, each under its value."""
+    import gaitshift
+    out = tmp_path / "run"
+    assert main(["run", "quadruped", "--duration", "0.5", "--json", "--rrd", str(out / "r.rrd"), "--out", str(out),
+                 "--no-progress"]) == 0
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)["gait_cpg"] is not None and "recording:" in cap.err
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0 and capsys.readouterr().out.strip() == f"gaitshift {gaitshift.__version__}"
+    assert main(["sweep", "reduced-quadruped", "--from", "1", "--to", "2", "--step", "1", "--t-measure", "5",
+                 "--map-param", "gamma_x", "--map-from", "1", "--map-to", "2", "--map-step", "1",
+                 "--out", str(tmp_path / "map"), "--no-progress"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    heads = [i for i, line in enumerate(lines) if line.startswith("gamma_x = ")]
+    assert [lines[i] for i in heads] == ["gamma_x = 1", "gamma_x = 2"]
+    assert all(lines[i + 1].split()[0] == "omega" and lines[i + 2].split()[0] == "up" for i in heads)
+
+
 def test_a_lane_cannot_follow_a_lane_outside_the_sweep():
     runner = ReducedRunner(get_model("quadruped"), settings=RunSettings(10.0, 10.0))
     with pytest.raises(ValueError, match="not in this sweep"):
