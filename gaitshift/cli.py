@@ -399,8 +399,8 @@ def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[floa
     from .experiments.episode import NOT_APPLICABLE, NUMERIC_FIELDS, make_config
     from .experiments.sweep import loop_identity
     body = args.model.removeprefix("embodied-")
-    for name, default in REDUCED_TIME.items():
-        if _given(args, name, default):
+    for name in REDUCED_TIME:
+        if _given(args, name):
             raise GaitshiftError(f"--{name.replace('_', '-')} {getattr(args, name):g} is a reduced model's; "
                                  f"{args.model} simulates --duration (--slow-duration below omega_m 0.9) body "
                                  "seconds per point: drop it")
@@ -505,8 +505,8 @@ def _reduced_sweep_job(args: argparse.Namespace, values: tuple[float, ...],
     if args.config is not None:
         raise GaitshiftError(f"--config {args.config!r} is a body's config.json and {args.model} a reduced model: "
                              "drop it and give the model's parameters with --set NAME=VALUE")
-    for name, default in BODY_POINT_S.items():
-        if _given(args, name, default):
+    for name in BODY_POINT_S:
+        if _given(args, name):
             raise GaitshiftError(f"--{name.replace('_', '-')} {getattr(args, name):g} is a body's seconds per point; "
                                  f"{args.model} runs --t-transient + --t-measure model time units per point: drop it")
     param = args.param or model.sweep_default
@@ -721,8 +721,8 @@ def _write_media(args: argparse.Namespace, config: dict[str, Any], traj: dict[st
 
 RUN_PARSER_DEFAULTS = {"omega": 1.5, "duration": 20.0, "seed": 0, "feedback": "trunk", "control_period": 0.01,
                        "model_file": None}
-"""`run`'s option defaults (the parser's, in one place): an option left at its default does not
-override a --config file."""
+"""`run`'s option defaults (the parser's, in one place; they equal EpisodeConfig's, tested): an
+option the command line does not give leaves a --config file's value."""
 RUN_DECIDED = {"model": "the model argument", "omega": "--omega", "duration": "--duration", "seed": "--seed",
                "feedback": "--feedback", "control_period": "--control-period", "model_file": "--model-file",
                "record": "run (it always records)"}
@@ -775,7 +775,7 @@ def _protect_run_folder(out: Path, config: dict[str, Any], force: bool, ramp: li
     diff = [k for k in new if old.get(k) != new[k]] + [k for k in old if k not in new]
     # a ramp run's file records its ramp; one written before that (or by a one-omega run) records
     # none, and then only a new ramp's absence is known, so it is compared only where recorded
-    if isinstance(stored, dict) and "omega_ramp" in stored and stored["omega_ramp"] != ramp:
+    if "omega_ramp" in stored and stored["omega_ramp"] != ramp:
         diff.append("omega_ramp")
     if diff:
         what = f"{old.get('model', '?')} omega {old.get('omega', '?')}"
@@ -823,14 +823,13 @@ def _parse_ramp(text: str) -> list[float]:
 def _check_ramp(values: list[float], cfg: Any, what: str) -> None:
     """A ramp's segments, before any folder: each lasts at least RAMP_MIN_SEGMENT_S, and each
     omega_m is one the episode accepts at that length (its phase advance per control update)."""
-    import dataclasses as _dc
     seg = cfg.duration / len(values)
     if seg < RAMP_MIN_SEGMENT_S:
         raise GaitshiftError(f"{what} makes {len(values)} segments of {seg:.3g} s in --duration {cfg.duration:g}; "
                              f"give --duration >= {RAMP_MIN_SEGMENT_S * len(values):g} or a larger step")
     for w in sorted(set(values)):
         try:
-            _dc.replace(cfg, omega=w, duration=seg)
+            dataclasses.replace(cfg, omega=w, duration=seg)
         except GaitshiftError as e:
             raise GaitshiftError(f"{what}: its segment at omega_m {w:g}: {e}") from None
 
@@ -850,7 +849,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .experiments.media import check_outputs
     from .output.files import check_creatable, dumps
     overrides = _episode_settings(args.set, RUN_DECIDED)
-    if args.omega_ramp and _given(args, "omega", RUN_PARSER_DEFAULTS["omega"]):
+    if args.omega_ramp and _given(args, "omega"):
         raise GaitshiftError(f"--omega {args.omega:g} and --omega-ramp {args.omega_ramp!r}: a ramp sets omega_m "
                              "segment by segment; give one of them")
     # a ramp run's config.json holds its ramp: --config replays it unless --omega-ramp gives another
@@ -859,12 +858,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     flags = {"omega": args.omega, "duration": args.duration, "seed": args.seed, "feedback": args.feedback,
              "control_period": args.control_period, "model_file": args.model_file}
     base = _config_file(args.config, args.model, tuple(overrides), own_body=args.model_file is not None)
-    given = {k: v for k, v in flags.items() if not base or _given(args, k, RUN_PARSER_DEFAULTS[k])}
+    given = {k: v for k, v in flags.items() if not base or _given(args, k)}
     cfg = make_config(model=args.model, **{**flags, **base, **given, **overrides})
     if args.omega_ramp:
         ramp = _parse_ramp(args.omega_ramp)
         _check_ramp(ramp, cfg, f"--omega-ramp {args.omega_ramp!r}")
-    elif stored_ramp and not _given(args, "omega", RUN_PARSER_DEFAULTS["omega"]):
+    elif stored_ramp and not _given(args, "omega"):
         ramp = stored_ramp
         _check_ramp(ramp, cfg, f"the omega_ramp of --config {args.config!r}")
     else:
@@ -1011,7 +1010,6 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import CompareConfig, matched_durations, run_compare
-    from .output.files import check_creatable
     executor = args.executor or "local"
     _check_workers(args, executor)
     settings_given = _episode_settings(args.set, {"model_file": "--model-file"} if args.model_file else None)
@@ -1026,8 +1024,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                         segment_duration=args.duration if args.duration is not None else duration,
                         slow_duration=args.slow_duration if args.slow_duration is not None else slow,
                         overrides=overrides, reduced_settings=settings)
-    check_creatable(args.out)
-    _refuse_other_kind(args.out, "compare")
+    _refuse_other_kind(args.out, "compare")  # (run_compare checks the folder can be made)
     run_compare(args.out, cfg, executor=executor, workers=args.workers,
                 scheduler=args.scheduler, progress=_progress(args), allow_large=args.allow_large)
     return 0
@@ -1287,11 +1284,9 @@ def _given_options(argv: Sequence[str] | None) -> frozenset[str]:
     return frozenset(vars(aux.parse_args(argv)))
 
 
-def _given(args: argparse.Namespace, dest: str, default: Any) -> bool:
-    """Whether the command line gave ``dest`` (a caller without ``main``'s record: whether it
-    differs from ``default``)."""
-    given = getattr(args, "given", None)
-    return dest in given if given is not None else getattr(args, dest) != default
+def _given(args: argparse.Namespace, dest: str) -> bool:
+    """Whether the command line gave ``dest`` itself (``main`` records it), whatever its value."""
+    return dest in args.given
 
 
 def main(argv: Sequence[str] | None = None) -> int:

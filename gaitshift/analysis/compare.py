@@ -108,9 +108,11 @@ def springs_echo_by_gait(body: Sequence[Row]) -> list[dict[str, Any]]:
 def agreement_by_direction(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> dict[str, float]:
     """Agreement of the two tables in each sweep direction, {"up": ..., "down": ...}; NaN in a
     direction that one of them does not sweep (a one-way compare)."""
-    way = lambda rows, d: [r for r in rows if r["direction"] == d]  # noqa: E731
-    return {d: agreement(way(reduced, d), way(body, d), param, param) if way(reduced, d) and way(body, d)
-            else math.nan for d in ("up", "down")}
+    out = {}
+    for d in ("up", "down"):
+        a, b = [r for r in reduced if r["direction"] == d], [r for r in body if r["direction"] == d]
+        out[d] = agreement(a, b, param, param) if a and b else math.nan
+    return out
 
 
 def summarize(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") -> dict[str, Any]:

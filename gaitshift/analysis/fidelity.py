@@ -221,11 +221,11 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
 
     def spans(rows: Sequence[Row], source: tuple[str, str]) -> str:
         return ", ".join(f"{g} {_fmt(lo)}-{_fmt(hi)}" for g, (lo, hi) in duty_ranges(rows, source).items())
-    named_cells = bool(duty_ranges(body, CONTACT_DUTY))
+    body_spans = spans(body, CONTACT_DUTY)  # "" where no cell has a named contact gait
     add("contact duty factors in animal ranges", "walk > 0.5, trot 0.35-0.6, bound and pronk < 0.5",
-        (f"{_fmt(100 * (1 - d), 0)} % of named contact cells inside ({spans(body, CONTACT_DUTY)}; reduced, by its "
-         f"phases: {spans(reduced, PHASE_DUTY) or '—'})") if named_cells else "no cell with a named contact gait",
-        d == 0.0 if named_cells else None)
+        (f"{_fmt(100 * (1 - d), 0)} % of named contact cells inside ({body_spans}; reduced, by its "
+         f"phases: {spans(reduced, PHASE_DUTY) or '—'})") if body_spans else "no cell with a named contact gait",
+        d == 0.0 if body_spans else None)
     # 2. every gait of the reduced model, in bands
     # beside the reduced model's own bands on the same grid: where it has fewer than BAND_MIN points
     # of a gait (its stand and walk on the 0.2 grid), a body that agrees with it cannot have more

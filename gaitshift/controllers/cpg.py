@@ -392,8 +392,7 @@ class CPGController:
         lev = 0.0
         if self._leveling != 0.0:
             self.leveling += dt / self._leveling_tau * (g_x - self.leveling)
-            lev = self._leveling * self.leveling
-            lev *= c_trot
+            lev = self._leveling * self.leveling * c_trot
         sin, cos = math.sin, math.cos
         hip, contact = self.hip, self.contact
         n_loaded = sum(1 for f in foot_loads if f > thresh)

@@ -113,8 +113,7 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
     lev = 0.0
     if p[P_LEVELING] != 0.0 and n == 4:
         p[P_LEVELING_STATE] += dt / p[P_LEVELING_TAU] * (g_x - p[P_LEVELING_STATE])
-        lev = p[P_LEVELING] * p[P_LEVELING_STATE]
-        lev *= c_trot
+        lev = p[P_LEVELING] * p[P_LEVELING_STATE] * c_trot
     n_loaded = 0
     for i in range(n):
         if feet[i] > thresh:

@@ -18,6 +18,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..analysis.compare import SPRING_CHANNELS, by_contacts, seed_summary, summarize
+from ..analysis.fidelity import _fmt
 from ..analysis.transitions import in_sweep_order
 from ..analysis.gait import display_name
 from ..errors import GaitshiftError
@@ -282,9 +283,6 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
             by_seed: dict[str, dict[str, Any]]) -> None:
     def fmt(x: float) -> str:
         return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3g}"
-    def two(x: float) -> str:  # an agreement; "—" for a direction the compare did not sweep
-        return "—" if math.isnan(x) else f"{x:.2f}"
-
     def up_only(x: float) -> str:  # the up sweep's share, beside both directions'
         return f" (up only: {x:.2f})" if cfg.both_directions else ""
 
@@ -307,8 +305,9 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
              "![gaits](gaits.png)", ""]
     if len(by_seed) > 1:
         lines += ["Every seed (agreement by contacts up / down; by CPG phases up / down; contact gait = CPG gait):", ""]
-        lines += [f"- seed {k}: {two(v['agreement_contacts']['up'])} / {two(v['agreement_contacts']['down'])}; "
-                  f"{two(v['agreement_cpg']['up'])} / {two(v['agreement_cpg']['down'])}; "
+        # "—" for a direction the compare did not sweep
+        lines += [f"- seed {k}: {_fmt(v['agreement_contacts']['up'])} / {_fmt(v['agreement_contacts']['down'])}; "
+                  f"{_fmt(v['agreement_cpg']['up'])} / {_fmt(v['agreement_cpg']['down'])}; "
                   f"{v['contacts_match_cpg']['same']} of {v['contacts_match_cpg']['cells']}; falls {v['falls']}"
                   for k, v in by_seed.items()]
         lines += [""]
