@@ -159,7 +159,7 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     assert summary["best_trial"] == max(val, key=lambda v: (v["score"], v["train_score"]))["trial"]
     ids = [json.loads(p.read_text()) for p in (out / "validation").glob("*/store/identity.json")]
     assert [i["seed"] for i in ids] == [cfg.validation_seed]
-    assert "validation replicates" in (out / "report.md").read_text()
+    assert "1 validation replicate (seed" in (out / "report.md").read_text()
     # resuming with more trials runs only the new one; another grid in the same folder is refused
     run_fit(out, dataclasses.replace(cfg, trials=3), progress=False, echo=lambda s: None)
     rows = read_csv(out / "trials.csv")
@@ -412,3 +412,23 @@ def test_a_fits_lanes_name_omegas_direction():
                                                             (3, "down", 2)]
     top = replicate_lanes((2.0, 1.0), 1, loop=True)
     assert [(l.direction, l.values, l.follows) for l in top] == [("down", (2.0, 1.0), None), ("up", (1.0, 2.0), 0)]
+
+
+@pytest.mark.parametrize("body", ["quadruped", "biped"])
+def test_the_report_counts_in_words_and_a_biped_has_no_trot_columns(tmp_path, body):
+    """Each table row has as many cells as the header; a biped's report names no trot speed (a biped
+    does not trot, the columns read 0); one replicate is '1 replicate'."""
+    from gaitshift.experiments.fit import _report
+    cfg = FitConfig(**dict(TINY, body=body, knobs=()))
+    m = {"score": 0.9, "agreement_contacts": 0.8, "agreement_contacts_min": 0.75, "agreement_cpg": 0.85,
+         "contacts_match_cpg": 0.9, "duty_outside": 0.1, "feet_short": 0.2, "feet_inverted": 0.0,
+         "trot_speed_bl_s": 0.5, "fastest_trot_bl_s": 1.01, "fall_fraction": 0.0}
+    s = {"trials": 1, "best_trial": 0, "train": m, "holdout": m, "baseline_train": m, "baseline_holdout": None,
+         "values": {}, "gains": {}}
+    reduced = [{"omega": 1.0, "direction": "up", "gait": "walk"}, {"omega": 1.0, "direction": "down", "gait": "walk"}]
+    _report(tmp_path, cfg, s, reduced)
+    text = (tmp_path / "report.md").read_text()
+    table = [ln for ln in text.splitlines() if ln.startswith("|")][:6]
+    assert len({ln.count("|") for ln in table}) == 1, table
+    assert ("trot speed" in text) == (body == "quadruped") and ("1.010" in text) == (body == "quadruped")
+    assert "1 trial (" in text and "1 replicate," in text and "1 new replicate (" in text

@@ -107,3 +107,16 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path):
     assert not (cut / "sweep.csv").exists()
     assert subprocess.run(_sweep_cmd(cut), capture_output=True).returncode == 0
     assert (cut / "sweep.csv").read_text() == (whole / "sweep.csv").read_text()
+
+
+def test_every_row_of_an_embodied_lane_names_its_fresh_start(tmp_path):
+    """A continued point draws no randomness, so its row's seed is the seed of the fresh start its
+    lane continues (it read 0 before), and the down lane of a loop continues the up lane's; the
+    numbers are those of the lane run as one continued episode (the seed only draws the phases)."""
+    from gaitshift.experiments.embodied_runner import EmbodiedRunnerSpec
+    spec = EmbodiedRunnerSpec("quadruped", segment_duration=2.0, slow_duration=2.0)
+    loops = lanes_for(grid(1.0, 1.4, 0.4), True, loop=True)
+    job = SweepJob(spec, "omega", 5, 0.01, str(tmp_path / "s"), {"test": "seed column"})
+    rows = run_sweep(job, loops, executor="serial", progress=False)
+    assert len(rows) == 4 and rows[0]["restarted"] and not any(r["restarted"] for r in rows[1:])
+    assert {r["seed"] for r in rows} == {rows[0]["seed"]} and rows[0]["seed"] != 0

@@ -125,8 +125,7 @@ class EmbodiedRunner:
         """Every point (one per lane of this group) in one batch: the lanes step together in C on
         ``nthread`` threads, each with its own numbers (engine.run_batch)."""
         from .engine import run_batch
-        configs = [self.config_for(v, s.seed if isinstance(s, Fresh) else self.base.seed)
-                   for s, v in zip(states, values)]
+        configs = [self.config_for(v, s.seed) for s, v in zip(states, values)]
         results = run_batch(configs, [None if isinstance(s, Fresh) else s for s in states],
                             nthread=self.spec.nthread)
         out = []

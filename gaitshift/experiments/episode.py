@@ -592,6 +592,9 @@ class EpisodeState:
     """(g_x, g_y, psi, and their rates) of the software trunk filter, when it is on."""
     roll_leveling: float = 0.0
     """The roll leveling's low-passed g_x (``EpisodeConfig.roll_leveling``; 0 where it is off)."""
+    seed: int = 0
+    """The seed of the fresh start this state continues (its random phases). A continued segment
+    uses no randomness; a sweep passes the seed on so every row of a lane names its start."""
 
 
 @dataclass(frozen=True)
@@ -931,7 +934,8 @@ def _result(config: EpisodeConfig, spec: Any, weight: float, dt: float, data: mu
     end = EpisodeState(config.model, float(data.time), data.qpos.copy(), data.qvel.copy(),
                        data.act.copy(), data.ctrl.copy(), data.qacc_warmstart.copy(),
                        data.sensordata.copy(),
-                       tuple(cpg.theta), tuple(cpg.hip), tuple(float(v) for v in filter_state), cpg.leveling)
+                       tuple(cpg.theta), tuple(cpg.hip), tuple(float(v) for v in filter_state), cpg.leveling,
+                       int(config.seed))
     metrics = _metrics(config, spec, weight, traj, work, fell, fall_time, diverged,
                        _warning_counts(data), dt)
     if not rec:

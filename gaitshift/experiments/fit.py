@@ -757,36 +757,46 @@ def _config_dict(cfg: FitConfig) -> dict[str, Any]:
     return d
 
 
+def _count(n: int, word: str) -> str:
+    """'1 replicate', '3 replicates'."""
+    return f"{n} {word}{'' if n == 1 else 's'}"
+
+
 def _report(out: Path, cfg: FitConfig, s: dict[str, Any], reduced: Sequence[dict[str, Any]]) -> None:
+    # a biped does not trot: its report has no trot-speed columns (they would read 0)
+    trots = cfg.body == "quadruped"
+    ncol = 11 if trots else 9
+
     def row(name: str, m: dict[str, float] | None) -> str:
         if not m:
-            return f"| {name} | – | – | – | – | – | – | – | – | – | – |"
+            return f"| {name} |" + " – |" * (ncol - 1)
+        speed = (f"{m.get('trot_speed_bl_s', math.nan):.2f} | {m.get('fastest_trot_bl_s', math.nan):.3f} | "
+                 if trots else "")
         return (f"| {name} | {m['score']:.3f} | {m['agreement_contacts']:.2f} (min {m['agreement_contacts_min']:.2f}) | "
                 f"{m['agreement_cpg']:.2f} | {m['contacts_match_cpg']:.2f} | {m.get('duty_outside', math.nan):.2f} | "
                 f"{m.get('feet_short', math.nan):.2f} | {m.get('feet_inverted', math.nan):.2f} | "
-                f"{m.get('trot_speed_bl_s', math.nan):.2f} | {m.get('fastest_trot_bl_s', math.nan):.3f} | "
-                f"{m['fall_fraction']:.2f} |")
+                f"{speed}{m['fall_fraction']:.2f} |")
     lines = [f"# gaitshift fit {cfg.body}", "",
-             f"{s['trials']} trials (Optuna TPE, seed {cfg.seed}); grid ω_m {cfg.start:g}–{cfg.stop:g} by "
+             f"{_count(s['trials'], 'trial')} (Optuna TPE, seed {cfg.seed}); grid ω_m {cfg.start:g}–{cfg.stop:g} by "
              f"{cfg.step:g}, up and down{' (a loop: each down sweep continues from its up sweep)' if cfg.loop else ''}, "
-             f"{cfg.replicates} replicates, {cfg.segment_duration:g} s per point "
-             f"({cfg.slow_duration:g} s below 0.9). Held-out: {cfg.judging.replicates} new replicates (seed "
+             f"{_count(cfg.replicates, 'replicate')}, {cfg.segment_duration:g} s per point "
+             f"({cfg.slow_duration:g} s below 0.9). Held-out: {_count(cfg.judging.replicates, 'new replicate')} (seed "
              f"{cfg.holdout_seed}). Judged against the reduced model's gaits, per cell the majority of "
-             f"{cfg.reference_draws} reduced sweep{'s' if cfg.reference_draws > 1 else ''} ("
+             f"{_count(cfg.reference_draws, 'reduced sweep')} ("
              f"{'seeds 0–' + str(cfg.reference_draws - 1) if cfg.reference_draws > 1 else 'seed 0'}; "
              "`reference.csv`):", "",
              "```", *gait_table(reduced, "omega"), "```", "",
              "| candidate | score | agreement (contacts) | agreement (CPG) | contact gait = CPG gait | "
-             "duty outside animal range | feet not stepping clear | feet inverted | trot speed (BL/s) | "
-             "fastest trot (BL/s) | falls |",
-             "|---|---|---|---|---|---|---|---|---|---|---|",
+             "duty outside animal range | feet not stepping clear | feet inverted | "
+             + ("trot speed (BL/s) | fastest trot (BL/s) | " if trots else "") + "falls |",
+             "|" + "---|" * ncol,
              row(f"best (trial {s['best_trial']}), training", s["train"]),
              row("best, held-out", s["holdout"]),
              row("packaged body, training", s["baseline_train"]),
              row("packaged body, held-out", s["baseline_holdout"]), ""]
     if s.get("validation"):
         lines += [f"The best is, of the {len(s['validation'])} best trials by training score, the best on "
-                  f"{cfg.judging.replicates} validation replicates (seed {cfg.validation_seed}):", "",
+                  f"{_count(cfg.judging.replicates, 'validation replicate')} (seed {cfg.validation_seed}):", "",
                   "| trial | training score | validation score | agreement (contacts) | duty outside | feet short |",
                   "|---|---|---|---|---|---|"]
         lines += [f"| {v['trial']}{' (best)' if v['trial'] == s['best_trial'] else ''} | {v['train_score']:.3f} | "
