@@ -180,9 +180,14 @@ def test_duty_is_set_beside_the_reduced_models_own_stance_fractions():
     body = [dict(r, **{f"duty_factor_contacts_{leg}": duty(r["gait"]) for leg in LEGS}) for r in _rows(_reduced_gait)]
     row = _by_name(fidelity.measures(red, body))["contact duty factors in animal ranges"]
     assert row["met"] is True
+    # the reduced model's own share inside: every named cell but its trots (0.66 > 0.6)
+    named = [r["gait"] for r in red if r["gait"] in fidelity.ANIMAL_DUTY]
+    share = round(100 * (1 - named.count("trot") / len(named)))
+    assert 0 < share < 100
     assert row["measured"] == ("100 % of named contact cells inside (walk 0.60-0.60, trot 0.50-0.50, bound 0.40-0.40, "
-                               "pronk 0.40-0.40; reduced, by its phases: walk 0.72-0.72, trot 0.66-0.66, "
-                               "bound 0.50-0.50, pronk 0.50-0.50)")
+                               f"pronk 0.40-0.40; reduced, by its phases: {share} % inside, walk 0.72-0.72, "
+                               "trot 0.66-0.66, bound 0.50-0.50, pronk 0.50-0.50)")
+    assert fidelity.duty_outside(red, fidelity.PHASE_DUTY) == pytest.approx(named.count("trot") / len(named))
     assert fidelity.duty_ranges(body, fidelity.CONTACT_DUTY)["trot"] == (0.5, 0.5)
     # a reduced table without duty columns (hand-made here) names no range rather than failing
     bare = _by_name(fidelity.measures(_reduced(), body))["contact duty factors in animal ranges"]

@@ -82,12 +82,18 @@ def _duty_cells(rows: Sequence[Row], source: tuple[str, str]) -> list[tuple[str,
             for r in rows if r.get(gait_key) in ANIMAL_DUTY and _alive(r)]
 
 
-def duty_outside(body: Sequence[Row]) -> float:
-    """Fraction of the cells with a named contact gait of ANIMAL_DUTY in which some foot's contact
-    duty factor lies outside that gait's range (0 where no cell has such a gait)."""
-    cells = _duty_cells(body, CONTACT_DUTY)
+def duty_outside(rows: Sequence[Row], source: tuple[str, str] = CONTACT_DUTY) -> float:
+    """Fraction of the cells with a named gait of ANIMAL_DUTY in which some leg's duty factor lies
+    outside that gait's range (0 where no cell has such a gait): a body's by its contacts
+    (``CONTACT_DUTY``), a reduced model's by its phases (``PHASE_DUTY``)."""
+    cells = _duty_cells(rows, source)
     bad = sum(any(not (ANIMAL_DUTY[g][0] <= d <= ANIMAL_DUTY[g][1]) for d in legs) for g, legs in cells)
     return bad / len(cells) if cells else 0.0
+
+
+def _reduced_duty(reduced: Sequence[Row], spans: str) -> str:
+    """The reduced model's own share of named cells inside the ranges, by its phases, and its spans."""
+    return f"{_fmt(100 * (1 - duty_outside(reduced, PHASE_DUTY)), 0)} % inside, {spans}" if spans else "—"
 
 
 def duty_ranges(rows: Sequence[Row], source: tuple[str, str]) -> dict[str, tuple[float, float]]:
@@ -224,7 +230,8 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     body_spans = spans(body, CONTACT_DUTY)  # "" where no cell has a named contact gait
     add("contact duty factors in animal ranges", "walk > 0.5, trot 0.35-0.6, bound and pronk < 0.5",
         (f"{_fmt(100 * (1 - d), 0)} % of named contact cells inside ({body_spans}; reduced, by its "
-         f"phases: {spans(reduced, PHASE_DUTY) or '—'})") if body_spans else "no cell with a named contact gait",
+         f"phases: {_reduced_duty(reduced, spans(reduced, PHASE_DUTY))})") if body_spans
+        else "no cell with a named contact gait",
         d == 0.0 if body_spans else None)
     # 2. every gait of the reduced model, in bands
     # beside the reduced model's own bands on the same grid: where it has fewer than BAND_MIN points
