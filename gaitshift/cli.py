@@ -322,7 +322,7 @@ def _config_file(path: str | None, body: str, drop: Sequence[str] = (), own_body
     if path is None:
         return {}
     import json
-    from .experiments.episode import BEFORE_FIELD, EpisodeConfig, stored_settings
+    from .experiments.episode import BEFORE_FIELD, EpisodeConfig, locate_model_file, stored_settings
     try:
         data = json.loads(Path(path).read_text())
         fields = data["config"]
@@ -348,6 +348,10 @@ def _config_file(path: str | None, body: str, drop: Sequence[str] = (), own_body
     if before:  # written before a field whose default changed the numbers: it keeps what it ran with
         print(f"note: {path} predates {', '.join(before)}; it runs as it was written, with "
               f"{', '.join(f'{k}={BEFORE_FIELD[k]:g}' for k in before)} (--set to change it)", file=sys.stderr)
+    if isinstance(fields.get("model_file"), str):
+        stored = data.get("body_sha256")
+        fields = {**fields, "model_file": locate_model_file(fields["model_file"], path,
+                                                            stored if isinstance(stored, str) else None)}
     if not own_body:
         _note_changed_body(path, data, fields, body)
     return {k: v for k, v in stored_settings(fields).items() if k not in drop and k != "model"}

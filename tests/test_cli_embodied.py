@@ -155,3 +155,30 @@ def test_config_json_loads_back_bit_for_bit(tmp_path, capsys):
     assert main(["run", "biped", "--config", str(first / "config.json"), "--out", str(tmp_path / "b")]) == 2
     assert "is a quadruped config" in capsys.readouterr().err
     assert not (tmp_path / "b").exists()
+
+
+def test_a_relative_model_file_is_found_from_another_folder(tmp_path, capsys, monkeypatch):
+    """A config.json keeps --model-file as typed (relative to where the run started); `run --config`
+    and `render` started elsewhere find that file by its sha256 under the config's folders, and a
+    body edited since is rendered with a note."""
+    import shutil
+    from gaitshift.models.names import model_path
+    (tmp_path / "xml").mkdir()
+    shutil.copy(model_path("biped"), tmp_path / "xml" / "b.xml")
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "biped", "--model-file", "xml/b.xml", "--duration", "1", "--out", "runs/x",
+                 "--no-progress"]) == 0
+    assert json.loads((tmp_path / "runs/x/config.json").read_text())["config"]["model_file"] == "xml/b.xml"
+    (tmp_path / "elsewhere").mkdir()
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    assert main(["run", "biped", "--config", "../runs/x/config.json", "--out", "y", "--no-progress"]) == 0
+    a, b = (json.loads(p.read_text()) for p in (tmp_path / "runs/x/metrics.json", tmp_path / "elsewhere/y/metrics.json"))
+    assert a == b
+    capsys.readouterr()
+    assert main(["render", "../runs/x", "--video", "v.gif", "--fps", "5", "--width", "160", "--height", "120"]) == 0
+    assert (tmp_path / "elsewhere/v.gif").is_file() and "note:" not in capsys.readouterr().err
+    xml = tmp_path / "xml" / "b.xml"
+    xml.write_text(xml.read_text().replace("<mujoco", "<!-- edited -->\n<mujoco", 1))
+    monkeypatch.chdir(tmp_path)
+    assert main(["render", "runs/x", "--video", "w.gif", "--fps", "5", "--width", "160", "--height", "120"]) == 0
+    assert "ran on another version of xml/b.xml" in capsys.readouterr().err

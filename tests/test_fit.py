@@ -219,10 +219,20 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     (["--knob", "foot:*_foot:halfwidth=a:b"], "must be numbers"),
     (["--knob", "foot:nosuch:halfwidth=0:0.04"], "no geom named 'nosuch'"),
     (["--knob", "config:sigma=8:10", "--knob", "config:sigma=8:9"], "each PATH once"),
+    (["--knob", "config:omega=1:2"], "the grid sets omega"),
+    (["--knob", "config:gain_roll=-4:-2"], "calibrated on its own body"),
+    # a knob's end that the grid's top cannot take (the CPG phase per control update), not only at 1.5
+    (["--from", "1", "--to", "5", "--step", "4", "--knob", "config:sigma=30:35"], "omega 5 (the grid's top)"),
+    (["--model-file", "TIMESTEP3"], "not a whole multiple of the physics timestep"),
 ])
 def test_fit_command_refuses_bad_input_before_any_work(tmp_path, capsys, args, needle):
     from gaitshift.cli import main
     out = tmp_path / "fit"
+    if "TIMESTEP3" in args:  # a body whose physics step does not divide the 0.01 s control period
+        body = tmp_path / "dt3.xml"
+        body.write_text(model_path("quadruped").read_text().replace('timestep="0.002"', 'timestep="0.003"', 1))
+        assert 'timestep="0.003"' in body.read_text()
+        args = [str(body) if a == "TIMESTEP3" else a for a in args]
     assert main(["fit", "quadruped", "--out", str(out), *args]) == 2
     err = capsys.readouterr().err.strip()
     assert needle in err and "\n" not in err and "Traceback" not in err

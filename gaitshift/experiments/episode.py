@@ -630,6 +630,26 @@ def body_digest(config: EpisodeConfig) -> str:
         raise GaitshiftError(f"model_file {path!r} cannot be read ({exc.strerror}); give an MJCF file that exists") from None
 
 
+def locate_model_file(stored: str, config_path: str | os.PathLike, sha256: str | None = None) -> str:
+    """The MJCF a config.json's relative ``model_file`` names. It was written as typed, relative to
+    the folder the command ran in, which a later command need not share: the path as it stands, then
+    under the config's folder and each folder above it (a run's --out usually lies below where it
+    was started), the first file whose sha256 is the stored ``body_sha256`` (without one, the first
+    that exists); the stored path where none is found (the error that follows names it)."""
+    if os.path.isabs(stored):
+        return stored
+    here = Path(config_path).resolve().parent
+    candidates = [Path(stored)] + [d / stored for d in (here, *here.parents)]
+    found = [c for c in candidates if c.is_file()]
+    for c in found:
+        if sha256 is None:
+            return str(c)
+        with open(c, "rb") as fh:
+            if hashlib.sha256(fh.read()).hexdigest() == sha256:
+                return str(c)
+    return stored
+
+
 def _load(config: EpisodeConfig) -> mujoco.MjModel:
     """The episode's compiled body, shared read-only: a sweep loads the same MJCF for every
     point, and compiling it cost ~8 ms of a 10 s point's ~130 ms. Keyed by the file's contents,

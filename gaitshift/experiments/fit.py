@@ -120,6 +120,12 @@ def parse_knob(text: str) -> Knob:
     return knob
 
 
+FIT_DECIDED = {"omega": "the grid sets omega (--from/--to/--step)",
+               "gain_roll": "each candidate's gains are calibrated on its own body",
+               "gain_pitch": "each candidate's gains are calibrated on its own body",
+               "gain_twist": "each candidate's gains are calibrated on its own body"}
+"""Episode settings a fit sets itself, so a knob on one would search nothing."""
+
 # The trot speeds ``--speed-weight`` can score (FitConfig.speed_measure).
 SPEED_MEASURES = ("mean", "fastest")
 
@@ -254,17 +260,34 @@ class FitConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise GaitshiftError(f"--{name.replace('_', '-')} must be a positive number of seconds, got {v}")
-        grid(self.start, self.stop, self.step)
+        values = grid(self.start, self.stop, self.step)
         for k in self.space:
             k.validate()
-            if k.parts[0] == "config":
-                # both ends must be values the body's setting takes, so no trial is refused mid-study
-                from .episode import make_config
-                for v in (k.low, k.high):
-                    try:
-                        make_config(model=self.body, **{k.parts[1]: v})
-                    except GaitshiftError as exc:
-                        raise GaitshiftError(f"knob {k.path!r}: {exc}") from None
+            if k.parts[0] == "config" and k.parts[1] in FIT_DECIDED:
+                raise GaitshiftError(f"knob {k.path!r}: {FIT_DECIDED[k.parts[1]]}; search another setting")
+        self._check_config_corners((min(values), max(values)))
+
+    def _check_config_corners(self, omegas: tuple[float, float]) -> None:
+        """Every corner of the config knobs' box (each knob at its low or its high end; one knob at
+        a time past 8 knobs) at the grid's lowest and highest omega is a config the body takes, so
+        no trial is refused mid-study (a sigma knob's top end at the grid's top can move the CPG
+        phase too far per control update)."""
+        import itertools
+        from .episode import make_config
+        knobs = [k for k in self.space if k.parts[0] == "config"]
+        if len(knobs) <= 8:
+            corners = [dict(zip(knobs, ends)) for ends in itertools.product(*((k.low, k.high) for k in knobs))]
+        else:
+            corners = [{k: v} for k in knobs for v in (k.low, k.high)]
+        for corner in corners:
+            for w in omegas:
+                try:
+                    make_config(model=self.body, omega=w, **{k.parts[1]: v for k, v in corner.items()})
+                except GaitshiftError as exc:
+                    at = ", ".join(f"{k.path}={v:g}" for k, v in corner.items())
+                    raise GaitshiftError(f"the knobs at {at} and omega {w:g} (the grid's "
+                                         f"{'top' if w == omegas[1] else 'bottom'}): {exc} (in a fit: narrow "
+                                         "those knobs' ranges or the grid)") from None
 
     @property
     def space(self) -> tuple[Knob, ...]:
@@ -391,6 +414,9 @@ def check_body(cfg: FitConfig) -> None:
                              "(see gaitshift/models/names.py for the names a body needs)")
     mid = {k.path: (k.low * k.high) ** 0.5 if k.log else 0.5 * (k.low + k.high) for k in cfg.space}
     body_xml(cfg, mid)
+    # no knob sets the physics step, so the body's own must divide the control period
+    from .episode import control_substeps, make_config
+    control_substeps(make_config(model=cfg.body).control_period, float(load_model(path).opt.timestep))
 
 
 def sample(trial: Any, knob: Knob) -> float:
