@@ -171,3 +171,23 @@ def test_a_one_way_compare_reports_the_direction_it_swept(tmp_path):
         assert rows["transitions near the reduced ones"]["measured"].startswith("— (a one-way compare")
     line = next(x for x in report.splitlines() if x.startswith("- seed 1: "))
     assert line.startswith("- seed 1: — / ") and "; — / " in line
+
+
+def test_a_store_of_another_compare_is_refused_before_any_sweep(tmp_path):
+    """Every store in the folder is checked before the first sweep: a compare of another body setting
+    into a folder whose reduced store it would resume (its points deleted here) is refused before
+    that store's points are recomputed or its table rewritten (both happened, then the body's store
+    refused)."""
+    import os
+    cfg = CompareConfig(body="quadruped", start=1.0, stop=1.0, step=1.0, both_directions=False,
+                        segment_duration=2.0, slow_duration=2.0, recordings=0,
+                        reduced_settings=RunSettings(t_transient=20.0, t_measure=20.0))
+    run_compare(tmp_path, cfg, executor="serial", progress=False, echo=lambda s: None)
+    for p in (tmp_path / "reduced" / "store" / "points").iterdir():
+        p.unlink()
+    table = tmp_path / "reduced" / "sweep.csv"
+    os.utime(table, (0, 0))
+    other = CompareConfig(**{**cfg.__dict__, "overrides": {"sigma": 7.0}})
+    with pytest.raises(GaitshiftError, match="embodied/store holds points of a different sweep"):
+        run_compare(tmp_path, other, executor="serial", progress=False, echo=lambda s: None)
+    assert not any((tmp_path / "reduced" / "store" / "points").iterdir()) and table.stat().st_mtime == 0

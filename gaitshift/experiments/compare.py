@@ -28,6 +28,7 @@ from ..reduced.models import get_model
 from ..reduced.simulate import ReducedRunnerSpec, RunSettings
 from .embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
 from .executor import SweepJob, run_sweep, run_sweeps, store_path
+from .store import PointStore
 from .sweep import check_loop, grid, lanes_for, loop_identity, sweep_directions
 
 BODIES = ("quadruped", "biped")
@@ -130,23 +131,30 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     check_embodied_cost(bspec, lanes, "omega", workers or os.cpu_count() or 1, allow_large,
                         what="the embodied sweep", sweeps=len(cfg.seeds))
     check_creatable(out)
-    out = ensure_dir(out)
-    in_phase = _in_phase(model, base, cfg.reduced_settings)  # seconds; before the sweeps, so it cannot lose them
+    out = Path(out)
     rspec = ReducedRunnerSpec(model.name, base, cfg.reduced_settings)
     # the reduced sweeps first (one compiled batch each, seconds); then every seed's body sweep on one
     # pool of workers, so a loop (one unit of work per seed) does not leave the other cores idle
     reduced_tables: dict[int, list[dict[str, Any]]] = {}
+    reduced_jobs: list[tuple[int, SweepJob]] = []
     body_jobs: list[tuple[SweepJob, list]] = []
     for seed in cfg.seeds:
         where = seed_dir(out, seed, cfg.seed)
         common = {"values": values, "both_directions": cfg.both_directions, "seed": seed,
                   "perturbation": cfg.perturbation, **loop_identity(cfg.loop)}
-        rjob = SweepJob(rspec, "omega", seed, cfg.perturbation, store_path(where / "reduced"),
-                        {**common, "model": model.name, "settings": dataclasses.asdict(cfg.reduced_settings)})
-        reduced_tables[seed] = run_sweep(rjob, lanes, executor="serial", progress=progress)
-        write_csv(where / "reduced" / "sweep.csv", reduced_tables[seed])
+        reduced_jobs.append((seed, SweepJob(rspec, "omega", seed, cfg.perturbation, store_path(where / "reduced"),
+                                            {**common, "model": model.name,
+                                             "settings": dataclasses.asdict(cfg.reduced_settings)})))
         body_jobs.append((SweepJob(bspec, "omega", seed, cfg.perturbation, store_path(where / "embodied"),
                                    {**common, "spec": spec_identity(bspec)}), lanes))
+    # every store another compare left is refused before any sweep runs (so no table is rewritten)
+    for job in [j for _, j in reduced_jobs] + [j for j, _ in body_jobs]:
+        PointStore.check(job.store_dir, job.identity)
+    out = ensure_dir(out)
+    in_phase = _in_phase(model, base, cfg.reduced_settings)  # seconds; before the sweeps, so it cannot lose them
+    for seed, rjob in reduced_jobs:
+        reduced_tables[seed] = run_sweep(rjob, lanes, executor="serial", progress=progress)
+        write_csv(seed_dir(out, seed, cfg.seed) / "reduced" / "sweep.csv", reduced_tables[seed])
     bodies = run_sweeps(body_jobs, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
     tables: dict[int, tuple[list[dict[str, Any]], list[dict[str, Any]]]] = {}
     for seed, body in zip(cfg.seeds, bodies):

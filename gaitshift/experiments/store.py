@@ -24,25 +24,36 @@ from ..output.files import atomic_path, clean_stale, ensure_dir
 _NAME = re.compile(r"L(\d{4})-P(\d{5})\.pkl$")
 
 
+def _identity_text(identity: dict[str, Any]) -> str:
+    return json.dumps(identity, sort_keys=True, default=str)
+
+
 class PointStore:
     def __init__(self, root: str | os.PathLike, identity: dict[str, Any]) -> None:
+        PointStore.check(root, identity)
         self.root = ensure_dir(root)
         self.points = ensure_dir(self.root / "points")
         ident = self.root / "identity.json"
-        text = json.dumps(identity, sort_keys=True, default=str)
         clean_stale(self.root)
         clean_stale(self.points)
-        if ident.exists():
-            try:
-                old = ident.read_text()
-            except (OSError, UnicodeDecodeError):
-                old = None
-            if old != text:
-                raise GaitshiftError(f"{self.root} holds points of a different sweep; use another --out "
-                                     f"or delete {self.root} to start over")
-        else:
+        if not ident.exists():
             with atomic_path(ident) as tmp:
-                tmp.write_text(text)
+                tmp.write_text(_identity_text(identity))
+
+    @staticmethod
+    def check(root: str | os.PathLike, identity: dict[str, Any]) -> None:
+        """Refuse a folder that holds another sweep's points, creating nothing: a command with
+        several sweeps checks every store before it runs any."""
+        ident = Path(root) / "identity.json"
+        if not ident.exists():
+            return
+        try:
+            old = ident.read_text()
+        except (OSError, UnicodeDecodeError):
+            old = None
+        if old != _identity_text(identity):
+            raise GaitshiftError(f"{root} holds points of a different sweep; use another --out "
+                                 f"or delete {root} to start over")
 
     def _path(self, lane: int, index: int) -> Path:
         return self.points / f"L{lane:04d}-P{index:05d}.pkl"
