@@ -904,7 +904,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         m = result.metrics
         print(f"{args.model} ω_m={cfg.omega:g} ({cfg.omega_rad_s:.2f} rad/s), {cfg.duration:g} s, seed {cfg.seed}: "
               f"gait {m.get('gait_cpg')} (phases) / {m.get('gait_contacts')} (contacts); "
-              f"v = {m.get('forward_speed_m_s') or 0:.3f} m/s; fell: {m['fell']}; saved {out}")
+              + (f"diverged within {m.get('simulated_s') or 0:.3g} s (MuJoCo's bad accelerations; no gait or speed); "
+                 if m.get("diverged") else f"v = {m.get('forward_speed_m_s') or 0:.3f} m/s; ")
+              + f"fell: {m['fell']}; saved {out}")
     _write_media(args, config, result.trajectory)
     return 0
 

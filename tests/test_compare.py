@@ -191,3 +191,30 @@ def test_a_store_of_another_compare_is_refused_before_any_sweep(tmp_path):
     with pytest.raises(GaitshiftError, match="embodied/store holds points of a different sweep"):
         run_compare(tmp_path, other, executor="serial", progress=False, echo=lambda s: None)
     assert not any((tmp_path / "reduced" / "store" / "points").iterdir()) and table.stat().st_mtime == 0
+
+
+def test_a_body_that_diverges_is_reported_as_such(tmp_path, capsys):
+    """A body whose simulation diverges at every point (lift servos of 1e9 N/m under explicit
+    Euler) is an outcome, not a gait: `run` says it diverged instead of printing a speed of 0, and
+    the compare report counts the divergences, names no peak speed (not "nan") and keeps them out
+    of the cost-of-transport table."""
+    from gaitshift.cli import main
+    from gaitshift.models.names import model_path
+    text = model_path("biped").read_text()
+    stiff = text.replace('integrator="implicitfast"', 'integrator="Euler"', 1).replace(
+        'kp="12000" kv="150" ctrlrange="0 0.08"', 'kp="1e9" kv="1e7" ctrlrange="0 0.08"', 1)
+    assert stiff.count("1e9") == 1 and "Euler" in stiff
+    body = tmp_path / "stiff.xml"
+    body.write_text(stiff)
+    assert main(["run", "biped", "--model-file", str(body), "--duration", "1", "--out", str(tmp_path / "r"),
+                 "--no-progress"]) == 0
+    line = capsys.readouterr().out
+    assert "diverged within" in line and "v = " not in line
+    out = tmp_path / "c"
+    assert main(["compare", "biped", "--from", "1", "--to", "2", "--step", "1", "--both-directions",
+                 "--duration", "2", "--slow-duration", "2", "--model-file", str(body), "--out", str(out),
+                 "--no-progress"]) == 0
+    report = (out / "report.md").read_text()
+    assert "Body falls: 0. Diverged: 4." in report and "nan" not in report
+    assert "the body has no speed: every point fell or diverged" in report
+    assert "| diverged |" not in report

@@ -43,7 +43,7 @@ def cot_minima(rows: Sequence[Row], speed_key: str = "forward_speed_m_s",
     A gait with fewer than 3 points with a cost cannot be tested (interior = None).
     """
     out = []
-    gaits = sorted({r["gait"] for r in rows})
+    gaits = sorted({r["gait"] for r in rows} - {"fell", "diverged"})  # outcomes, not gaits
     for g in gaits:
         pts = sorted(((_f(r.get(speed_key)), _f(r.get(cot_key))) for r in rows if r["gait"] == g),
                      key=lambda p: p[0])
@@ -75,6 +75,11 @@ def contacts_match_cpg(body: Sequence[Row]) -> dict[str, Any]:
 def falls(rows: Sequence[Row]) -> int:
     """Rows whose body fell."""
     return sum(1 for r in rows if str(r.get("fell")) in ("True", "true", "1"))
+
+
+def divergences(rows: Sequence[Row]) -> int:
+    """Rows whose simulation diverged (MuJoCo's bad accelerations: no numbers, no gait)."""
+    return sum(1 for r in rows if str(r.get("diverged")) in ("True", "true", "1"))
 
 
 SPRING_CHANNELS = ("g_x", "g_y", "psi")
@@ -137,6 +142,7 @@ def summarize(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega")
                    "embodied": _peak(body, param, "forward_speed_body_lengths_s")},
         "cot_minima": cot_minima(body),
         "falls": falls(body),
+        "diverged": divergences(body),
         "springs_echo": springs_echo_by_gait(body),
     }
 
@@ -149,12 +155,17 @@ def seed_summary(reduced: Sequence[Row], body: Sequence[Row], param: str = "omeg
         "agreement_cpg": agreement_by_direction(reduced, body, param),
         "contacts_match_cpg": contacts_match_cpg(body),
         "falls": falls(body),
+        "diverged": divergences(body),
     }
     if body and str(body[0].get("model", "")).endswith("quadruped"):
         out["measures"] = measures(reduced, body, param)
     return out
 
 
-def _peak(rows: Sequence[Row], param: str, key: str) -> dict[str, Any]:
-    best = max(rows, key=lambda r: _f(r.get(key)) if math.isfinite(_f(r.get(key))) else -math.inf)
+def _peak(rows: Sequence[Row], param: str, key: str) -> dict[str, Any] | None:
+    """The row with the largest finite ``key``; None where no row has one (every point fell or diverged)."""
+    finite = [r for r in rows if math.isfinite(_f(r.get(key)))]
+    if not finite:
+        return None
+    best = max(finite, key=lambda r: _f(r.get(key)))
     return {param: _f(best[param]), key: _f(best.get(key)), "gait": best["gait"], "direction": best["direction"]}

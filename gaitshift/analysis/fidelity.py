@@ -11,7 +11,8 @@ import math
 import statistics
 from typing import Any, Sequence
 
-from .compare import Row, _f, agreement_by_direction, by_contacts, contacts_match_cpg, falls, transition_table
+from .compare import (Row, _f, agreement_by_direction, by_contacts, contacts_match_cpg, divergences, falls,
+                      transition_table)
 from .transitions import in_sweep_order
 
 ANIMAL_DUTY = {"walk": (0.5, 1.0), "trot": (0.35, 0.6), "bound": (0.0, 0.5), "pronk": (0.0, 0.5)}
@@ -291,6 +292,6 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
             label = "stand→trot (no walk)"
         add(f"Froude number at {label}", f"Alexander {ALEXANDER_FROUDE.get(label, '≈ 0.5')}",
             f"{_fmt(fr, 3)} (ω_m {_fmt(w, 1)})", None)
-    n_falls = falls(body)
-    add("no falls", "0", str(n_falls), n_falls == 0)
+    n_falls, n_div = falls(body), divergences(body)
+    add("no falls", "0", str(n_falls) + (f" ({n_div} diverged)" if n_div else ""), n_falls == 0 and n_div == 0)
     return out

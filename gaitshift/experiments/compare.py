@@ -99,6 +99,11 @@ def seed_dir(out: Path, seed: int, first: int) -> Path:
     return out if seed == first else out / f"seed{seed}"
 
 
+def _diverged(s: dict[str, Any]) -> str:
+    """' Diverged: N.' where some body point's simulation diverged (an outcome, not a gait)."""
+    return f" Diverged: {s['diverged']}." if s.get("diverged") else ""
+
+
 def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial", workers: int | None = None,
                 scheduler: str | None = None, progress: bool = True,
                 echo: Callable[[str], None] = print, allow_large: bool = False) -> dict[str, Any]:
@@ -309,7 +314,8 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
              f"**{s['agreement_contacts']:.2f}**{up_only(s['agreement_contacts_up'])}; by its CPG phases: "
              f"**{s['agreement']:.2f}**{up_only(s['agreement_up'])}. "
              f"Contact gait = CPG gait in {s['contacts_match_cpg']['same']} of "
-             f"{s['contacts_match_cpg']['cells']} stepping cells. Body falls: {s['falls']}.", "",
+             f"{s['contacts_match_cpg']['cells']} stepping cells. Body falls: {s['falls']}."
+             f"{_diverged(s)}", "",
              "![gaits](gaits.png)", ""]
     if len(by_seed) > 1:
         lines += ["Every seed (agreement by contacts up / down; by CPG phases up / down; contact gait = CPG gait):", ""]
@@ -317,6 +323,7 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
         lines += [f"- seed {k}: {_fmt(v['agreement_contacts']['up'])} / {_fmt(v['agreement_contacts']['down'])}; "
                   f"{_fmt(v['agreement_cpg']['up'])} / {_fmt(v['agreement_cpg']['down'])}; "
                   f"{v['contacts_match_cpg']['same']} of {v['contacts_match_cpg']['cells']}; falls {v['falls']}"
+                  + (f"; diverged {v['diverged']}" if v.get("diverged") else "")
                   for k, v in by_seed.items()]
         lines += [""]
     if all("measures" in v for v in by_seed.values()):
@@ -340,10 +347,13 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
                   f"{ip['grows_below']} grows, slowly near that edge, so a sweep whose points hold "
                   f"{ip['point_model_time']:g} model time units each leaves the {ip['gait']} lower."]
     pv = s["peak_v"]
+    red_v, body_v = pv["reduced"], pv["embodied"]
     lines += ["", "## Speed", "",
-              f"Peak reduced v {pv['reduced']['v']:.3f} at ω_m {pv['reduced']['omega']:g} ({pv['reduced']['gait']}); "
-              f"peak body speed {pv['embodied']['forward_speed_body_lengths_s']:.3f} body lengths/s at ω_m "
-              f"{pv['embodied']['omega']:g} ({pv['embodied']['gait']}).", "", "![speed](speed.png)", "",
+              (f"Peak reduced v {red_v['v']:.3f} at ω_m {red_v['omega']:g} ({red_v['gait']}); " if red_v
+               else "The reduced model has no finite speed; ")
+              + (f"peak body speed {body_v['forward_speed_body_lengths_s']:.3f} body lengths/s at ω_m "
+                 f"{body_v['omega']:g} ({body_v['gait']})." if body_v
+                 else "the body has no speed: every point fell or diverged."), "", "![speed](speed.png)", "",
               "![phases](phases.png)", "", "![feet down in their phases' stance](stance.png)", "",
               "## Cost of transport (Hoyt & Taylor: a minimum inside each gait)", "",
               "| gait | points | speed at min (m/s) | min CoT | minimum inside the gait's range |", "|---|---|---|---|---|"]

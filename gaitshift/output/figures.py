@@ -307,5 +307,9 @@ def cot_figure(path: str | os.PathLike, rows: Sequence[dict[str, Any]], speed_ke
                      if r["gait"] == g and r.get(cot_key) not in (None, "", "None") and r.get(speed_key) not in (None, ""))
         if pts:
             ax.plot(*zip(*pts), "o-", ms=4, color=GAIT_COLORS.get(g, "#ffbf00"), label=display_name(g))
-    ax.set_xlabel(speed_key); ax.set_ylabel("cost of transport"); ax.set_title(title); ax.legend(fontsize=8)
+    ax.set_xlabel(speed_key); ax.set_ylabel("cost of transport"); ax.set_title(title)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+    else:  # every point fell or diverged: say so on the figure instead of an empty legend
+        ax.text(0.5, 0.5, "no point with a cost of transport", ha="center", va="center", transform=ax.transAxes)
     _save(fig, path)
