@@ -40,13 +40,13 @@ class UsageError(GaitshiftError):
 
 
 class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
-    """Every option's help ends with its default (unless it says it already, or there is none:
+    """Every option's help ends with its default (unless it says "(default" already, or there is none:
     an off switch, an optional path); choices show as {a,b}."""
 
     def _get_help_string(self, action: argparse.Action) -> str:
         h = action.help or ""
         d = action.default
-        if "default" in h or d is None or d is False or d == [] or d is argparse.SUPPRESS:
+        if "(default" in h or d is None or d is False or d == [] or d is argparse.SUPPRESS:
             return h
         return super()._get_help_string(action)
 
