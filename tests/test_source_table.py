@@ -38,7 +38,9 @@ def _antiphase_threshold(m: float, k: float, a: float = 1.0) -> float:
     return m / 2.0 * np.sqrt(u)
 
 
-@pytest.mark.parametrize("m,k,gamma", [(2.0, 4.0, 1.0), (3.0, 2.0, 0.5), (1.0, 9.0, 3.0)])
+# gamma 0 too: an undamped spring is marginal as omega -> 0 (where the phases stop forcing it), which
+# read as "unstable from omega 0" before; the threshold does not depend on gamma
+@pytest.mark.parametrize("m,k,gamma", [(2.0, 4.0, 1.0), (3.0, 2.0, 0.5), (1.0, 9.0, 3.0), (2.0, 4.0, 0.0)])
 def test_biped_threshold_matches_the_hand_derivation(m, k, gamma):
     model = get_model("biped")
     p = model.make_params(m=m, k_x=k, gamma_x=gamma, omega=0.1)

@@ -95,7 +95,9 @@ def standstill_threshold(model: ReducedModel, params: Any, tol: float = 1e-10, s
                                             stance_forcing)[0].real)
 
     lo, hi = 1e-9 * n0, n0 * (1.0 - 1e-12)
-    if growth(lo) >= 0:
+    # as omega -> 0 the phases stop coupling to the springs, so an undamped spring (gamma 0) is
+    # marginal there, its real part 0 to rounding: that is not instability from the start
+    if growth(lo) > 1e-9:
         return 0.0
     if growth(hi) < 0:
         return n0
