@@ -546,7 +546,7 @@ STABILITY_DT = 0.01
 
 def cmd_stability(args: argparse.Namespace) -> int:
     from .reduced import stability
-    from .output.files import dumps
+    from .output.files import dumps, versions
     from .reduced.models import get_model
     model = get_model(args.model)
     if model.is_kik:
@@ -584,7 +584,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
     if args.gaits and args.json:
         out["gaits"] = _gait_edges(model, params, stability, echo=None, workers=_stability_workers(args))
     if args.json:
-        print(dumps(out))
+        print(dumps({**out, "versions": versions()}))
         return 0
     print(f"{model.name} standstill at ω = {omega:g} (m = {params.m:g})")
     print("numerical eigenvalues: " + "  ".join(f"{z.real:+.5f}{z.imag:+.5f}i" for z in eig))
@@ -932,10 +932,10 @@ def cmd_modes(args: argparse.Namespace) -> int:
     import math as _m
     from .experiments.calibration import (CALIBRATION_LIFT, calibrate_gains, check_lift_height, lift_transmission,
                                           measure_modes, static_response)
-    from .experiments.episode import make_config
+    from .experiments.episode import body_digest, make_config
     from .models.body import load_model
     from .models.names import SPECS, model_path
-    from .output.files import dumps
+    from .output.files import dumps, versions
     from .reduced.biped import BipedParams
     from .reduced.quadruped import QuadrupedParams
     if args.model not in SPECS:
@@ -985,7 +985,10 @@ def cmd_modes(args: argparse.Namespace) -> int:
             model, spec, lift_height=config.lift_height, lift_feedforward=config.lift_feedforward,
             pitch_reflex=config.pitch_reflex)]
     if args.json:
-        out = {"model": args.model, "sigma": sigma, "method": args.method, "modes": rows, "gains": gains}
+        out = {"model": args.model, "model_file": args.model_file,
+               "body_sha256": body_digest(dataclasses.replace(config, model_file=args.model_file)),
+               "settings": {n: getattr(config, n) for n in MODES_SETTINGS}, "sigma": sigma,
+               "method": args.method, "modes": rows, "gains": gains, "versions": versions()}
         if linearity is not None:
             out["static_response"] = linearity
         print(dumps(out))

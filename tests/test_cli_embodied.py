@@ -60,6 +60,9 @@ def test_malformed_mjcf_gives_mujocos_message_on_one_line(tmp_path, capsys):
 def test_modes_reports_the_body_beside_the_springs(capsys):
     assert main(["modes", "quadruped", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
+    # the body and the settings measured, and the versions, go with the numbers
+    assert out["versions"]["mujoco"] and out["model_file"] is None and len(out["body_sha256"]) == 64
+    assert out["settings"]["sigma"] == out["sigma"]
     modes = {m["mode"]: m for m in out["modes"]}
     assert set(modes) == {"roll", "pitch", "twist"}
     # the roll mode is the body's, 18.3 rad/s, read in model units through sigma; it sits near the

@@ -163,7 +163,7 @@ def test_cli_sweep_writes_the_table(tmp_path):
 def test_cli_stability_json():
     p = _run("stability", "biped", "--json")
     out = json.loads(p.stdout)
-    assert out["threshold"] == pytest.approx(0.91018, abs=1e-4)
+    assert out["threshold"] == pytest.approx(0.91018, abs=1e-4) and out["versions"]["scipy"]
     assert out["source_threshold"] == 1.0 and out["stable"]
     # the hop: a walk grows below its edge (Floquet), decays above it (the plain equations' check)
     hop = out["in_phase"]
