@@ -82,7 +82,11 @@ def _settings(pairs: Sequence[str], *, text: bool = False) -> dict[str, Any]:
         val = v.strip() if text else _value(v.strip())
         if isinstance(val, float) and not math.isfinite(val):
             raise GaitshiftError(f"--set {k}: the value must be finite, got {v.strip()!r}")
+        if k in out:  # the last would win silently
+            raise GaitshiftError(f"--set {k} is given twice ({out[k]!r} and {val!r}); give it once")
         out[k] = val
+    if "k" in out and ({"k_x", "k_y"} & set(out)):
+        raise GaitshiftError("--set k sets both k_x and k_y (KIK's alias); give k alone, or k_x and k_y")
     return out
 
 
@@ -556,7 +560,10 @@ def cmd_stability(args: argparse.Namespace) -> int:
     _check_resolution(model, params, STABILITY_DT, what=None)
     n0 = params.m / len(model.leg_names)
     # eigenvalues at the user's omega, else halfway to the resting load (where standstill exists)
-    omega = params.omega if "omega" in values and params.omega <= n0 else 0.5 * n0
+    if "omega" in values and params.omega >= n0:
+        raise GaitshiftError(f"--set omega={params.omega:g}: the standstill exists only below the resting load "
+                             f"m / {len(model.leg_names)} = {n0:g}; give omega below {n0:g}")
+    omega = params.omega if "omega" in values else 0.5 * n0
     at = dataclasses.replace(params, omega=omega)
     threshold = stability.standstill_threshold(model, params)
     eig = stability.standstill_eigenvalues(model, at)
@@ -787,6 +794,20 @@ def _protect_run_folder(out: Path, config: dict[str, Any], force: bool, ramp: li
                              f"use another --out, or --force to replace it")
 
 
+RUN_FILES = ("config.json", "metrics.json", "trajectory.npz")
+"""What `run` writes into its --out folder (media go where --video and --rrd say)."""
+
+
+def _note_left_behind(out: Path, media: Sequence[str]) -> None:
+    """--force replaces a run's own files; others in the folder (an earlier run's video) are left
+    as they are, which a note says, so a stale video is not taken for the new run's."""
+    mine = {Path(m).resolve() for m in media}
+    left = sorted(p.name for p in out.iterdir() if p.name not in RUN_FILES and p.resolve() not in mine)
+    if left:
+        print(f"note: --force replaces {', '.join(RUN_FILES)} in {out}; it leaves {', '.join(left[:5])}"
+              f"{' ...' if len(left) > 5 else ''} untouched (not this run's)", file=sys.stderr)
+
+
 def _completed(stored: dict[str, Any]) -> dict[str, Any]:
     """A stored config as this version writes it (an older file's nulls become the body's
     defaults), so rerunning a run's own command into its folder is not refused; a config this
@@ -882,6 +903,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         _refuse_other_kind(out, "run")
     config = dataclasses.asdict(cfg)
     _protect_run_folder(out, config, args.force, ramp)
+    if args.force and out.is_dir():
+        _note_left_behind(out, [p for p in (args.video, args.rrd) if p])
     if args.video or args.rrd:  # bad media options fail before the simulation
         check_outputs(config, args.video, args.rrd, _video_options(args))
         _check_frames(args, sizes["control_steps"] * sizes["substeps"] * sizes["timestep"])

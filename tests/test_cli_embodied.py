@@ -185,3 +185,16 @@ def test_a_relative_model_file_is_found_from_another_folder(tmp_path, capsys, mo
     monkeypatch.chdir(tmp_path)
     assert main(["render", "runs/x", "--video", "w.gif", "--fps", "5", "--width", "160", "--height", "120"]) == 0
     assert "ran on another version of xml/b.xml" in capsys.readouterr().err
+
+
+def test_force_says_which_files_of_the_folder_it_leaves(tmp_path, capsys):
+    """run --force replaces the run's own files and names the others it leaves (an earlier run's
+    video), so a stale video is not taken for the new run's."""
+    out = tmp_path / "x"
+    assert main(["run", "biped", "--duration", "1", "--out", str(out), "--video", str(out / "v.gif"),
+                 "--width", "160", "--height", "120", "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["run", "quadruped", "--duration", "1", "--out", str(out), "--force", "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "leaves v.gif untouched" in err
+    assert json.loads((out / "config.json").read_text())["config"]["model"] == "quadruped"

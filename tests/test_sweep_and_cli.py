@@ -191,6 +191,12 @@ def test_cli_stability_gaits_says_which_gait_is_not_there():
     (["sweep", "reduced-kik", "--param", "k", "--from", "1", "--to", "2", "--step", "0", "--out", "x"], "zero"),
     (["sweep", "reduced-kik", "--param", "k", "--from", "1", "--to", "2", "--step", "-1", "--out", "x"], "flip"),
     (["sweep", "reduced-kik", "--param", "nope", "--from", "1", "--to", "2", "--step", "1", "--out", "x"], "valid"),
+    # settings that would be ignored or collide, refused instead of one silently winning
+    (["reduced", "quadruped", "--set", "m=1", "--set", "m=2"], "--set m is given twice"),
+    (["reduced", "kik", "--set", "k=0.8", "--set", "k_x=1"], "give k alone, or k_x and k_y"),
+    (["stability", "biped", "--set", "omega=5"], "give omega below 1"),
+    (["run", "quadruped", "--set", "sigma=7", "--set", "sigma=8", "--out", "x"], "--set sigma is given twice"),
+    (["run", "quadruped", "--out", ""], "empty path"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, needle, capsys):
     assert main(args) == 2

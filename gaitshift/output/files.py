@@ -35,7 +35,10 @@ def ensure_dir(path: str | os.PathLike) -> Path:
 
 def check_creatable(path: str | os.PathLike, what: str = "output folder") -> Path:
     """Fail (one line) unless ``path`` is, or could be created as, a writable folder -- without
-    creating anything: the nearest existing ancestor must be a writable folder."""
+    creating anything: the nearest existing ancestor must be a writable folder. An empty path (a
+    script's unset variable) is refused: Path("") is the current folder."""
+    if not str(path).strip():
+        raise GaitshiftError(f"the {what} is an empty path ({str(path)!r}); name a folder, e.g. --out runs/x")
     p = Path(path)
     if p.exists():
         if not p.is_dir():
