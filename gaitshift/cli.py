@@ -1055,7 +1055,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
                         both_directions=args.both_directions, loop=args.loop, seeds=tuple(args.seed),
                         segment_duration=args.duration if args.duration is not None else duration,
                         slow_duration=args.slow_duration if args.slow_duration is not None else slow,
-                        overrides=overrides, reduced_settings=settings)
+                        overrides=overrides, reduced_settings=settings,
+                        **{k: v for k, v in (("fresh_starts", None if args.fresh_starts is None else int(args.fresh_starts)),
+                                             ("fresh_duration", args.fresh_duration)) if v is not None})
     _refuse_other_kind(args.out, "compare")  # (run_compare checks the folder can be made)
     run_compare(args.out, cfg, executor=executor, workers=args.workers,
                 scheduler=args.scheduler, progress=_progress(args), allow_large=args.allow_large)
@@ -1210,6 +1212,12 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--model-file", help="an MJCF to use instead of the packaged body (same names; its read-out "
                    "gains from --config or --set: a fit's best/config.json, or the --set line `gaitshift modes "
                    "BODY --model-file FILE` prints)")
+    # (defaults: CompareConfig's, named in the help; the parser leaves them unset)
+    c.add_argument("--fresh-starts", type=_number("--fresh-starts", lo=0, hi=1000, integer=True),
+                   help="fresh starts per ω_m (seeds 0..N-1) at five ω_m across the grid, to see whether the body "
+                        "stands through a start (issue 13, point 5); 0: none (default: 10)")
+    c.add_argument("--fresh-duration", type=_number("--fresh-duration", lo=0, lo_open=True),
+                   help="seconds of body time per fresh start (default: 30)")
     _add_sweep_run_options(c)
     for action in c._actions:  # compare: by default the body runs the reduced run's model time
         if action.dest in ("duration", "slow_duration"):

@@ -39,6 +39,8 @@ def test_run_json_then_render_without_simulating(tmp_path):
     (["run", "quadruped", "--set", "stiffness=3"], "unknown episode setting 'stiffness'"),
     (["sweep", "embodied-biped", "--from", "1", "--to", "2", "--step", "1", "--set", "foo=1"], "unknown episode setting"),
     (["compare", "quadruped", "--from", "1", "--to", "2", "--step", "1", "--set", "foo=1"], "unknown episode setting"),
+    (["compare", "quadruped", "--from", "1", "--to", "2", "--step", "1", "--fresh-starts", "-1"], "--fresh-starts"),
+    (["compare", "quadruped", "--from", "1", "--to", "2", "--step", "1", "--fresh-duration", "0"], "--fresh-duration"),
 ])
 def test_bad_input_one_line_exit_2_no_output(args, needle, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)

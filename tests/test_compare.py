@@ -14,7 +14,7 @@ from gaitshift.reduced.simulate import RunSettings
 def comparison(tmp_path_factory):
     out = tmp_path_factory.mktemp("cmp")
     cfg = CompareConfig(body="quadruped", start=1.0, stop=2.0, step=1.0, segment_duration=3.0, slow_duration=3.0,
-                        recordings=1, recording_duration=2.0, seeds=(0, 4),
+                        recordings=1, recording_duration=2.0, seeds=(0, 4), fresh_starts=2, fresh_duration=2.0,
                         reduced_settings=RunSettings(t_transient=50.0, t_measure=50.0))
     summary = run_compare(out, cfg, executor="serial", progress=False, echo=lambda s: None)
     return out, summary
@@ -32,6 +32,7 @@ def test_report_numbers_are_recomputed_from_the_tables(comparison):
     diagrams = stored.pop("diagrams")
     assert diagrams and all((out / name).stat().st_size > 5_000 for name in diagrams)
     in_phase = stored.pop("in_phase")  # from the equations (Floquet), not the tables
+    stored.pop("fresh_starts")  # episodes of their own, not the sweeps' tables (tested below)
     assert in_phase["gait"] == "pronk" and in_phase["grows_below"] == "bound"
     assert in_phase["stable_above"] == pytest.approx(4.0297, abs=1e-3)
     from rerun.chunk import RrdReader
@@ -149,7 +150,7 @@ def test_a_one_way_compare_reports_the_direction_it_swept(tmp_path):
     bands, loops, transitions) are reported, not judged (a crash after the simulations, before
     this)."""
     cfg = CompareConfig(body="quadruped", start=2.0, stop=1.0, step=-1.0, both_directions=False,
-                        segment_duration=3.0, slow_duration=3.0, recordings=0, seeds=(0, 1),
+                        segment_duration=3.0, slow_duration=3.0, recordings=0, seeds=(0, 1), fresh_starts=0,
                         reduced_settings=RunSettings(t_transient=50.0, t_measure=50.0))
     summary = run_compare(tmp_path, cfg, executor="serial", progress=False, echo=lambda s: None)
     body = read_csv(tmp_path / "embodied" / "sweep.csv")
@@ -180,7 +181,7 @@ def test_a_store_of_another_compare_is_refused_before_any_sweep(tmp_path):
     refused)."""
     import os
     cfg = CompareConfig(body="quadruped", start=1.0, stop=1.0, step=1.0, both_directions=False,
-                        segment_duration=2.0, slow_duration=2.0, recordings=0,
+                        segment_duration=2.0, slow_duration=2.0, recordings=0, fresh_starts=0,
                         reduced_settings=RunSettings(t_transient=20.0, t_measure=20.0))
     run_compare(tmp_path, cfg, executor="serial", progress=False, echo=lambda s: None)
     for p in (tmp_path / "reduced" / "store" / "points").iterdir():
@@ -213,8 +214,28 @@ def test_a_body_that_diverges_is_reported_as_such(tmp_path, capsys):
     out = tmp_path / "c"
     assert main(["compare", "biped", "--from", "1", "--to", "2", "--step", "1", "--both-directions",
                  "--duration", "2", "--slow-duration", "2", "--model-file", str(body), "--out", str(out),
-                 "--no-progress"]) == 0
+                 "--fresh-starts", "1", "--fresh-duration", "1", "--no-progress"]) == 0
     report = (out / "report.md").read_text()
     assert "Body falls: 0. Diverged: 4." in report and "nan" not in report
     assert "the body has no speed: every point fell or diverged" in report
     assert "| diverged |" not in report
+
+
+def test_fresh_starts_are_counted_where_the_grid_spreads(comparison):
+    """Fresh starts at five grid values spread over the grid (two on this two-value grid), each
+    seed a start from the home pose: every start is counted, falls and divergences summed, and the
+    report names them; the five values on the compare grid are the ones issue 13 names."""
+    from gaitshift.experiments.compare import fresh_start_omegas
+    from gaitshift.experiments.sweep import grid
+    assert fresh_start_omegas(grid(0.2, 5.0, 0.2)) == pytest.approx((0.6, 1.6, 2.6, 3.6, 4.6))
+    assert fresh_start_omegas((1.0, 2.0)) == (1.0, 2.0)
+    out, summary = comparison
+    f = summary["fresh_starts"]
+    assert f["starts"] == 4 and f["seeds"] == [0, 1] and f["duration"] == 2.0
+    assert [r["omega"] for r in f["by_omega"]] == [1.0, 2.0]
+    assert all(sum(r["gaits_contacts"].values()) == r["starts"] == 2 for r in f["by_omega"])
+    assert f["fell"] == sum(r["fell"] for r in f["by_omega"])
+    report = (out / "report.md").read_text()
+    assert f"**{f['fell']} of 4 fell**" in report and "seeds 0–1, 2 s each, at ω_m 1, 2" in report
+    stored = json.loads((out / "summary.json").read_text())["summary"]["fresh_starts"]
+    assert stored == json.loads(json.dumps(f))

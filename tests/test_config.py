@@ -360,3 +360,15 @@ def test_sweep_and_compare_take_a_model_file(tmp_path, monkeypatch):
     assert main(["compare", "quadruped", "--from", "1", "--to", "2", "--step", "1", "--config", str(config),
                  "--model-file", str(copy), "--out", str(tmp_path / "c")]) == 0
     assert seen["cfg"].overrides["model_file"] == str(copy) and seen["cfg"].overrides["sigma"] == 8.0
+
+
+def test_compare_help_names_the_configs_fresh_start_defaults():
+    """The parser leaves --fresh-starts and --fresh-duration unset (CompareConfig holds the
+    defaults); their help names those defaults, so the two cannot drift apart unseen."""
+    from gaitshift.cli import build_parser
+    from gaitshift.experiments.compare import CompareConfig
+    sub = next(a for a in build_parser()._actions if a.dest == "command").choices["compare"]
+    helps = {a.dest: a for a in sub._actions}
+    assert helps["fresh_starts"].default is None and helps["fresh_duration"].default is None
+    assert helps["fresh_starts"].help.endswith(f"(default: {CompareConfig.fresh_starts})")
+    assert helps["fresh_duration"].help.endswith(f"(default: {CompareConfig.fresh_duration:g})")

@@ -58,6 +58,12 @@ class CompareConfig:
     recordings: int = 3
     """Episodes recorded side by side (body + reduced, one .rrd each): one per gait of the body's up sweep."""
     recording_duration: float = 10.0
+    fresh_starts: int = 10
+    """Fresh starts per omega_m (seeds 0 .. N-1) at five omega_m across the grid
+    (``fresh_start_omegas``), each held ``fresh_duration`` s from the home pose and random phases:
+    whether the body stands through a start, not only through a sweep's continued points (issue 13,
+    point 5: 5 omega_m x 10 seeds x 30 s); 0: none."""
+    fresh_duration: float = 30.0
 
     def __post_init__(self) -> None:
         if self.body not in BODIES:
@@ -69,6 +75,10 @@ class CompareConfig:
             if not (math.isfinite(v) and v > 0):
                 raise GaitshiftError(f"{name} must be positive, got {v}")
         check_loop(self.both_directions, self.loop)
+        if not (isinstance(self.fresh_starts, int) and self.fresh_starts >= 0):
+            raise GaitshiftError(f"--fresh-starts must be a whole number >= 0, got {self.fresh_starts!r}")
+        if not (math.isfinite(self.fresh_duration) and self.fresh_duration > 0):
+            raise GaitshiftError(f"--fresh-duration must be a positive number of seconds, got {self.fresh_duration}")
         if not self.seeds or len(set(self.seeds)) != len(self.seeds):
             raise GaitshiftError(f"--seed needs one or more different seeds, got {' '.join(map(str, self.seeds))}")
 
@@ -76,6 +86,42 @@ class CompareConfig:
     def seed(self) -> int:
         """The first seed: the one of the figures, recordings and diagrams."""
         return self.seeds[0]
+
+
+FRESH_QUANTILES = (0.1, 0.3, 0.5, 0.7, 0.9)
+"""Where across the grid's span the fresh starts are made (each at the nearest grid value)."""
+
+
+def fresh_start_omegas(values: tuple[float, ...]) -> tuple[float, ...]:
+    """Five grid values spread over the grid (the nearest to each of FRESH_QUANTILES of its span,
+    ascending; fewer on a grid of fewer values): on the compare grid 0.2-5, 0.6, 1.6, 2.6, 3.6,
+    4.6, one in each of the reduced model's walk, trot, bound and pronk and one at the bound's top."""
+    lo, hi = min(values), max(values)
+    picked = {min(values, key=lambda v: (abs(v - (lo + q * (hi - lo))), v)) for q in FRESH_QUANTILES}
+    return tuple(sorted(picked))
+
+
+def _fresh_configs(cfg: "CompareConfig", values: tuple[float, ...]) -> list[Any]:
+    from .episode import make_config
+    return [make_config(model=cfg.body, omega=w, duration=cfg.fresh_duration, seed=s, record=False, **cfg.overrides)
+            for w in fresh_start_omegas(values) for s in range(cfg.fresh_starts)]
+
+
+def _fresh_starts(configs: list[Any], threads: int) -> dict[str, Any]:
+    """Falls and divergences of the fresh starts (one batch), and each omega_m's contact gaits."""
+    from .engine import run_batch
+    results = run_batch(configs, [None] * len(configs), nthread=threads)
+    by: dict[float, list[dict[str, Any]]] = {}
+    for c, r in zip(configs, results):
+        by.setdefault(float(c.omega), []).append(r.metrics)
+    rows = [{"omega": w, "starts": len(ms), "fell": sum(bool(m["fell"]) for m in ms),
+             "diverged": sum(bool(m["diverged"]) for m in ms),
+             "gaits_contacts": {g: [m["gait_contacts"] for m in ms].count(g)
+                                for g in sorted({str(m["gait_contacts"]) for m in ms})}}
+            for w, ms in sorted(by.items())]
+    return {"duration": float(configs[0].duration) if configs else 0.0, "seeds": sorted({c.seed for c in configs}),
+            "starts": len(configs), "fell": sum(r["fell"] for r in rows), "diverged": sum(r["diverged"] for r in rows),
+            "by_omega": rows}
 
 
 def matched_durations(body: str, overrides: dict[str, Any], settings: RunSettings) -> tuple[float, float]:
@@ -99,6 +145,18 @@ def seed_dir(out: Path, seed: int, first: int) -> Path:
     return out if seed == first else out / f"seed{seed}"
 
 
+def _fresh_lines(f: dict[str, Any]) -> list[str]:
+    """The fresh starts: how many fell or diverged, and what each omega_m's feet showed."""
+    seeds = f["seeds"]
+    span = f"seeds {seeds[0]}–{seeds[-1]}" if len(seeds) > 1 else f"seed {seeds[0]}"
+    omegas = ", ".join(f"{r['omega']:g}" for r in f["by_omega"])
+    head = (f"**Fresh starts** (the home pose and random phases, {span}, {f['duration']:g} s each, at ω_m "
+            f"{omegas}): **{f['fell']} of {f['starts']} fell**"
+            + (f", {f['diverged']} diverged" if f["diverged"] else "") + ". Contact gaits:")
+    return [head, ""] + [f"- ω_m {r['omega']:g}: " + ", ".join(f"{display_name(g)} {n}" for g, n in r["gaits_contacts"].items())
+                         + (f" ({r['fell']} fell)" if r["fell"] else "") for r in f["by_omega"]] + [""]
+
+
 def _diverged(s: dict[str, Any]) -> str:
     """' Diverged: N.' where some body point's simulation diverged (an outcome, not a gait)."""
     return f" Diverged: {s['diverged']}." if s.get("diverged") else ""
@@ -112,7 +170,7 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     import os
     from ..output.files import check_creatable
     from .episode import make_config
-    from .executor import EXECUTORS, check_embodied_cost, check_reduced_cost, check_resolution
+    from .executor import EXECUTORS, check_embodied_cost, check_reduced_cost, check_resolution, check_size
     for k, use in COMPARE_DECIDED.items():
         if k in cfg.overrides:
             raise GaitshiftError(f"--set {k}=... is decided by {use}; use that instead")
@@ -135,6 +193,10 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
                                nthread=threads_for(executor, workers))
     check_embodied_cost(bspec, lanes, "omega", workers or os.cpu_count() or 1, allow_large,
                         what="the embodied sweep", sweeps=len(cfg.seeds))
+    fresh = _fresh_configs(cfg, values)  # each config checked here, before any folder
+    if fresh:
+        check_size(f"the fresh starts: {len(fresh)} x {cfg.fresh_duration:g} s of body time",
+                   len(fresh) * cfg.fresh_duration, "embodied_sim_s", allow_large, unit=" s")
     check_creatable(out)
     out = Path(out)
     rspec = ReducedRunnerSpec(model.name, base, cfg.reduced_settings)
@@ -173,6 +235,9 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     summary["recordings"] = _recordings(out, cfg, model, body, sigma) if cfg.recordings else []
     summary["diagrams"] = _diagrams(out, cfg, reduced) if cfg.recordings else []
     summary["in_phase"] = in_phase
+    if fresh:
+        echo(f"fresh starts: {len(fresh)} of {cfg.fresh_duration:g} s")
+        summary["fresh_starts"] = _fresh_starts(fresh, threads_for("serial", workers))
     write_json(out / "summary.json", {"config": dataclasses.asdict(cfg), "sigma": sigma, "summary": summary,
                                       "seeds": by_seed, "versions": versions()})
     _figures(out, cfg, model.leg_names, reduced, body)
@@ -331,6 +396,8 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
         lines += _measures_table(by_seed)
         lines += ["", "Tables of the further seeds: `seed<N>/reduced/sweep.csv`, `seed<N>/embodied/sweep.csv`."
                   if len(by_seed) > 1 else "", ""]
+    if s.get("fresh_starts"):
+        lines += _fresh_lines(s["fresh_starts"])
     if s.get("springs_echo"):
         lines += _echo_table(s["springs_echo"])
     lines += ["## Transitions (first ω_m of the new gait; 'other' stepped over)", "",
