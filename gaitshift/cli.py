@@ -85,8 +85,6 @@ def _settings(pairs: Sequence[str], *, text: bool = False) -> dict[str, Any]:
         if k in out:  # the last would win silently
             raise GaitshiftError(f"--set {k} is given twice ({out[k]!r} and {val!r}); give it once")
         out[k] = val
-    if "k" in out and ({"k_x", "k_y"} & set(out)):
-        raise GaitshiftError("--set k sets both k_x and k_y (KIK's alias); give k alone, or k_x and k_y")
     return out
 
 
@@ -903,11 +901,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         _refuse_other_kind(out, "run")
     config = dataclasses.asdict(cfg)
     _protect_run_folder(out, config, args.force, ramp)
-    if args.force and out.is_dir():
-        _note_left_behind(out, [p for p in (args.video, args.rrd) if p])
     if args.video or args.rrd:  # bad media options fail before the simulation
         check_outputs(config, args.video, args.rrd, _video_options(args))
         _check_frames(args, sizes["control_steps"] * sizes["substeps"] * sizes["timestep"])
+    if args.force and out.is_dir():  # (after every check: a refused command prints its one line only)
+        _note_left_behind(out, [p for p in (args.video, args.rrd) if p])
     from .experiments.episode import run_episode, run_ramp, save
     if ramp:
         result = _with_bar(args, len(ramp), "ramp", "segment", lambda cb: run_ramp(cfg, ramp, on_progress=cb))
@@ -921,14 +919,18 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"{args.model} ramp over ω_m {', '.join(f'{w:g}' for w in ramp)} "
               f"({result.metrics['segment_s']:g} s each), seed {cfg.seed}; saved {out}")
         for seg in result.metrics["ramp"]:
+            if seg["diverged"]:  # no gait or speed: the simulation's state is not a body's
+                print(f"  ω_m {seg['omega_m']:<4g} DIVERGED (MuJoCo's bad accelerations)")
+                continue
             print(f"  ω_m {seg['omega_m']:<4g} contacts {str(seg['gait_contacts']):6s} phases {str(seg['gait_cpg']):6s} "
                   f"v {seg['forward_speed_m_s'] or 0:.3f} m/s{'  FELL' if seg['fell'] else ''}")
     else:
         m = result.metrics
         print(f"{args.model} ω_m={cfg.omega:g} ({cfg.omega_rad_s:.2f} rad/s), {cfg.duration:g} s, seed {cfg.seed}: "
-              f"gait {m.get('gait_cpg')} (phases) / {m.get('gait_contacts')} (contacts); "
               + (f"diverged within {m.get('simulated_s') or 0:.3g} s (MuJoCo's bad accelerations; no gait or speed); "
-                 if m.get("diverged") else f"v = {m.get('forward_speed_m_s') or 0:.3f} m/s; ")
+                 if m.get("diverged") else
+                 f"gait {m.get('gait_cpg')} (phases) / {m.get('gait_contacts')} (contacts); "
+                 f"v = {m.get('forward_speed_m_s') or 0:.3f} m/s; ")
               + f"fell: {m['fell']}; saved {out}")
     _write_media(args, config, result.trajectory)
     return 0
@@ -938,10 +940,13 @@ def cmd_render(args: argparse.Namespace) -> int:
     from .experiments.media import check_outputs, load_run
     if not (args.video or args.rrd):
         raise GaitshiftError("render needs --video and/or --rrd")
-    config, traj = load_run(args.run_dir)
+    notes: list[str] = []
+    config, traj = load_run(args.run_dir, notes)
     check_outputs(config, args.video, args.rrd, _video_options(args))
     t = traj["time"]
     _check_frames(args, float(t[-1] - t[0]))
+    for note in notes:  # after every check: a refused command prints its one line only
+        print(note, file=sys.stderr)
     _write_media(args, config, traj)
     return 0
 
@@ -1042,6 +1047,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import CompareConfig, matched_durations, run_compare
+    from .output.files import check_creatable
     executor = args.executor or "local"
     _check_workers(args, executor)
     settings_given = _episode_settings(args.set, {"model_file": "--model-file"} if args.model_file else None)
@@ -1058,7 +1064,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
                         overrides=overrides, reduced_settings=settings,
                         **{k: v for k, v in (("fresh_starts", None if args.fresh_starts is None else int(args.fresh_starts)),
                                              ("fresh_duration", args.fresh_duration)) if v is not None})
-    _refuse_other_kind(args.out, "compare")  # (run_compare checks the folder can be made)
+    check_creatable(args.out)  # before another kind's markers are looked for in it
+    _refuse_other_kind(args.out, "compare")
     run_compare(args.out, cfg, executor=executor, workers=args.workers,
                 scheduler=args.scheduler, progress=_progress(args), allow_large=args.allow_large)
     return 0

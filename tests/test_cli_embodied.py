@@ -41,6 +41,8 @@ def test_run_json_then_render_without_simulating(tmp_path):
     (["compare", "quadruped", "--from", "1", "--to", "2", "--step", "1", "--set", "foo=1"], "unknown episode setting"),
     (["compare", "quadruped", "--from", "1", "--to", "2", "--step", "1", "--fresh-starts", "-1"], "--fresh-starts"),
     (["compare", "quadruped", "--from", "1", "--to", "2", "--step", "1", "--fresh-duration", "0"], "--fresh-duration"),
+    (["compare", "quadruped", "--from", "1", "--to", "2", "--step", "1", "--duration", "1", "--fresh-duration",
+      "0.05"], "the fresh starts (--fresh-duration 0.05)"),
 ])
 def test_bad_input_one_line_exit_2_no_output(args, needle, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
@@ -184,6 +186,12 @@ def test_a_relative_model_file_is_found_from_another_folder(tmp_path, capsys, mo
     assert (tmp_path / "elsewhere/v.gif").is_file() and "note:" not in capsys.readouterr().err
     xml = tmp_path / "xml" / "b.xml"
     xml.write_text(xml.read_text().replace("<mujoco", "<!-- edited -->\n<mujoco", 1))
+    # edited since: found all the same from elsewhere, rendered with a note
+    assert main(["render", "../runs/x", "--video", "w.gif", "--fps", "5", "--width", "160", "--height", "120"]) == 0
+    assert "ran on another version of" in capsys.readouterr().err
+    # a refused render prints its one line, not the note first
+    assert main(["render", "../runs/x", "--video", "w.avi"]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
     monkeypatch.chdir(tmp_path)
     assert main(["render", "runs/x", "--video", "w.gif", "--fps", "5", "--width", "160", "--height", "120"]) == 0
     assert "ran on another version of xml/b.xml" in capsys.readouterr().err
@@ -196,6 +204,9 @@ def test_force_says_which_files_of_the_folder_it_leaves(tmp_path, capsys):
     assert main(["run", "biped", "--duration", "1", "--out", str(out), "--video", str(out / "v.gif"),
                  "--width", "160", "--height", "120", "--no-progress"]) == 0
     capsys.readouterr()
+    # refused (a video suffix it cannot write): one line, no note before it
+    assert main(["run", "quadruped", "--duration", "1", "--out", str(out), "--force", "--video", "v.avi"]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
     assert main(["run", "quadruped", "--duration", "1", "--out", str(out), "--force", "--no-progress"]) == 0
     err = capsys.readouterr().err
     assert "leaves v.gif untouched" in err

@@ -219,6 +219,14 @@ def test_a_body_that_diverges_is_reported_as_such(tmp_path, capsys):
     assert "Body falls: 0. Diverged: 4." in report and "nan" not in report
     assert "the body has no speed: every point fell or diverged" in report
     assert "| diverged |" not in report
+    fresh = json.loads((out / "summary.json").read_text())["summary"]["fresh_starts"]
+    assert fresh["diverged"] == fresh["starts"] == 2 and fresh["fell"] == 0  # one seed at ω_m 1 and 2
+    assert all(r["gaits_contacts"] == {"diverged": 1} for r in fresh["by_omega"])
+    assert "- ω_m 1: diverged 1" in report
+    # a ramp's diverged segments say so instead of a speed of 0
+    assert main(["run", "biped", "--model-file", str(body), "--omega-ramp", "1:1.5:0.5", "--duration", "6",
+                 "--out", str(tmp_path / "ramp"), "--no-progress"]) == 0
+    assert capsys.readouterr().out.count("DIVERGED") == 1  # the ramp ends at its first diverged segment
 
 
 def test_fresh_starts_are_counted_where_the_grid_spreads(comparison):

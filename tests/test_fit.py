@@ -442,3 +442,12 @@ def test_the_report_counts_in_words_and_a_biped_has_no_trot_columns(tmp_path, bo
     assert len({ln.count("|") for ln in table}) == 1, table
     assert ("trot speed" in text) == (body == "quadruped") and ("1.010" in text) == (body == "quadruped")
     assert "1 trial (" in text and "1 replicate," in text and "1 new replicate (" in text
+
+
+def test_a_knob_corner_is_checked_as_a_trial_builds_its_points():
+    """A sigma knob's top shortens each point (held sigma_ref / sigma as long): at sigma 16 a 0.2 s
+    hold is under ten control periods, refused up front, not by the trial that draws it; at a
+    sigma the body takes everywhere the same space is accepted."""
+    with pytest.raises(GaitshiftError, match="config:sigma=16 and omega"):
+        FitConfig(**dict(TINY, segment_duration=0.2, slow_duration=0.4, knobs=(Knob("config:sigma", 6.0, 16.0),)))
+    FitConfig(**dict(TINY, segment_duration=0.2, slow_duration=0.4, knobs=(Knob("config:sigma", 6.0, 8.0),)))

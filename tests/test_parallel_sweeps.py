@@ -111,8 +111,7 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path):
 
 def test_every_row_of_an_embodied_lane_names_its_fresh_start(tmp_path):
     """A continued point draws no randomness, so its row's seed is the seed of the fresh start its
-    lane continues (it read 0 before), and the down lane of a loop continues the up lane's; the
-    numbers are those of the lane run as one continued episode (the seed only draws the phases)."""
+    lane continues (it read 0 before), and the down lane of a loop continues the up lane's."""
     from gaitshift.experiments.embodied_runner import EmbodiedRunnerSpec
     spec = EmbodiedRunnerSpec("quadruped", segment_duration=2.0, slow_duration=2.0)
     loops = lanes_for(grid(1.0, 1.4, 0.4), True, loop=True)

@@ -197,6 +197,8 @@ def test_cli_stability_gaits_says_which_gait_is_not_there():
     (["stability", "biped", "--set", "omega=5"], "give omega below 1"),
     (["run", "quadruped", "--set", "sigma=7", "--set", "sigma=8", "--out", "x"], "--set sigma is given twice"),
     (["run", "quadruped", "--out", ""], "empty path"),
+    (["compare", "quadruped", "--from", "1", "--to", "2", "--step", "1", "--out", ""], "empty path"),
+    (["reduced", "quadruped", "--set", "k=1", "--set", "k_x=2"], "unknown parameter 'k'"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, needle, capsys):
     assert main(args) == 2

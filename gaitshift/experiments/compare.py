@@ -103,12 +103,23 @@ def fresh_start_omegas(values: tuple[float, ...]) -> tuple[float, ...]:
 
 def _fresh_configs(cfg: "CompareConfig", values: tuple[float, ...]) -> list[Any]:
     from .episode import make_config
-    return [make_config(model=cfg.body, omega=w, duration=cfg.fresh_duration, seed=s, record=False, **cfg.overrides)
-            for w in fresh_start_omegas(values) for s in range(cfg.fresh_starts)]
+    try:
+        return [make_config(model=cfg.body, omega=w, duration=cfg.fresh_duration, seed=s, record=False,
+                            **cfg.overrides)
+                for w in fresh_start_omegas(values) for s in range(cfg.fresh_starts)]
+    except GaitshiftError as exc:
+        raise GaitshiftError(f"the fresh starts (--fresh-duration {cfg.fresh_duration:g}): {exc}") from None
+
+
+def _fresh_outcome(m: dict[str, Any]) -> str:
+    """A start's contact gait, or what ended it (as a sweep's rows name a fall or a divergence)."""
+    return "fell" if m["fell"] else "diverged" if m["diverged"] else str(m["gait_contacts"] or "other")
 
 
 def _fresh_starts(configs: list[Any], threads: int) -> dict[str, Any]:
-    """Falls and divergences of the fresh starts (one batch), and each omega_m's contact gaits."""
+    """Falls and divergences of the fresh starts (one batch, in this process: seconds, not stored),
+    and each omega_m's contact gaits."""
+    from collections import Counter
     from .engine import run_batch
     results = run_batch(configs, [None] * len(configs), nthread=threads)
     by: dict[float, list[dict[str, Any]]] = {}
@@ -116,8 +127,7 @@ def _fresh_starts(configs: list[Any], threads: int) -> dict[str, Any]:
         by.setdefault(float(c.omega), []).append(r.metrics)
     rows = [{"omega": w, "starts": len(ms), "fell": sum(bool(m["fell"]) for m in ms),
              "diverged": sum(bool(m["diverged"]) for m in ms),
-             "gaits_contacts": {g: [m["gait_contacts"] for m in ms].count(g)
-                                for g in sorted({str(m["gait_contacts"]) for m in ms})}}
+             "gaits_contacts": dict(sorted(Counter(_fresh_outcome(m) for m in ms).items()))}
             for w, ms in sorted(by.items())]
     return {"duration": float(configs[0].duration) if configs else 0.0, "seeds": sorted({c.seed for c in configs}),
             "starts": len(configs), "fell": sum(r["fell"] for r in rows), "diverged": sum(r["diverged"] for r in rows),
@@ -154,7 +164,7 @@ def _fresh_lines(f: dict[str, Any]) -> list[str]:
             f"{omegas}): **{f['fell']} of {f['starts']} fell**"
             + (f", {f['diverged']} diverged" if f["diverged"] else "") + ". Contact gaits:")
     return [head, ""] + [f"- ω_m {r['omega']:g}: " + ", ".join(f"{display_name(g)} {n}" for g, n in r["gaits_contacts"].items())
-                         + (f" ({r['fell']} fell)" if r["fell"] else "") for r in f["by_omega"]] + [""]
+                         for r in f["by_omega"]] + [""]
 
 
 def _diverged(s: dict[str, Any]) -> str:
@@ -170,7 +180,8 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     import os
     from ..output.files import check_creatable
     from .episode import make_config
-    from .executor import EXECUTORS, check_embodied_cost, check_reduced_cost, check_resolution, check_size
+    from .executor import (EXECUTORS, check_embodied_cost, check_memory, check_reduced_cost, check_resolution,
+                           check_size)
     for k, use in COMPARE_DECIDED.items():
         if k in cfg.overrides:
             raise GaitshiftError(f"--set {k}=... is decided by {use}; use that instead")
@@ -197,6 +208,8 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     if fresh:
         check_size(f"the fresh starts: {len(fresh)} x {cfg.fresh_duration:g} s of body time",
                    len(fresh) * cfg.fresh_duration, "embodied_sim_s", allow_large, unit=" s")
+        check_memory(f"the fresh starts, one batch of {len(fresh)}", len(fresh) * fresh[0].preflight()["bytes"],
+                     allow_large)
     check_creatable(out)
     out = Path(out)
     rspec = ReducedRunnerSpec(model.name, base, cfg.reduced_settings)

@@ -138,5 +138,8 @@ class EmbodiedRunner:
             bad = metrics.get("fell") or metrics.get("diverged")
             if bad:
                 row["gait"] = "fell" if metrics.get("fell") else "diverged"
-            out.append((Fresh(cfg.seed + 1) if bad else end, row))
+            # a fall restarts the lane fresh from the next seed of its point's: the lane's own start
+            # seed at its first point, the base config's on a continued one (as before the rows
+            # named their start, so earlier stores resume to the same numbers)
+            out.append((Fresh((cfg.seed if fresh else self.base.seed) + 1) if bad else end, row))
         return out

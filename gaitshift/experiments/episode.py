@@ -634,20 +634,19 @@ def locate_model_file(stored: str, config_path: str | os.PathLike, sha256: str |
     """The MJCF a config.json's relative ``model_file`` names. It was written as typed, relative to
     the folder the command ran in, which a later command need not share: the path as it stands, then
     under the config's folder and each folder above it (a run's --out usually lies below where it
-    was started), the first file whose sha256 is the stored ``body_sha256`` (without one, the first
-    that exists); the stored path where none is found (the error that follows names it)."""
+    was started), the first file whose sha256 is the stored ``body_sha256``, else the first that
+    exists (an edited body: the caller's note says it changed); the stored path where none exists
+    (the error that follows names it)."""
     if os.path.isabs(stored):
         return stored
     here = Path(config_path).resolve().parent
     candidates = [Path(stored)] + [d / stored for d in (here, *here.parents)]
     found = [c for c in candidates if c.is_file()]
     for c in found:
-        if sha256 is None:
-            return str(c)
         with open(c, "rb") as fh:
-            if hashlib.sha256(fh.read()).hexdigest() == sha256:
+            if sha256 is None or hashlib.sha256(fh.read()).hexdigest() == sha256:
                 return str(c)
-    return stored
+    return str(found[0]) if found else stored
 
 
 def _load(config: EpisodeConfig) -> mujoco.MjModel:

@@ -265,15 +265,24 @@ class FitConfig:
             k.validate()
             if k.parts[0] == "config" and k.parts[1] in FIT_DECIDED:
                 raise GaitshiftError(f"knob {k.path!r}: {FIT_DECIDED[k.parts[1]]}; search another setting")
+            if k.parts[0] == "config":
+                # each end alone first: a value the setting never takes is named as the knob's
+                from .episode import make_config
+                for v in (k.low, k.high):
+                    try:
+                        make_config(model=self.body, **{k.parts[1]: v})
+                    except GaitshiftError as exc:
+                        raise GaitshiftError(f"knob {k.path!r}: {exc}") from None
         self._check_config_corners((min(values), max(values)))
 
     def _check_config_corners(self, omegas: tuple[float, float]) -> None:
         """Every corner of the config knobs' box (each knob at its low or its high end; one knob at
-        a time past 8 knobs) at the grid's lowest and highest omega is a config the body takes, so
-        no trial is refused mid-study (a sigma knob's top end at the grid's top can move the CPG
-        phase too far per control update)."""
+        a time past 8 knobs) at the grid's lowest and highest omega, with a trial's feedback and
+        hold (shorter at a higher sigma), is a config the body takes, so no trial is refused
+        mid-study (a sigma knob's top end at the grid's top can move the CPG phase too far per
+        control update, or hold a point for too few control periods)."""
         import itertools
-        from .episode import make_config
+        runner = runner_spec(self, "serial", 1).build()  # each corner as a trial builds its points
         knobs = [k for k in self.space if k.parts[0] == "config"]
         if len(knobs) <= 8:
             corners = [dict(zip(knobs, ends)) for ends in itertools.product(*((k.low, k.high) for k in knobs))]
@@ -282,7 +291,7 @@ class FitConfig:
         for corner in corners:
             for w in omegas:
                 try:
-                    make_config(model=self.body, omega=w, **{k.parts[1]: v for k, v in corner.items()})
+                    runner.config_for({"omega": w, **{k.parts[1]: v for k, v in corner.items()}}, 0)
                 except GaitshiftError as exc:
                     at = ", ".join(f"{k.path}={v:g}" for k, v in corner.items())
                     raise GaitshiftError(f"the knobs at {at} and omega {w:g} (the grid's "

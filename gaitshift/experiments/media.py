@@ -34,9 +34,10 @@ class VideoOptions:
     """Off by default: ~5x faster under Mesa llvmpipe on a CPU."""
 
 
-def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+def load_run(run_dir: str | os.PathLike, notes: list[str]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """The saved config and trajectory of ``gaitshift run --out DIR``; a missing, broken or
-    mismatched file is one GaitshiftError naming it."""
+    mismatched file is one GaitshiftError naming it. A body edited since the run is a note, added
+    to ``notes`` (the caller prints it once every check has passed)."""
     import zipfile
     d = Path(run_dir)
     cfg_path, traj_path = d / "config.json", d / "trajectory.npz"
@@ -64,10 +65,9 @@ def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, Any], dict[str, np.n
         stored_sha = data.get("body_sha256")
         if isinstance(stored_sha, str) and body_digest(built) != stored_sha:
             # the trajectory's joint positions are drawn on today's file: say that it changed
-            import sys
-            print(f"note: {d} ran on another version of {built.model_file or 'the packaged body'} (sha256 "
-                  f"{stored_sha[:12]}, now {body_digest(built)[:12]}): its recorded motion is drawn on "
-                  "the body as it is now", file=sys.stderr)
+            notes.append(f"note: {d} ran on another version of {built.model_file or 'the packaged body'} (sha256 "
+                         f"{stored_sha[:12]}, now {body_digest(built)[:12]}): its recorded motion is drawn on "
+                         "the body as it is now")
     except GaitshiftError as e:
         raise GaitshiftError(f"{cfg_path} holds a config gaitshift cannot use: {e}") from None
     except TypeError as e:

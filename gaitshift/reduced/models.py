@@ -71,6 +71,8 @@ class ReducedModel:
             raise GaitshiftError(
                 f"unknown parameter {unknown[0]!r} for {self.name}; valid: {', '.join(self.settable_names)}")
         if "k" in values:
+            if {"k_x", "k_y"} & set(values):  # which would win is not the user's to guess
+                raise GaitshiftError("k sets both k_x and k_y (KIK's alias); give k alone, or k_x and k_y")
             k = values.pop("k")
             values.setdefault("k_x", k)
             values.setdefault("k_y", k)
