@@ -324,7 +324,7 @@ def _config_file(path: str | None, body: str, drop: Sequence[str] = (), own_body
     if path is None:
         return {}
     import json
-    from .experiments.episode import BEFORE_FIELD, EpisodeConfig, locate_model_file, stored_settings
+    from .experiments.episode import BEFORE_FIELD, EpisodeConfig, located_config, stored_settings
     try:
         data = json.loads(Path(path).read_text())
         fields = data["config"]
@@ -350,10 +350,7 @@ def _config_file(path: str | None, body: str, drop: Sequence[str] = (), own_body
     if before:  # written before a field whose default changed the numbers: it keeps what it ran with
         print(f"note: {path} predates {', '.join(before)}; it runs as it was written, with "
               f"{', '.join(f'{k}={BEFORE_FIELD[k]:g}' for k in before)} (--set to change it)", file=sys.stderr)
-    if isinstance(fields.get("model_file"), str):
-        stored = data.get("body_sha256")
-        fields = {**fields, "model_file": locate_model_file(fields["model_file"], path,
-                                                            stored if isinstance(stored, str) else None)}
+    fields = located_config(data, path)
     if not own_body:
         _note_changed_body(path, data, fields, body)
     return {k: v for k, v in stored_settings(fields).items() if k not in drop and k != "model"}
@@ -363,19 +360,18 @@ def _note_changed_body(path: str, data: dict[str, Any], fields: dict[str, Any], 
     """A config.json replayed on a body other than the one it ran on says so: by its body_sha256, or,
     in a file from before outputs carried it, by read-out gains other than the packaged body's (the
     gains are calibrated per body, so new packaged gains mean a new packaged body)."""
-    from .experiments.episode import EpisodeConfig, body_digest
+    from .experiments.episode import EpisodeConfig, body_change, stored_sha256
     from .models.body import DEFAULT_GAINS
     model_file = fields.get("model_file")
     which = model_file or f"the packaged {body}.xml"
-    stored = data.get("body_sha256")
-    if isinstance(stored, str):
+    if stored_sha256(data) is not None:
         try:
-            now = body_digest(EpisodeConfig(model=body, model_file=model_file))
+            change = body_change(data, EpisodeConfig(model=body, model_file=model_file))
         except GaitshiftError:
             raise GaitshiftError(f"--config {path!r} ran on model_file {model_file!r}, which cannot be read; "
                                  "give the body with --model-file") from None
-        if now != stored:
-            print(f"note: {path} ran on another version of {which} (sha256 {stored[:12]}, now {now[:12]}): "
+        if change:
+            print(f"note: {path} ran on another version of {which} ({change}): "
                   "its numbers will differ; --model-file with that version reproduces them", file=sys.stderr)
         return
     if model_file is None:

@@ -630,6 +630,31 @@ def body_digest(config: EpisodeConfig) -> str:
         raise GaitshiftError(f"model_file {path!r} cannot be read ({exc.strerror}); give an MJCF file that exists") from None
 
 
+def stored_sha256(data: Mapping[str, Any]) -> str | None:
+    """A config.json's "body_sha256" (None in a file from before outputs carried it)."""
+    sha = data.get("body_sha256")
+    return sha if isinstance(sha, str) else None
+
+
+def located_config(data: Mapping[str, Any], config_path: str | os.PathLike) -> dict[str, Any]:
+    """A config.json's "config" object with its relative ``model_file`` located
+    (``locate_model_file``), as `run --config` and `render` read it."""
+    fields = dict(data["config"])
+    if isinstance(fields.get("model_file"), str):
+        fields["model_file"] = locate_model_file(fields["model_file"], config_path, stored_sha256(data))
+    return fields
+
+
+def body_change(data: Mapping[str, Any], config: EpisodeConfig) -> str | None:
+    """"sha256 <then>, now <now>" where the body ``config`` runs on is not the one a config.json
+    recorded (its body_sha256); None where it is, or where the file records none."""
+    then = stored_sha256(data)
+    if then is None:
+        return None
+    now = body_digest(config)
+    return None if now == then else f"sha256 {then[:12]}, now {now[:12]}"
+
+
 def locate_model_file(stored: str, config_path: str | os.PathLike, sha256: str | None = None) -> str:
     """The MJCF a config.json's relative ``model_file`` names. It was written as typed, relative to
     the folder the command ran in, which a later command need not share: the path as it stands, then

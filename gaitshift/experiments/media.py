@@ -53,21 +53,15 @@ def load_run(run_dir: str | os.PathLike, notes: list[str]) -> tuple[dict[str, An
             raise TypeError("config is not an object")
     except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as e:
         raise GaitshiftError(f"{cfg_path} is broken ({type(e).__name__}); rerun `gaitshift run` to rewrite it") from None
-    if isinstance(config.get("model_file"), str):
-        from .episode import locate_model_file
-        sha = data.get("body_sha256")
-        config = {**config, "model_file": locate_model_file(config["model_file"], cfg_path,
-                                                            sha if isinstance(sha, str) else None)}
+    from .episode import EpisodeConfig, body_change, located_config, make_config, stored_settings
+    config = located_config(data, cfg_path)
     try:
-        from .episode import EpisodeConfig, body_digest, make_config, stored_settings
         names = {f.name for f in dataclasses.fields(EpisodeConfig)}
         built = make_config(**stored_settings({k: v for k, v in config.items() if k in names}))
-        stored_sha = data.get("body_sha256")
-        if isinstance(stored_sha, str) and body_digest(built) != stored_sha:
-            # the trajectory's joint positions are drawn on today's file: say that it changed
-            notes.append(f"note: {d} ran on another version of {built.model_file or 'the packaged body'} (sha256 "
-                         f"{stored_sha[:12]}, now {body_digest(built)[:12]}): its recorded motion is drawn on "
-                         "the body as it is now")
+        change = body_change(data, built)
+        if change:  # the trajectory's joint positions are drawn on today's file: say that it changed
+            notes.append(f"note: {d} ran on another version of {built.model_file or 'the packaged body'} "
+                         f"({change}): its recorded motion is drawn on the body as it is now")
     except GaitshiftError as e:
         raise GaitshiftError(f"{cfg_path} holds a config gaitshift cannot use: {e}") from None
     except TypeError as e:
