@@ -437,7 +437,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from .experiments.executor import (SweepJob, check_embodied_cost, check_memory, check_reduced_cost, check_size,
                                        run_sweep, store_path)
     from .experiments.sweep import grid, lanes_for
-    from .output.files import check_creatable, ensure_dir, versions, write_csv, write_json
+    from .output.files import check_out_folder, ensure_dir, versions, write_csv, write_json
     if args.model not in SWEEP_MODELS:
         raise GaitshiftError(f"unknown model {args.model!r}; valid: {', '.join(SWEEP_MODELS)}")
     values = grid(args.start, args.stop, args.step)
@@ -456,8 +456,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     # 2 lanes of an up/down sweep this beats one 2-thread batch: 6.3 s against 8.4 s, README)
     executor = args.executor or ("local" if embodied else "serial")
     _check_workers(args, executor)
-    check_creatable(args.out)
-    _refuse_other_kind(args.out, "sweep")
+    check_out_folder(args.out, "sweep")
     if embodied:
         param = args.param or "omega"
         spec, identity = _embodied_sweep_job(args, param, values, second, executor)
@@ -666,9 +665,8 @@ def _gait_edges(model: Any, params: Any, stability: Any, echo: Callable[[str], N
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from .output.files import check_creatable
-    check_creatable(args.out)
-    _refuse_other_kind(args.out, "reproduce")
+    from .output.files import check_out_folder
+    check_out_folder(args.out, "reproduce")
     from .experiments.reproduce import ReproduceConfig, reproduce
     rows = reproduce(args.out, ReproduceConfig(seed=args.seed, quick=args.quick), progress=_progress(args))
     counts = {v: sum(r.verdict == v for r in rows) for v in ("reproduced", "not reproduced", "refuted")}
@@ -747,20 +745,6 @@ def _stored_ramp(path: str) -> list[float] | None:
         raise GaitshiftError(f"--config {path!r}: its omega_ramp is not a list of omega_m >= 0; give the "
                              "config.json of a run, or --omega-ramp")
     return [float(w) for w in ramp]
-
-
-OUTPUT_MARKERS = {"run": ("trajectory.npz",), "sweep": ("sweep.json", "store/identity.json"),
-                  "compare": ("summary.json",), "fit": ("fit_identity.json", "fit.json"),
-                  "reproduce": ("reproduce.json",)}
-"""The files that say which command wrote a folder (a sweep's store is there before its table)."""
-
-
-def _refuse_other_kind(out: str | Path, kind: str) -> None:
-    """A folder another command wrote is not written into: its files would mix with this one's."""
-    for other, markers in OUTPUT_MARKERS.items():
-        found = next((m for m in markers if (Path(out) / m).exists()), None)
-        if other != kind and found:
-            raise GaitshiftError(f"{out} holds a {other}'s output ({found}); give {kind} another --out")
 
 
 def _protect_run_folder(out: Path, config: dict[str, Any], force: bool, ramp: list[float] | None = None) -> None:
@@ -866,7 +850,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .experiments.episode import make_config
     from .experiments.executor import check_memory, check_size
     from .experiments.media import check_outputs
-    from .output.files import check_creatable, dumps
+    from .output.files import check_out_folder, dumps
     overrides = _episode_settings(args.set, RUN_DECIDED)
     if args.omega_ramp and _given(args, "omega"):
         raise GaitshiftError(f"--omega {args.omega:g} and --omega-ramp {args.omega_ramp!r}: a ramp sets omega_m "
@@ -892,9 +876,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                sizes["physics_steps"], "episode_physics_steps", args.allow_large, unit=" physics steps",
                eta_s=cfg.duration / 100.0)
     check_memory(f"the trajectory of {cfg.duration:g} s", sizes["bytes"], args.allow_large)
-    out = check_creatable(args.out)
-    if not args.force:
-        _refuse_other_kind(out, "run")
+    out = check_out_folder(args.out, "run", replace=args.force)
     config = dataclasses.asdict(cfg)
     _protect_run_folder(out, config, args.force, ramp)
     if args.video or args.rrd:  # bad media options fail before the simulation
@@ -1043,7 +1025,6 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import CompareConfig, matched_durations, run_compare
-    from .output.files import check_creatable
     executor = args.executor or "local"
     _check_workers(args, executor)
     settings_given = _episode_settings(args.set, {"model_file": "--model-file"} if args.model_file else None)
@@ -1058,10 +1039,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                         segment_duration=args.duration if args.duration is not None else duration,
                         slow_duration=args.slow_duration if args.slow_duration is not None else slow,
                         overrides=overrides, reduced_settings=settings,
-                        **{k: v for k, v in (("fresh_starts", None if args.fresh_starts is None else int(args.fresh_starts)),
-                                             ("fresh_duration", args.fresh_duration)) if v is not None})
-    check_creatable(args.out)  # before another kind's markers are looked for in it
-    _refuse_other_kind(args.out, "compare")
+                        **{k: getattr(args, k) for k in ("fresh_starts", "fresh_duration") if getattr(args, k) is not None})
     run_compare(args.out, cfg, executor=executor, workers=args.workers,
                 scheduler=args.scheduler, progress=_progress(args), allow_large=args.allow_large)
     return 0
@@ -1070,7 +1048,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def cmd_fit(args: argparse.Namespace) -> int:
     from .experiments.executor import EMBODIED_REALTIME, check_size
     from .experiments.fit import FitConfig, check_body, parse_knob, run_fit
-    from .output.files import check_creatable
+    from .output.files import check_out_folder
     executor = args.executor or "serial"
     _check_workers(args, executor)
     knobs = tuple(parse_knob(k) for k in args.knob) if args.knob else None
@@ -1093,8 +1071,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
     check_body(cfg)
     check_size(f"the fit: {cfg.trials} trials x {per_trial:,.0f} s of body time", total, "fit_sim_s",
                args.allow_large, unit=" s", eta_s=total / EMBODIED_REALTIME / max(1, args.workers or 1))
-    check_creatable(args.out)
-    _refuse_other_kind(args.out, "fit")
+    check_out_folder(args.out, "fit")
     run_fit(args.out, cfg, executor=executor, workers=args.workers, scheduler=args.scheduler,
             progress=_progress(args))
     return 0

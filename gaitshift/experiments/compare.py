@@ -178,7 +178,7 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     """Both sweeps, the summary, figures and report. Every setting, both sweeps' sizes and the
     output folder are checked before anything is created or run."""
     import os
-    from ..output.files import check_creatable
+    from ..output.files import check_out_folder
     from .episode import make_config
     from .executor import (EXECUTORS, check_embodied_cost, check_memory, check_reduced_cost, check_resolution,
                            check_size)
@@ -210,8 +210,7 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
                    len(fresh) * cfg.fresh_duration, "embodied_sim_s", allow_large, unit=" s")
         check_memory(f"the fresh starts, one batch of {len(fresh)}", len(fresh) * fresh[0].preflight()["bytes"],
                      allow_large)
-    check_creatable(out)
-    out = Path(out)
+    out = check_out_folder(out, "compare")
     rspec = ReducedRunnerSpec(model.name, base, cfg.reduced_settings)
     # the reduced sweeps first (one compiled batch each, seconds); then every seed's body sweep on one
     # pool of workers, so a loop (one unit of work per seed) does not leave the other cores idle

@@ -60,6 +60,23 @@ def check_creatable(path: str | os.PathLike, what: str = "output folder") -> Pat
     return p
 
 
+OUTPUT_MARKERS = {"run": ("trajectory.npz",), "sweep": ("sweep.json", "store/identity.json"),
+                  "compare": ("summary.json",), "fit": ("fit_identity.json", "fit.json"),
+                  "reproduce": ("reproduce.json",)}
+"""The files that say which command wrote a folder (a sweep's store is there before its table)."""
+
+
+def check_out_folder(path: str | os.PathLike, kind: str, *, replace: bool = False) -> Path:
+    """``check_creatable``, and a folder another command wrote (``OUTPUT_MARKERS``) is refused, so
+    ``kind``'s files never mix with its (``replace``: `run --force`, which replaces the folder)."""
+    p = check_creatable(path)
+    for other, markers in OUTPUT_MARKERS.items():
+        found = next((m for m in markers if (p / m).exists()), None)
+        if other != kind and found and not replace:
+            raise GaitshiftError(f"{p} holds a {other}'s output ({found}); give {kind} another --out")
+    return p
+
+
 def _takes_files(folder: Path, what: str) -> None:
     """A folder that passes os.access can still refuse new files (root, where access always
     answers yes; /proc, a read-only mount): open an unnamed temporary there (Linux O_TMPFILE: no
