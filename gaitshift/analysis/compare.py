@@ -72,14 +72,19 @@ def contacts_match_cpg(body: Sequence[Row]) -> dict[str, Any]:
     return {"cells": len(stepping), "same": same, "fraction": same / len(stepping) if stepping else math.nan}
 
 
+def _flagged(rows: Sequence[Row], key: str) -> int:
+    """Rows whose boolean ``key`` is set (a bool, or its text in a table read back)."""
+    return sum(1 for r in rows if str(r.get(key)) in ("True", "true", "1"))
+
+
 def falls(rows: Sequence[Row]) -> int:
     """Rows whose body fell."""
-    return sum(1 for r in rows if str(r.get("fell")) in ("True", "true", "1"))
+    return _flagged(rows, "fell")
 
 
 def divergences(rows: Sequence[Row]) -> int:
     """Rows whose simulation diverged (MuJoCo's bad accelerations: no numbers, no gait)."""
-    return sum(1 for r in rows if str(r.get("diverged")) in ("True", "true", "1"))
+    return _flagged(rows, "diverged")
 
 
 SPRING_CHANNELS = ("g_x", "g_y", "psi")

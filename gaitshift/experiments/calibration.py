@@ -22,6 +22,8 @@ from ..models.names import BodySpec
 # QuadrupedParams / BipedParams).
 CALIBRATION_LIFT = 0.2
 """Fraction of the lift height H used for calibration: small enough that all feet stay down."""
+SETTLE_S = 3.0
+"""Seconds a lift pattern is held before the trunk's attitude is read."""
 
 
 def _hold(model: mujoco.MjModel, spec: BodySpec, lifts: list[float], *, lift_height: float,
@@ -47,7 +49,7 @@ def _hold(model: mujoco.MjModel, spec: BodySpec, lifts: list[float], *, lift_hei
 
 def static_attitude(model: mujoco.MjModel, spec: BodySpec, lifts: list[float], *,
                     lift_height: float, lift_feedforward: float, pitch_reflex: float,
-                    settle_s: float = 3.0) -> tuple[float, float, float]:
+                    settle_s: float = SETTLE_S) -> tuple[float, float, float]:
     """(roll, pitch, twist) after holding lift targets ``lifts`` * H from the home pose, through
     the controller's lift feed-forward of ``lift_feedforward`` (the map a gait's targets go through)
     and with its pitch reflex of ``pitch_reflex`` rad per rad on every hip. The calibration's small
@@ -133,7 +135,7 @@ def static_response(model: mujoco.MjModel, spec: BodySpec, lifts: tuple[float, .
     for mode, (pattern, axis, deflection) in _patterns(spec).items():
         for a in lifts:
             body = _hold(model, spec, [a * on for on in pattern], lift_height=lift_height,
-                         lift_feedforward=lift_feedforward, pitch_reflex=pitch_reflex, settle_s=3.0)
+                         lift_feedforward=lift_feedforward, pitch_reflex=pitch_reflex, settle_s=SETTLE_S)
             angle = (body.roll(), body.pitch(), body.twist())[axis]
             down = sum(f > CONTACT_FRACTION * body.weight / spec.n_legs for f in body.foot_loads())
             rows.append(StaticResponse(mode, float(a), float(angle),

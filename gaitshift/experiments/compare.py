@@ -94,8 +94,8 @@ FRESH_QUANTILES = (0.1, 0.3, 0.5, 0.7, 0.9)
 
 def fresh_start_omegas(values: tuple[float, ...]) -> tuple[float, ...]:
     """Five grid values spread over the grid (the nearest to each of FRESH_QUANTILES of its span,
-    ascending; fewer on a grid of fewer values): on the compare grid 0.2-5, 0.6, 1.6, 2.6, 3.6,
-    4.6, one in each of the reduced model's walk, trot, bound and pronk and one at the bound's top."""
+    ascending; fewer on a grid of fewer values): on the compare grid 0.2-5, 0.6, 1.6, 2.6, 3.6 and
+    4.6, in the reduced model's walk, trot, bound (two) and pronk going up."""
     lo, hi = min(values), max(values)
     picked = {min(values, key=lambda v: (abs(v - (lo + q * (hi - lo))), v)) for q in FRESH_QUANTILES}
     return tuple(sorted(picked))
@@ -129,7 +129,7 @@ def _fresh_starts(configs: list[Any], threads: int) -> dict[str, Any]:
              "diverged": sum(bool(m["diverged"]) for m in ms),
              "gaits_contacts": dict(sorted(Counter(_fresh_outcome(m) for m in ms).items()))}
             for w, ms in sorted(by.items())]
-    return {"duration": float(configs[0].duration) if configs else 0.0, "seeds": sorted({c.seed for c in configs}),
+    return {"duration": float(configs[0].duration), "seeds": sorted({c.seed for c in configs}),
             "starts": len(configs), "fell": sum(r["fell"] for r in rows), "diverged": sum(r["diverged"] for r in rows),
             "by_omega": rows}
 

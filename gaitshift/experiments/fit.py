@@ -261,13 +261,13 @@ class FitConfig:
             if not (math.isfinite(v) and v > 0):
                 raise GaitshiftError(f"--{name.replace('_', '-')} must be a positive number of seconds, got {v}")
         values = grid(self.start, self.stop, self.step)
+        from .episode import make_config
         for k in self.space:
             k.validate()
-            if k.parts[0] == "config" and k.parts[1] in FIT_DECIDED:
-                raise GaitshiftError(f"knob {k.path!r}: {FIT_DECIDED[k.parts[1]]}; search another setting")
             if k.parts[0] == "config":
+                if k.parts[1] in FIT_DECIDED:
+                    raise GaitshiftError(f"knob {k.path!r}: {FIT_DECIDED[k.parts[1]]}; search another setting")
                 # each end alone first: a value the setting never takes is named as the knob's
-                from .episode import make_config
                 for v in (k.low, k.high):
                     try:
                         make_config(model=self.body, **{k.parts[1]: v})

@@ -73,9 +73,7 @@ class ReducedModel:
         if "k" in values:
             if {"k_x", "k_y"} & set(values):  # which would win is not the user's to guess
                 raise GaitshiftError("k sets both k_x and k_y (KIK's alias); give k alone, or k_x and k_y")
-            k = values.pop("k")
-            values.setdefault("k_x", k)
-            values.setdefault("k_y", k)
+            values["k_x"] = values["k_y"] = values.pop("k")
         params = dataclasses.replace(base if base is not None else self.params_cls(), **values)
         validate(params)
         return params
