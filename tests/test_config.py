@@ -62,8 +62,8 @@ def test_controller_takes_every_setting_from_the_config():
         (2.0, 5.0, 1.5, "tegotae", 0.07, 0.03, 0.01, "phase", 9.0, 8.0, 0.2, 0.3, 12.0, 0.4, 6.0, 11.0)
     assert make_config(model="quadruped").swing_clear_omega_ref == 0.0  # off in the packaged body
     assert make_config(model="biped").trot_stride == 0.0
-    q = make_config(model="quadruped")  # the packaged trot's stride (docs/embodied.md 12.16)
-    assert (q.trot_stride, q.trot_stride_from, q.trot_stride_to) == (0.9, 9.72, 17.82)
+    q = make_config(model="quadruped")  # the packaged trot's stride (docs/embodied.md 12.16, 12.25)
+    assert (q.trot_stride, q.trot_stride_from, q.trot_stride_to) == (0.9, 9.50, 17.41)
     # the packaged roll leveling (12.22), off in the biped; passed on as set
     assert (q.roll_leveling, q.roll_leveling_tau, q.roll_leveling_from, q.roll_leveling_to) == (0.04, 4.0, 7.1, 7.9)
     assert make_config(model="biped").roll_leveling == 0.0
@@ -101,7 +101,7 @@ def test_controller_takes_every_setting_from_the_config():
 
 
 @pytest.mark.parametrize("model, settings, message", [
-    ("quadruped", dict(trot_stride_to=5.0), r"trot_stride_to \(5 rad/s\) must exceed trot_stride_from \(9.72"),
+    ("quadruped", dict(trot_stride_to=5.0), r"trot_stride_to \(5 rad/s\) must exceed trot_stride_from \(9.5"),
     ("quadruped", dict(trot_stride=-0.5), "trot_stride must be a finite number >= 0, got -0.5"),
     ("biped", dict(trot_stride=0.5), "does not apply to the biped"),
     ("quadruped", dict(roll_leveling_to=5.0), r"roll_leveling_to \(5 rad/s\) must exceed roll_leveling_from \(7.1"),

@@ -199,7 +199,7 @@ def test_trot_range_shows_diagonal_pairing():
     """The README's main job (omega_m 1.5, 20 s, seed 0) is a trot by its CPG phases and by its real
     foot contacts (LF with RH, RF with LH, pairs in antiphase, the classifier's 0.1 cycle), every
     foot lands once per stride and clears the floor by >= 1 cm, the contact duty factors lie in the animal trot range 0.35-0.6
-    (issue 13; measured 0.55-0.58) and it moves forward (measured 0.34 m/s)."""
+    (issue 13; measured 0.55-0.58) and it moves forward (measured 0.35 m/s)."""
     r = run_episode(EpisodeConfig(omega=1.5, duration=20.0, seed=0))
     m = r.metrics
     assert not m["fell"]
@@ -220,7 +220,7 @@ def test_trot_range_shows_diagonal_pairing():
     # unrelated to its phase gives 0.5, and the slow bound's feet, inverted, 0.20-0.43: docs 12.12)
     assert all(v > 0.75 for v in m["contact_in_stance"])
     # the twist the diagonal pairs force has the shape of Eq. (2)'s psi spring driven by the same
-    # phases (measured correlation 0.93), at under half its size (0.42: docs/embodied.md 12.8)
+    # phases (measured correlation 0.92), at under half its size (0.41: docs/embodied.md 12.8)
     assert m["springs_correlation"]["psi"] > 0.8
     assert 0.1 < m["springs_rms_ratio"]["psi"] < 1.0
 

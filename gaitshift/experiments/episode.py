@@ -206,18 +206,23 @@ class EpisodeConfig:
     down at omega_m 2.0: 12.16). Quadruped 0.9, the smallest of those tried (0.7, 0.9, 1.1) whose
     fastest trot passed 1 body length/s in nine seeds: 1.03-1.07 (0.64 without) at the same nine-seed
     agreement (12.16; seven of nine with the bound's swing feed-forward at sigma 8.1, 12.20; at the
-    packaged 7.913 three of nine, the others at 0.94-0.998, and 1.0 lost agreement in two, 12.21); 0:
-    off. A quadruped only. Above about 1.4 (fore legs, with their push) to 1.5 the packaged body's
+    packaged 7.913 three of nine, the others at 0.94-0.998, and 1.0 lost agreement in two, 12.21;
+    eight of nine with the roll leveling, 12.22, and nine with the ramp below at 7.913's cells,
+    12.25); 0: off. A quadruped only. Above about 1.4 (fore legs, with their push) to 1.5 the packaged body's
     back limit, -1.5 A (1 + trot_stride), passes the hips' ctrlrange (0.6 rad), where MuJoCo clamps
     the target. A config.json without it (written before it) runs with it at 0
     (``BEFORE_FIELD``)."""
-    trot_stride_from: float = per_body(quadruped=9.72, biped=0.0)
-    trot_stride_to: float = per_body(quadruped=17.82, biped=0.0)
+    trot_stride_from: float = per_body(quadruped=9.50, biped=0.0)
+    trot_stride_to: float = per_body(quadruped=17.41, biped=0.0)
     """rad/s: the trot's stride lengthening is 0 up to trot_stride_from and full from trot_stride_to.
-    Quadruped 9.72 and 17.82 (omega_m 1.2 and 2.2 at the sigma 8.1 they were fitted at): from one
-    cell above the trot's first (1.0) to its last, where the bound takes over (with the whole
-    lengthening at every omega the slow trot is lost, 12.16). In rad/s, as the other references: a body at another sigma keeps them
-    at the same stride frequencies."""
+    Quadruped 9.50 and 17.41, omega_m 1.2 and 2.2 at the packaged sigma 7.913: from one cell above the
+    trot's first (1.0) to its last, where the bound takes over, so that last cell gets the whole
+    lengthening (with it at every omega the slow trot is lost, 12.16). They were 9.72 and 17.82, the
+    same cells at the sigma 8.1 they were fitted at; at 7.913 those sat at 1.23-2.25 and the top cell
+    got 0.95 of it. Over 15 seeds the fastest trot is then 1.1 % faster (paired, +0.011 +- 0.006 body
+    lengths/s) and past 1 body length/s in 15 (14 before), at the same agreement; on the 0.1 grid
+    the trot ends at 2.3 going up, one cell early (docs/embodied.md 12.25). In rad/s, as the other
+    references: a body at another sigma keeps them at the same stride frequencies."""
     bound_swing_feedforward: float = per_body(quadruped=0.5024, biped=0.0)
     """The bound's swing feed-forward (0-1): in a bound's phases each swinging leg cancels this
     fraction of the suspension tendons' force on its commanded lift, in place of lift_feedforward,
