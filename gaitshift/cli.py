@@ -164,6 +164,18 @@ def _progress(args: argparse.Namespace) -> bool:
 def _run_settings(args: argparse.Namespace):
     from .reduced.simulate import RunSettings
     s = RunSettings(t_transient=args.t_transient, t_measure=args.t_measure, dt=args.dt)
+    # the options' own words first (RunSettings names its fields, and sample_dt is no option)
+    for opt, v in (("--dt", args.dt), ("--t-transient", args.t_transient), ("--t-measure", args.t_measure)):
+        if not math.isfinite(v) or v < 0 or (opt != "--t-transient" and v == 0):
+            raise GaitshiftError(f"{opt} must be a positive finite number, got {v:g}")
+    for opt, v, of in (("--dt", s.sample_dt, f"the samples' spacing {s.sample_dt:g}"),
+                       ("--t-transient", args.t_transient, f"--t-transient {args.t_transient:g}"),
+                       ("--t-measure", args.t_measure, f"--t-measure {args.t_measure:g}")):
+        n = round(v / args.dt)
+        if not math.isclose(n * args.dt, v, rel_tol=1e-9, abs_tol=1e-12) or (opt == "--dt" and n < 1):
+            fix = ("use a --dt that divides it: 0.05, 0.025, 0.01, ..." if opt == "--dt" else
+                   f"use a multiple of --dt {args.dt:g}, e.g. {max(1, n) * args.dt:g}")
+            raise GaitshiftError(f"--dt {args.dt:g} does not divide {of} into whole steps; {fix}")
     _, n_me, every = s.steps()  # whole numbers of steps, positive: checked before anything else
     samples = -(-n_me // every)
     if samples < MIN_SAMPLES:
@@ -456,6 +468,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     # 2 lanes of an up/down sweep this beats one 2-thread batch: 6.3 s against 8.4 s, README)
     executor = args.executor or ("local" if embodied else "serial")
     _check_workers(args, executor)
+    if executor == "serial" and not embodied and args.workers is not None:
+        raise GaitshiftError(f"--workers {args.workers}: a reduced sweep on the serial executor runs every lane in "
+                             "one compiled batch, with no workers; give --executor local (or dask) to use them")
     check_out_folder(args.out, "sweep")
     if embodied:
         param = args.param or "omega"
@@ -695,6 +710,19 @@ def _add_media_options(p: argparse.ArgumentParser) -> None:
     _allow_large(p)
 
 
+VIDEO_ONLY = ("fps", "width", "height", "camera", "no_overlay", "shadows")
+"""The media options only the video reads (the recording has no camera or frames)."""
+
+
+def _check_video_only(args: argparse.Namespace) -> None:
+    """A video option without --video would be ignored: refused, before any work."""
+    if not args.video:
+        given = [d for d in VIDEO_ONLY if _given(args, d)]
+        if given:
+            flag = "--" + given[0].replace("_", "-")
+            raise GaitshiftError(f"{flag} applies to --video, which is not given; give --video FILE.mp4, or leave {flag} out")
+
+
 def _check_frames(args: argparse.Namespace, span_s: float) -> None:
     from .experiments.executor import check_memory, check_size
     if not args.video:
@@ -762,10 +790,14 @@ def _protect_run_folder(out: Path, config: dict[str, Any], force: bool, ramp: li
     new = json_safe(config)
     old = _completed(old) if isinstance(old, dict) else {}
     diff = [k for k in new if old.get(k) != new[k]] + [k for k in old if k not in new]
-    # a ramp run's file records its ramp; one written before that (or by a one-omega run) records
-    # none, and then only a new ramp's absence is known, so it is compared only where recorded
-    if "omega_ramp" in stored and stored["omega_ramp"] != ramp:
+    # a ramp run's file records its ramp, a one-omega run's none: either against the other is
+    # another run (a ramp file written before the ramp was recorded reads as a one-omega run's: the
+    # safe side). Between two ramps the ramp decides omega (its first value; files written before
+    # that hold the option's default), so omega is compared through the ramp alone
+    if stored.get("omega_ramp") != ramp:
         diff.append("omega_ramp")
+    elif ramp is not None and "omega" in diff:
+        diff.remove("omega")
     if diff:
         what = f"{old.get('model', '?')} omega {old.get('omega', '?')}"
         raise GaitshiftError(f"{out} holds another run ({what}; differs in {', '.join(diff[:4])}); "
@@ -819,7 +851,13 @@ def _parse_ramp(text: str) -> list[float]:
     try:
         values = ramp_values(start, stop, step)
     except GaitshiftError as e:  # grid()'s words name --step
-        raise GaitshiftError(f"--omega-ramp {text!r}: {str(e).replace('--step', 'STEP')}") from None
+        words = str(e)
+        for opt, part in (("--step", "STEP"), ("--from", "FROM"), ("--to", "TO")):
+            words = words.replace(opt, part)
+        raise GaitshiftError(f"--omega-ramp {text!r}: {words}") from None
+    if len(set(values)) < 2:  # e.g. 1:2:5 for 1:5:2: the grid stops short of TO
+        raise GaitshiftError(f"--omega-ramp {text!r}: STEP {abs(step):g} is larger than TO - FROM {abs(stop - start):g}, "
+                             f"so the ramp holds only omega_m {values[0]:g}; give a smaller STEP, or --omega {values[0]:g}")
     return values
 
 
@@ -852,31 +890,38 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .experiments.media import check_outputs
     from .output.files import check_out_folder, dumps
     overrides = _episode_settings(args.set, RUN_DECIDED)
+    _check_video_only(args)
     if args.omega_ramp and _given(args, "omega"):
         raise GaitshiftError(f"--omega {args.omega:g} and --omega-ramp {args.omega_ramp!r}: a ramp sets omega_m "
                              "segment by segment; give one of them")
-    # a ramp run's config.json holds its ramp: --config replays it unless --omega-ramp gives another
+    # a ramp run's config.json holds its ramp: --config replays it unless --omega-ramp (or --omega) gives another
     stored_ramp = _stored_ramp(args.config) if args.config and not args.omega_ramp else None
+    if args.omega_ramp:
+        ramp, ramp_what = _parse_ramp(args.omega_ramp), f"--omega-ramp {args.omega_ramp!r}"
+    elif stored_ramp and not _given(args, "omega"):
+        ramp, ramp_what = stored_ramp, f"the omega_ramp of --config {args.config!r}"
+    else:
+        ramp = None
     # a --config file is the base; options given on the command line and --set override it
     flags = {"omega": args.omega, "duration": args.duration, "seed": args.seed, "feedback": args.feedback,
              "control_period": args.control_period, "model_file": args.model_file}
     base = _config_file(args.config, args.model, tuple(overrides), own_body=args.model_file is not None)
     given = {k: v for k, v in flags.items() if not base or _given(args, k)}
-    cfg = make_config(model=args.model, **{**flags, **base, **given, **overrides})
-    if args.omega_ramp:
-        ramp = _parse_ramp(args.omega_ramp)
-        _check_ramp(ramp, cfg, f"--omega-ramp {args.omega_ramp!r}")
-    elif stored_ramp and not _given(args, "omega"):
-        ramp = stored_ramp
-        _check_ramp(ramp, cfg, f"the omega_ramp of --config {args.config!r}")
-    else:
-        ramp = None
+    # a ramp's episode starts at its first omega_m, and each segment is checked at its own (not
+    # at --omega's default, which the ramp never runs)
+    ramp_omega = {"omega": ramp[0]} if ramp else {}
+    cfg = make_config(model=args.model, **{**flags, **base, **given, **overrides, **ramp_omega})
+    if ramp:
+        _check_ramp(ramp, cfg, ramp_what)
     sizes = cfg.preflight()  # model file, control period: before any folder or simulation
     check_size(f"the episode: {cfg.duration:g} s of body time at the {sizes['timestep']:g} s step",
                sizes["physics_steps"], "episode_physics_steps", args.allow_large, unit=" physics steps",
                eta_s=cfg.duration / 100.0)
     check_memory(f"the trajectory of {cfg.duration:g} s", sizes["bytes"], args.allow_large)
-    out = check_out_folder(args.out, "run", replace=args.force)
+    out = check_out_folder(args.out, "run")  # --force replaces a run's folder, never another command's
+    for name in RUN_FILES:
+        if (out / name).is_dir():
+            raise GaitshiftError(f"{out / name} is a folder, where run writes its {name}; use another --out")
     config = dataclasses.asdict(cfg)
     _protect_run_folder(out, config, args.force, ramp)
     if args.video or args.rrd:  # bad media options fail before the simulation
@@ -918,6 +963,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     from .experiments.media import check_outputs, load_run
     if not (args.video or args.rrd):
         raise GaitshiftError("render needs --video and/or --rrd")
+    _check_video_only(args)
     notes: list[str] = []
     config, traj = load_run(args.run_dir, notes)
     check_outputs(config, args.video, args.rrd, _video_options(args))
@@ -939,7 +985,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
     from .experiments.calibration import (CALIBRATION_LIFT, calibrate_gains, check_lift_height, lift_transmission,
                                           measure_modes, static_response)
     from .experiments.episode import body_digest, make_config
-    from .models.body import load_model
+    from .models.body import check_lift_reach, load_model
     from .models.names import SPECS, model_path
     from .output.files import dumps, versions
     from .reduced.biped import BipedParams
@@ -959,6 +1005,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
     check_lift_height(config.lift_height)
     model = load_model(args.model_file or str(model_path(args.model)))
     spec = SPECS[args.model]
+    check_lift_reach(model, spec, config.lift_height)  # a clamped lift would calibrate another H
     sigma = config.sigma
     if args.model == "quadruped":
         q = QuadrupedParams()

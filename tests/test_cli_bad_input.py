@@ -162,6 +162,21 @@ CASES = [
     (["run", "biped", "--duration", "1"], "--set", st.sampled_from(["trot_stride=0.5", "trot_stride_to=20",
                                                                   "pitch_filter_share=0.5",
                                                                   "bound_swing_feedforward=0.5"])),
+    # a lift past the lift servos' ctrlrange (0.14 m up, 0.06 m down), which MuJoCo would clamp
+    (RUN, "--set", st.sampled_from(["lift_height=0.5", "lift_height=0.15", "stance_push=0.9"])),
+    (["modes", "quadruped"], "--set", st.sampled_from(["lift_height=5", "lift_height=0.2"])),
+    # video options without --video, once silently ignored
+    (RUN, "--fps", st.sampled_from(["10", "30"])),
+    (RUN + ["--rrd", "r.rrd"], "--camera", st.just("track")),
+    (RUN, "--width", st.just("320")),
+    (["render", "nothere", "--rrd", "r.rrd"], "--fps", st.just("10")),
+    # a ramp whose step passes TO holds one omega_m
+    (RUN + ["--duration", "10"], "--omega-ramp", st.sampled_from(["1:2:5", "0.5:0.6:0.3"])),
+    # a grid whose step misses --to, a --dt that does not divide the samples' spacing, and workers
+    # a reduced sweep on the serial executor has none of
+    (SWEEP_R, "--to", st.sampled_from(["1.7", "1.25"])),
+    (SWEEP_R, "--dt", st.sampled_from(["0.1", "0.07"])),
+    (SWEEP_R, "--workers", st.sampled_from(["1", "2"])),
 ]
 
 

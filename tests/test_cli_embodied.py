@@ -211,3 +211,39 @@ def test_force_says_which_files_of_the_folder_it_leaves(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "leaves v.gif untouched" in err
     assert json.loads((out / "config.json").read_text())["config"]["model"] == "quadruped"
+
+
+def test_a_ramp_is_checked_at_its_own_omegas_and_is_another_run(tmp_path, capsys):
+    """A ramp's episode is checked and recorded at its own omega_m, not at --omega's unused default
+    1.5 (whose phase advance per 0.06 s update, 1.66 rad, passes the 1.5 rad limit where every
+    segment of 0.2:0.6:0.2 stays under it); a ramp into a one-omega run's folder is another run,
+    refused without --force."""
+    ramp = tmp_path / "ramp"
+    assert main(["run", "quadruped", "--omega-ramp", "0.2:0.6:0.2", "--control-period", "0.06", "--duration", "10",
+                 "--out", str(ramp), "--no-progress"]) == 0
+    stored = json.loads((ramp / "config.json").read_text())
+    assert stored["config"]["omega"] == 0.2 and stored["omega_ramp"] == [0.2, 0.4, 0.6, 0.4, 0.2]
+    # its own command again into its folder is the same run
+    assert main(["run", "quadruped", "--omega-ramp", "0.2:0.6:0.2", "--control-period", "0.06", "--duration", "10",
+                 "--out", str(ramp), "--no-progress"]) == 0
+    one = tmp_path / "one"
+    assert main(["run", "quadruped", "--duration", "2", "--out", str(one), "--no-progress"]) == 0
+    before = (one / "metrics.json").read_bytes()
+    capsys.readouterr()
+    assert main(["run", "quadruped", "--omega-ramp", "1:1.5:0.5", "--duration", "6", "--out", str(one)]) == 2
+    assert "omega_ramp" in capsys.readouterr().err and (one / "metrics.json").read_bytes() == before
+
+
+def test_a_diverging_run_writes_nothing_outside_its_folder(tmp_path, monkeypatch):
+    """MuJoCo's own warning handler appends to MUJOCO_LOG.TXT in the working folder; loading a body
+    replaces it, and the episode counts the warnings in its metrics (a lift servo of kp 1e8 on a 2 ms
+    step diverges within a few steps)."""
+    from gaitshift.models.names import model_path
+    body = tmp_path / "stiff.xml"
+    body.write_text(model_path("quadruped").read_text().replace('<position kp="1372"', '<position kp="1e8"', 1))
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "quadruped", "--duration", "1", "--out", "o", "--model-file", str(body),
+                 "--set", "lift_feedforward=0", "--no-progress"]) == 0
+    m = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert m["diverged"] and m["mujoco_warnings"].get("mjWARN_BADQACC", 0) >= 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o", "stiff.xml"]

@@ -218,6 +218,10 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     (["--knob", "foot:*_foot:halfwidth=0:0.04:lin"], "PATH=LOW:HIGH"),
     (["--knob", "foot:*_foot:halfwidth=a:b"], "must be numbers"),
     (["--knob", "foot:nosuch:halfwidth=0:0.04"], "no geom named 'nosuch'"),
+    # no body has a negative stiffness, damping, servo gain or foot
+    (["--knob", "joint:twist:stiffness=-300:-200"], "stiffness must be >= 0"),
+    (["--knob", "actuators:*_lift:kp=-10:5"], "kp must be >= 0"),
+    (["--knob", "foot:*_foot:halfwidth=-0.03:-0.01"], "halfwidth must be >= 0"),
     (["--knob", "config:sigma=8:10", "--knob", "config:sigma=8:9"], "each PATH once"),
     (["--knob", "config:omega=1:2"], "the grid sets omega"),
     (["--knob", "config:gain_roll=-4:-2"], "calibrated on its own body"),
@@ -451,3 +455,17 @@ def test_a_knob_corner_is_checked_as_a_trial_builds_its_points():
     with pytest.raises(GaitshiftError, match="config:sigma=16 and omega"):
         FitConfig(**dict(TINY, segment_duration=0.2, slow_duration=0.4, knobs=(Knob("config:sigma", 6.0, 16.0),)))
     FitConfig(**dict(TINY, segment_duration=0.2, slow_duration=0.4, knobs=(Knob("config:sigma", 6.0, 8.0),)))
+
+
+def test_trial_0_names_a_baseline_clipped_into_the_knobs_ranges():
+    """Trial 0 is the packaged body at its own values; where a knob's range leaves a value out it
+    is clipped in, and the fit's report and its last line say so rather than call it the packaged
+    body (the twist hinge is 150 N m/rad, docs/embodied.md 12.17)."""
+    from gaitshift.experiments.fit import _default_value, baseline_label
+    inside = FitConfig(**dict(TINY, knobs=(Knob("joint:twist:stiffness", 100.0, 200.0),)))
+    outside = FitConfig(**dict(TINY, knobs=(Knob("joint:twist:stiffness", 100.0, 120.0),)))
+    assert baseline_label(inside) == "packaged body"
+    assert _default_value(inside, inside.space[0]) == pytest.approx(150.0)
+    assert baseline_label(outside) == ("packaged body (clipped into the knobs' ranges: "
+                                       "joint:twist:stiffness 150 -> 120)")
+    assert _default_value(outside, outside.space[0]) == pytest.approx(120.0)

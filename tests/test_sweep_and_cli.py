@@ -74,7 +74,7 @@ def test_a_grid_from_the_top_sweeps_down_first_and_its_tables_say_so():
 
 def test_a_folder_another_command_wrote_is_not_written_into(tmp_path, capsys):
     """A sweep's folder refuses a run, a compare and a fit (their files would mix with its table),
-    a run's refuses a sweep, in one line, before any work; `run --force` replaces what is there."""
+    a run's refuses a sweep, in one line, before any work; `run --force` as well (it replaces a run's folder only)."""
     sweep = tmp_path / "sweep"
     assert main(["sweep", "reduced-quadruped", "--from", "1", "--to", "2", "--step", "1", "--t-measure", "5",
                  "--out", str(sweep), "--no-progress"]) == 0
@@ -92,7 +92,11 @@ def test_a_folder_another_command_wrote_is_not_written_into(tmp_path, capsys):
     capsys.readouterr()
     assert main(["sweep", "reduced-quadruped", "--from", "1", "--to", "2", "--step", "1", "--out", str(run)]) == 2
     assert "holds a run's output (trajectory.npz)" in capsys.readouterr().err
-    assert main(["run", "quadruped", "--duration", "0.5", "--out", str(sweep), "--force", "--no-progress"]) == 0
+    # --force replaces a run's folder only: in a sweep's its files would stay beside the run's, and
+    # the run's trajectory.npz would mark the folder a run's, so the sweep could not resume
+    assert main(["run", "quadruped", "--duration", "0.5", "--out", str(sweep), "--force", "--no-progress"]) == 2
+    assert "holds a sweep's output (sweep.json)" in capsys.readouterr().err
+    assert sorted(p.name for p in sweep.iterdir()) == before
 
 
 def test_json_stdout_version_and_map_tables(tmp_path, capsys):
@@ -230,3 +234,28 @@ def test_reproduce_quick_reports_every_row(tmp_path):
     report = (tmp_path / "report.md").read_text()
     assert all(f"| {i} |" in report for i in ids)
     assert (tmp_path / "fig4_quadruped_speed.png").stat().st_size > 10_000
+
+
+def test_a_diverged_point_restarts_its_lane_fresh(tmp_path):
+    """A point that diverges ends in a non-finite state, which is no start: its lane's next point
+    starts fresh, drawn from the lane's own stream, and says so (``restarted``), so the divergence is
+    that point's outcome and not every later one's (KIK at delta = 135 deg diverges at k 0.1 and 0.3;
+    from a fresh start it stands at k >= 0.4; before, the lane read "diverged" to its end). A resumed
+    sweep restarts the same way.""" 
+    import math
+    from gaitshift.experiments.store import PointStore
+    kik = get_model("kik")
+    runner = ReducedRunner(kik, kik.make_params(phase_offset=math.radians(135.0)))
+    lanes = lanes_for(grid(0.1, 0.6, 0.1), False)
+    rows = continuation(runner, "k", lanes, seed=0, progress=False)
+    gaits = [r["gait"] for r in rows]
+    assert gaits[0] == "diverged" and gaits[3:] == ["stand"] * 3
+    for prev, row in zip(rows, rows[1:]):  # the flag follows each divergence, and only a divergence
+        assert row.get("restarted", False) == (prev["gait"] == "diverged")
+        assert math.isfinite(row["v"]) or row["gait"] == "diverged"
+    # resumed after the diverged point, the next point starts from the same fresh state
+    store = PointStore(tmp_path / "store", {"test": 1})
+    first = continuation(runner, "k", [Lane(0, "up", lanes[0].values[:2])], seed=0, progress=False, store=store)
+    resumed = continuation(runner, "k", lanes, seed=0, progress=False, store=store)
+    same = lambda a, b: json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)  # (NaN phases included)
+    assert same(first, rows[:2]) and same(resumed, rows)

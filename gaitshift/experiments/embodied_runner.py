@@ -3,7 +3,8 @@
 A point continues from the previous point's end state (MuJoCo state, CPG phases, hip targets) with
 its phases kicked by the sweep's seeded perturbation; the first point starts from the home pose
 with phases drawn from the lane's random stream. A point whose body fell or diverged is recorded as
-such, and the next point of that lane restarts from home (a fall is an outcome, not a crash).
+such, and the next point of that lane restarts from home, its phases drawn from the lane's stream
+(``sweep.continuation``; a fall is an outcome, not a crash).
 
 Rows carry the reduced-model axis (``omega``, in reduced units omega_m) beside ``omega_rad_s``, and
 the interface columns ``gait`` (from the CPG phases, the reduced model's own definition), ``v``
@@ -138,8 +139,6 @@ class EmbodiedRunner:
             bad = metrics.get("fell") or metrics.get("diverged")
             if bad:
                 row["gait"] = "fell" if metrics.get("fell") else "diverged"
-            # a fall restarts the lane fresh from the next seed of its point's: the lane's own start
-            # seed at its first point, the base config's on a continued one (as before the rows
-            # named their start, so earlier stores resume to the same numbers)
-            out.append((Fresh((cfg.seed if fresh else self.base.seed) + 1) if bad else end, row))
+            # a fall or a divergence ends no start: the sweep restarts the lane fresh, from its own stream
+            out.append((None if bad else end, row))
         return out

@@ -38,7 +38,8 @@ from gaitshift.output.files import atomic_path, ensure_dir, versions, write_json
 from gaitshift.reduced import biped as reduced_biped, quadruped as reduced_quadruped
 from gaitshift.reduced.biped import BipedParams
 from gaitshift.reduced.quadruped import QuadrupedParams
-from gaitshift.models.body import DEFAULT_GAINS, Body, TrunkGains, load_model, require_names, suspension_rows
+from gaitshift.models.body import (DEFAULT_GAINS, Body, TrunkGains, check_lift_reach, load_model, require_names,
+                                   suspension_rows)
 from gaitshift.models.names import SPECS, model_path
 
 FALL_HEIGHT_FRACTION = 0.6
@@ -353,6 +354,7 @@ class EpisodeConfig:
         (physics and control steps, estimated trajectory bytes) for size limits."""
         model = _load(self)
         require_names(model, SPECS[self.model])
+        check_lift_reach(model, SPECS[self.model], self.lift_height, self.stance_push)
         dt_phys = float(model.opt.timestep)
         nsub = control_substeps(self.control_period, dt_phys)
         n_ctrl = int(round(self.duration / (nsub * dt_phys)))
@@ -1085,15 +1087,21 @@ values: what the body's read-out is compared with (``metrics.springs_echo``)."""
 
 
 def save(result: EpisodeResult, out_dir: str | os.PathLike, omega_ramp: Sequence[float] | None = None) -> Path:
-    """Write config.json, metrics.json and trajectory.npz into out_dir, each atomically; a ramp
+    """Write trajectory.npz, metrics.json and config.json into out_dir, each atomically; a ramp
     episode's segments' omega_m go into config.json as "omega_ramp" (absent for one omega), so the
-    run is replayed from that file as it ran."""
+    run is replayed from that file as it ran. config.json, which says what the folder holds, goes
+    first and comes back last: a save cut short leaves no config beside another run's files."""
     out = ensure_dir(out_dir)
     ramp = {} if omega_ramp is None else {"omega_ramp": [float(w) for w in omega_ramp]}
-    write_json(out / "config.json", {"config": dataclasses.asdict(result.config), "versions": result.versions,
-                                      "seed": result.config.seed, **ramp,
-                                      "body_sha256": result.body_sha256 or body_digest(result.config)})
-    write_json(out / "metrics.json", dict(result.metrics, versions=result.versions, seed=result.config.seed))
-    with atomic_path(out / "trajectory.npz") as tmp, open(tmp, "wb") as fh:
-        np.savez_compressed(fh, **result.trajectory)
+    try:
+        (out / "config.json").unlink(missing_ok=True)
+        with atomic_path(out / "trajectory.npz") as tmp, open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **result.trajectory)
+        write_json(out / "metrics.json", dict(result.metrics, versions=result.versions, seed=result.config.seed))
+        write_json(out / "config.json", {"config": dataclasses.asdict(result.config), "versions": result.versions,
+                                          "seed": result.config.seed, **ramp,
+                                          "body_sha256": result.body_sha256 or body_digest(result.config)})
+    except OSError as e:
+        raise GaitshiftError(f"saving the run into {out} failed ({e.strerror or e}: {e.filename or ''}); "
+                             "free space or fix the folder and run again") from None
     return out

@@ -228,6 +228,10 @@ def run_sweeps(jobs: Sequence[tuple[SweepJob, Sequence[Lane]]], *, executor: str
             _run_dask(tasks, scheduler, count, bar)
     finally:
         bar.close()
+    if count() < total:  # every task ended, yet points are missing: the workers wrote elsewhere
+        where = ", ".join(sorted({str(Path(job.store_dir)) for job, _ in jobs}))
+        raise GaitshiftError(f"the workers finished but {where} holds {count()} of {total} points: is the folder on a "
+                             "filesystem every worker shares (and writes to)? Rerun the same command to resume")
     return [store.rows() for store in stores]
 
 
@@ -293,7 +297,9 @@ def _run_dask(tasks: list[tuple[SweepJob, list[Lane]]], scheduler: str | None, c
 
 
 def store_path(out: str | os.PathLike) -> str:
-    return str(Path(out) / "store")
+    """The sweep's store, absolute: a Dask worker runs in its own folder, where a relative path
+    would put the points out of the sweep's reach."""
+    return str(Path(out).resolve() / "store")
 
 
 # -- sizes, checked before any work ------------------------------------------------------------

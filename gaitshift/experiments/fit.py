@@ -97,6 +97,11 @@ class Knob:
         if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high) \
                 or (self.log and self.low <= 0):
             raise GaitshiftError(f"knob {self.path!r}: needs finite low < high (and low > 0 on a log scale)")
+        # a stiffness, a damping, a servo gain or a foot's half-width below 0 is no body (half-width
+        # 0 is a point foot; below it MuJoCo's capsule feet would silently become spheres)
+        if parts[0] != "config" and self.low < 0:
+            raise GaitshiftError(f"knob {self.path!r}: {parts[2]} must be >= 0 (low {self.low:g}); "
+                                 "give a range from 0 up")
         if parts[0] == "config":
             from .episode import NUMERIC_FIELDS
             if parts[1] not in NUMERIC_FIELDS:
@@ -611,6 +616,8 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
     if not study.trials:
         study.enqueue_trial({k.path: _default_value(cfg, k) for k in cfg.space}, user_attrs={"baseline": True},
                             skip_if_exists=True)
+        if "clipped" in (label := baseline_label(cfg)):
+            echo(f"note: trial 0, the baseline, is the {label}")
     # a trial killed half-way stays RUNNING in the study: run its parameters again, in the same
     # order (its round's sweep resumes from its store), rather than leaving a hole
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
@@ -674,6 +681,20 @@ def _claim(out: Path, cfg: FitConfig) -> None:
 
 def _default_value(cfg: FitConfig, knob: Knob) -> float:
     """The packaged body's (or the user's MJCF's) current value of a knob, clipped into its range."""
+    return float(min(max(_current_value(cfg, knob), knob.low), knob.high))
+
+
+def baseline_label(cfg: FitConfig) -> str:
+    """What trial 0 is: the packaged body (or the user's MJCF), or, where a knob's range leaves out
+    its current value, that body clipped into the ranges, which the label names."""
+    who = "your body" if cfg.model_file else "packaged body"
+    out = [f"{k.path} {v:g} -> {min(max(v, k.low), k.high):g}" for k in cfg.space
+           for v in (_current_value(cfg, k),) if not k.low <= v <= k.high]
+    return f"{who} (clipped into the knobs' ranges: {'; '.join(out)})" if out else who
+
+
+def _current_value(cfg: FitConfig, knob: Knob) -> float:
+    """The packaged body's (or the user's MJCF's) current value of a knob."""
     from . import episode
     kind, *rest = knob.parts
     if kind == "config":
@@ -693,7 +714,7 @@ def _default_value(cfg: FitConfig, knob: Knob) -> float:
         else:
             ids = [i for i in range(m.nu) if fnmatch.fnmatch(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or "", name)]
             v = m.actuator_gainprm[ids[0], 0] if attr == "kp" else -m.actuator_biasprm[ids[0], 2]
-    return float(min(max(float(v), knob.low), knob.high))
+    return float(v)
 
 
 def _first(m: mujoco.MjModel, obj: mujoco.mjtObj, n: int, pattern: str) -> int:
@@ -759,7 +780,7 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
            f"{picked['score']:.3f}, contact agreement {picked['agreement_contacts']:.2f})" if picked else "")
     echo(f"fit {cfg.body}: {len(complete)} trials; best #{best.number}{how}; training score {best.value:.3f} "
          f"(contact agreement {best.user_attrs.get('agreement_contacts', math.nan):.2f}); held-out: score "
-         f"{held['score']:.3f}, contact agreement {held['agreement_contacts']:.2f} (packaged body "
+         f"{held['score']:.3f}, contact agreement {held['agreement_contacts']:.2f} ({baseline_label(cfg)} "
          f"{base_held['agreement_contacts']:.2f}); body {out / 'best' / 'body.xml'}")
     return summary
 
@@ -827,8 +848,8 @@ def _report(out: Path, cfg: FitConfig, s: dict[str, Any], reduced: Sequence[dict
              "|" + "---|" * ncol,
              row(f"best (trial {s['best_trial']}), training", s["train"]),
              row("best, held-out", s["holdout"]),
-             row("packaged body, training", s["baseline_train"]),
-             row("packaged body, held-out", s["baseline_holdout"]), ""]
+             row(f"{baseline_label(cfg)}, training", s["baseline_train"]),
+             row(f"{baseline_label(cfg)}, held-out", s["baseline_holdout"]), ""]
     if s.get("validation"):
         lines += [f"The best is, of the {len(s['validation'])} best trials by training score, the best on "
                   f"{_count(cfg.judging.replicates, 'validation replicate')} (seed {cfg.validation_seed}):", "",

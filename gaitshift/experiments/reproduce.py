@@ -141,9 +141,9 @@ def reproduce(out: str | Path, cfg: ReproduceConfig = ReproduceConfig(), *, prog
             f"up and down differ at ω ∈ {_ranges(diff, step)} (gaits {', '.join(hyst_gaits)})",
             "reproduced" if len(diff) >= 2 else "not reproduced"))
 
-    map_step = 0.2 if cfg.quick else 0.1
+    map_step, map_top = (0.2, 3.9) if cfg.quick else (0.1, 4.0)  # (the quick grid's last value is 3.9)
     gammas = grid(0.5, 5.0, 0.5 if cfg.quick else 0.25)
-    qmap = _sweep("quadruped", "omega", 0.5, 4.0, map_step, cfg, progress, second=("gamma_x", gammas),
+    qmap = _sweep("quadruped", "omega", 0.5, map_top, map_step, cfg, progress, second=("gamma_x", gammas),
                   settings=dataclasses.replace(cfg.settings, t_measure=min(cfg.settings.t_measure, 60.0)))
     write_csv(out / "map_quadruped_omega_gamma_x.csv", qmap.rows)
     figures.gait_map_figure(out / "fig3_quadruped_map.png", qmap.rows, "omega", "gamma_x",
@@ -305,6 +305,7 @@ def _k2_map(cfg: ReproduceConfig, progress: bool) -> tuple[list[dict[str, Any]],
                           "peak_k": best["k"] if best else None, "peak_v": best["v"] if best else None,
                           "interior": bool(best and walk[0]["k"] < best["k"] < walk[-1]["k"]),
                           "diverged": any(r["gait"] == "diverged" for r in rs),
+                          "diverged_k": [r["k"] for r in rs if r["gait"] == "diverged"],
                           "x_amp_falls": bool(walk) and all(b["X_amp"] < a["X_amp"] for a, b in zip(walk, walk[1:]))})
     return peaks, table
 
@@ -331,7 +332,9 @@ def _k2_row(peaks: Sequence[dict[str, Any]], cfg: ReproduceConfig) -> Row:
                  if hip else "no hip-sway offset sustains a gait")
     diverged = sorted(q["offset_deg"] for q in peaks if q["phase_source"] == "hip" and q["diverged"])
     if diverged:
-        parts.append(f"δ ∈ {_ranges(diverged, step)}° diverge")
+        ks = [k for q in peaks if q["phase_source"] == "hip" and q["diverged"] for k in q["diverged_k"]]
+        parts.append(f"δ ∈ {_ranges(diverged, step)}° diverge at k {min(ks):g}–{max(ks):g} (the lane then restarts "
+                     "from fresh phases)")
     if hits:
         hit_text = ", ".join(f"δ = {q['offset_deg']}° ({q['phase_source']}): k = {q['peak_k']:g}"
                              + (", X_amp falling at every step (K3)" if q["x_amp_falls"] else "") for q in hits)

@@ -24,8 +24,16 @@ from ..output.files import atomic_path, clean_stale, ensure_dir
 _NAME = re.compile(r"L(\d{4})-P(\d{5})\.pkl$")
 
 
+STORE_FORMAT = 2
+"""What a store's points mean beyond the sweep's identity, recorded beside it: 2, a lane that fell
+or diverged restarts from its own random stream (1: from a fixed seed, and a diverged reduced
+lane carried its non-finite state on). A store of another format is refused, not mixed."""
+
+
 def _identity_text(identity: dict[str, Any]) -> str:
-    return json.dumps(identity, sort_keys=True, default=str)
+    import gaitshift
+    return json.dumps({**identity, "store": {"format": STORE_FORMAT, "gaitshift": gaitshift.__version__}},
+                      sort_keys=True, default=str)
 
 
 class PointStore:
@@ -52,6 +60,17 @@ class PointStore:
         except (OSError, UnicodeDecodeError):
             old = None
         if old != _identity_text(identity):
+            try:
+                stored = json.loads(old or "")
+                same_sweep = {k: v for k, v in stored.items() if k != "store"} == json.loads(
+                    json.dumps(identity, default=str))
+            except (ValueError, AttributeError):
+                same_sweep = False
+            if same_sweep:
+                by = stored.get("store", {"format": 1})
+                raise GaitshiftError(f"{root} holds this sweep's points from gaitshift {by.get('gaitshift', 'before 0.1.0')} "
+                                     f"(store format {by.get('format', 1)}; this one writes {STORE_FORMAT}), which would "
+                                     f"mix with today's; delete {root} to start over, or use another --out")
             raise GaitshiftError(f"{root} holds points of a different sweep; use another --out "
                                  f"or delete {root} to start over")
 

@@ -36,7 +36,8 @@ class PointRunner(Protocol):
 
     def run_points(self, states: Sequence[Any], values: Sequence[dict[str, float]]
                    ) -> list[tuple[Any, dict[str, Any]]]:
-        """Run each (start state, parameter values) pair; return (end state, metrics) per point."""
+        """Run each (start state, parameter values) pair; return (end state, metrics) per point, the
+        end state None where the point fell or diverged (its lane's next point starts fresh)."""
         ...
 
 
@@ -76,6 +77,11 @@ def grid(start: float, stop: float, step: float,
     n = int(math.floor((stop - start) / step + 1e-9)) + 1
     if n > 100_000:
         raise GaitshiftError(f"the grid would have {n} points; use a larger {names[2]}")
+    last = round(start + (n - 1) * step, 12)
+    if abs(last - stop) > 1e-6 * abs(step):  # the grid is inclusive: a step that misses stop would drop it
+        raise GaitshiftError(f"{names[2]} {step:g} from {names[0]} {start:g} does not land on {names[1]} {stop:g} "
+                             f"(the last value would be {last:g}); give {names[1]} {last:g}, or a {names[2]} that "
+                             f"divides {abs(stop - start):g}")
     return tuple(round(start + i * step, 12) for i in range(n))
 
 
@@ -133,6 +139,11 @@ def loop_units(lanes: Sequence[Lane]) -> list[list[Lane]]:
     return list(units.values())
 
 
+RESTART_STREAM = 1
+"""The fourth key of a restart's random stream, [seed, lane stream, point, RESTART_STREAM]: the
+perturbations draw from [seed, lane stream, point]."""
+
+
 def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed: int = 0,
                  perturbation: float = 1e-2, progress: bool = True, store: Any | None = None
                  ) -> list[dict[str, Any]]:
@@ -149,6 +160,7 @@ def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed
     loop_units(lanes)  # every followed lane is here and starts fresh
     rows: dict[tuple[int, int], dict[str, Any]] = {}
     states: dict[int, Any] = {}
+    restarting: set[int] = set()  # lanes whose next point starts fresh after a fall or a divergence
     next_index: dict[int, int] = {}
     done = store.done() if store is not None else {}
     for lane in lanes:
@@ -158,7 +170,10 @@ def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed
             # the lane's own label: a store written when a grid from the top was labelled "up"
             rows[(lane.id, j)] = dict(store.load(lane.id, j)["row"], direction=lane.direction)
         if n:
-            states[lane.id] = store.load(lane.id, n - 1)["end_state"]
+            last = store.load(lane.id, n - 1)
+            states[lane.id] = last["end_state"]
+            if last["row"].get("gait") in ("fell", "diverged"):
+                restarting.add(lane.id)
         elif lane.follows is None:
             states[lane.id] = runner.initial_state(np.random.default_rng([seed, lane.rng_id]))
     bar = tqdm(total=n_points * len(lanes), initial=len(rows), desc=f"{runner.name} {param}", unit="pt",
@@ -175,12 +190,22 @@ def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed
             for l in batch:
                 if j == 0 and l.follows is not None:
                     states[l.id] = states[l.follows]
+                    if l.follows in restarting:
+                        restarting.add(l.id)
             starts = [runner.perturb(states[l.id], np.random.default_rng([seed, l.rng_id, j]), perturbation)
                       for l in batch]
             values = [{**l.fixed, param: l.values[j]} for l in batch]
             for lane, v, (end, metrics) in zip(batch, values, runner.run_points(starts, values)):
                 row = {"model": runner.name, "direction": lane.direction, "lane": lane.id, "index": j,
                        **v, **metrics}
+                if lane.id in restarting:  # (an embodied row names its fresh start itself)
+                    row.setdefault("restarted", True)
+                    restarting.discard(lane.id)
+                if end is None:
+                    # the point fell or diverged: its end is no start, so the lane's next point starts
+                    # fresh, drawn from the lane's own stream (stored as the end, so a resume agrees)
+                    end = runner.initial_state(np.random.default_rng([seed, lane.rng_id, j, RESTART_STREAM]))
+                    restarting.add(lane.id)
                 if store is not None:
                     store.save(lane.id, j, row, end)
                 rows[(lane.id, j)] = row

@@ -73,7 +73,21 @@ def load_model(path: str) -> mujoco.MjModel:
         msg = " ".join(str(exc).split())
         raise GaitshiftError(f"cannot load MJCF model {path!r}: {msg}") from None
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
+    _count_warnings_only()
     return model
+
+
+def _ignore_warning(_message: str) -> None:
+    pass
+
+
+def _count_warnings_only() -> None:
+    """MuJoCo's default warning handler appends each warning to MUJOCO_LOG.TXT in the working
+    folder, outside every --out, and prints it; a gaitshift episode counts the warnings in its
+    metrics (``mujoco_warnings``, from MjData's counters, which do not go through the handler) and
+    reports a divergence there, so the handler is replaced, once a body is loaded (not at import)."""
+    if mujoco.get_mju_user_warning() is not _ignore_warning:
+        mujoco.set_mju_user_warning(_ignore_warning)
 
 
 def missing_names(model: mujoco.MjModel, spec: BodySpec) -> list[str]:
@@ -99,6 +113,30 @@ def require_names(model: mujoco.MjModel, spec: BodySpec) -> None:
     if missing:
         raise GaitshiftError(f"the model lacks {', '.join(missing)}: a {spec.kind} model needs "
                              "each (see gaitshift/models/names.py for the names a body needs)")
+    for leg in spec.leg_names:  # the loads are one value per foot: a touch sensor's
+        i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, spec.touch_sensor(leg))
+        if model.sensor_type[i] != mujoco.mjtSensor.mjSENS_TOUCH:
+            raise GaitshiftError(f"sensor {spec.touch_sensor(leg)!r} is a {mujoco.mjtSensor(model.sensor_type[i]).name} "
+                                 "sensor; the foot loads are read from a <touch> sensor of that name")
+
+
+def check_lift_reach(model: mujoco.MjModel, spec: BodySpec, lift_height: float, stance_push: float = 0.0) -> None:
+    """A lift of H (and a stance extension of stance_push H) inside every lift actuator's ctrlrange,
+    where MuJoCo would clamp the target and the run would not be the H its config records (nor the
+    gains a calibration at H gives); one line naming the range."""
+    for leg in spec.leg_names:
+        name = spec.lift_joint(leg)
+        i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+        if i < 0 or not model.actuator_ctrllimited[i]:
+            continue
+        lo, hi = (float(x) for x in model.actuator_ctrlrange[i])
+        if lift_height > hi:
+            raise GaitshiftError(f"lift_height {lift_height:g} m passes actuator {name}'s ctrlrange top {hi:g} m, "
+                                 f"where MuJoCo clamps the lift; give lift_height <= {hi:g} (in metres)")
+        if stance_push > 0.0 and -stance_push * lift_height < lo:
+            raise GaitshiftError(f"stance_push {stance_push:g} x lift_height {lift_height:g} m extends the stance leg "
+                                 f"past actuator {name}'s ctrlrange bottom {lo:g} m; give stance_push x lift_height "
+                                 f"<= {-lo:g}")
 
 
 class Body:

@@ -19,6 +19,7 @@ from .files import atomic_path
 GAIT_COLORS = {
     "stand": "#9e9e9e", "walk": "#1f77b4", "trot": "#2ca02c", "pace": "#ff7f0e",
     "bound": "#d62728", "pronk": "#9467bd", "hop": "#9467bd", "other": "#222222", "diverged": "#ffbf00",
+    "fell": "#8c564b",
 }
 
 
@@ -127,7 +128,9 @@ def speed_figure(path: str | os.PathLike, rows: Sequence[dict[str, Any]], param:
                  ylabel: str = "mean speed v") -> None:
     """Fig. 4 style: v against the swept parameter, up (red line) and down (green), points by gait."""
     fig, ax = _subplots(figsize=(7, 4))
-    _up_down_by_gait(ax, rows, param, lambda r: float(r["v"]), "gait", fontsize=8)
+    # a body point that fell or diverged at once has no speed: left out (the helper skips None)
+    _up_down_by_gait(ax, rows, param, lambda r: None if r.get("v") in (None, "") else float(r["v"]), "gait",
+                     fontsize=8)
     ax.set_xlabel(param); ax.set_ylabel(ylabel); ax.set_title(title)
     _save(fig, path)
 
@@ -164,8 +167,9 @@ def kik_figure(path: str | os.PathLike, rows: Sequence[dict[str, Any]], param: s
         x = np.array([float(r[param]) for r in rs])
         a.plot(x, [float(r["v"]) for r in rs], "o-", ms=3, color=color, label=direction)
         b.plot(x, [float(r["X_amp"]) for r in rs], "o-", ms=3, color=color, label=direction)
-    a.set_xlabel("k = k_x = k_y"); a.set_ylabel("v"); a.legend()
-    b.set_xlabel("k = k_x = k_y"); b.set_ylabel("X_amp")
+    xlabel = "k = k_x = k_y" if param == "k" else param  # only k moves both springs
+    a.set_xlabel(xlabel); a.set_ylabel("v"); a.legend()
+    b.set_xlabel(xlabel); b.set_ylabel("X_amp")
     fig.suptitle("KIK model")
     _save(fig, path)
 

@@ -66,13 +66,13 @@ OUTPUT_MARKERS = {"run": ("trajectory.npz",), "sweep": ("sweep.json", "store/ide
 """The files that say which command wrote a folder (a sweep's store is there before its table)."""
 
 
-def check_out_folder(path: str | os.PathLike, kind: str, *, replace: bool = False) -> Path:
+def check_out_folder(path: str | os.PathLike, kind: str) -> Path:
     """``check_creatable``, and a folder another command wrote (``OUTPUT_MARKERS``) is refused, so
-    ``kind``'s files never mix with its (``replace``: `run --force`, which replaces the folder)."""
+    ``kind``'s files never mix with its (`run --force` too: it replaces a run's folder only)."""
     p = check_creatable(path)
     for other, markers in OUTPUT_MARKERS.items():
         found = next((m for m in markers if (p / m).exists()), None)
-        if other != kind and found and not replace:
+        if other != kind and found:
             raise GaitshiftError(f"{p} holds a {other}'s output ({found}); give {kind} another --out")
     return p
 

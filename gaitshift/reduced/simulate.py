@@ -152,7 +152,10 @@ class ReducedRunner:
                    ) -> list[tuple[np.ndarray, dict[str, Any]]]:
         params = [self.model.make_params(self.base, **v) for v in values]
         batch = simulate(self.model, params, np.stack(states), self.settings)
-        return [(batch.end_state[i], measure(self.model, params[i], batch, i)) for i in range(len(params))]
+        # a diverged point's end is no start (its non-finite state would carry the divergence down
+        # the lane): None, and the sweep restarts the lane fresh
+        return [(batch.end_state[i] if np.all(np.isfinite(batch.end_state[i])) else None,
+                 measure(self.model, params[i], batch, i)) for i in range(len(params))]
 
 
 def run_single(model: ReducedModel, params: Any, *, seed: int = 0, settings: RunSettings = RunSettings(),
