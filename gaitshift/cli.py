@@ -563,6 +563,9 @@ def cmd_stability(args: argparse.Namespace) -> int:
     model = get_model(args.model)
     if model.is_kik:
         raise GaitshiftError("stability is defined for the CPG models (biped, quadruped), not KIK")
+    if args.workers is not None and not args.gaits:
+        raise GaitshiftError(f"--workers {args.workers} is for --gaits (the standstill's analysis runs in this process); "
+                             "give --gaits, or leave --workers out")
     values = _settings(args.set)
     params = model.make_params(**values)
     _check_resolution(model, params, STABILITY_DT, what=None)

@@ -177,6 +177,7 @@ CASES = [
     (SWEEP_R, "--to", st.sampled_from(["1.7", "1.25"])),
     (SWEEP_R, "--dt", st.sampled_from(["0.1", "0.07"])),
     (SWEEP_R, "--workers", st.sampled_from(["1", "2"])),
+    (["stability", "quadruped"], "--workers", st.just("2")),  # for --gaits only
 ]
 
 
