@@ -851,6 +851,9 @@ def _parse_ramp(text: str) -> list[float]:
               if math.isfinite(start) and math.isfinite(stop) else "0.4:4.8:0.4")
         raise GaitshiftError(f"--omega-ramp {text!r}: FROM, TO and STEP must be finite and STEP must point from "
                              f"FROM to TO (the ramp goes up to TO and back), e.g. {eg}")
+    if stop == start:
+        raise GaitshiftError(f"--omega-ramp {text!r}: FROM equals TO, and a ramp needs two omega_m; give TO above "
+                             f"FROM, or --omega {start:g}")
     try:
         values = ramp_values(start, stop, step)
     except GaitshiftError as e:  # grid()'s words name --step
@@ -858,9 +861,6 @@ def _parse_ramp(text: str) -> list[float]:
         for opt, part in (("--step", "STEP"), ("--from", "FROM"), ("--to", "TO")):
             words = words.replace(opt, part)
         raise GaitshiftError(f"--omega-ramp {text!r}: {words}") from None
-    if len(set(values)) < 2:  # e.g. 1:2:5 for 1:5:2: the grid stops short of TO
-        raise GaitshiftError(f"--omega-ramp {text!r}: STEP {abs(step):g} is larger than TO - FROM {abs(stop - start):g}, "
-                             f"so the ramp holds only omega_m {values[0]:g}; give a smaller STEP, or --omega {values[0]:g}")
     return values
 
 

@@ -169,7 +169,6 @@ CASES = [
     (RUN, "--fps", st.sampled_from(["10", "30"])),
     (RUN + ["--rrd", "r.rrd"], "--camera", st.just("track")),
     (RUN, "--width", st.just("320")),
-    (["render", "nothere", "--rrd", "r.rrd"], "--fps", st.just("10")),
     # a ramp whose step passes TO holds one omega_m
     (RUN + ["--duration", "10"], "--omega-ramp", st.sampled_from(["1:2:5", "0.5:0.6:0.3"])),
     # a grid whose step misses --to, a --dt that does not divide the samples' spacing, and workers

@@ -247,3 +247,14 @@ def test_a_diverging_run_writes_nothing_outside_its_folder(tmp_path, monkeypatch
     m = json.loads((tmp_path / "o" / "metrics.json").read_text())
     assert m["diverged"] and m["mujoco_warnings"].get("mjWARN_BADQACC", 0) >= 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o", "stiff.xml"]
+
+
+def test_video_options_without_a_video_are_refused(tmp_path, capsys):
+    """--fps, --width, --camera ... shape only the video: given without --video (a saved run
+    rendered to a recording only) they would be ignored, so they are refused in one line."""
+    out = tmp_path / "run"
+    assert main(["run", "quadruped", "--duration", "0.5", "--out", str(out), "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["render", str(out), "--rrd", str(tmp_path / "r.rrd"), "--fps", "10"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--fps applies to --video" in err and not (tmp_path / "r.rrd").exists()

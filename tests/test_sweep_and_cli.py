@@ -253,9 +253,39 @@ def test_a_diverged_point_restarts_its_lane_fresh(tmp_path):
     for prev, row in zip(rows, rows[1:]):  # the flag follows each divergence, and only a divergence
         assert row.get("restarted", False) == (prev["gait"] == "diverged")
         assert math.isfinite(row["v"]) or row["gait"] == "diverged"
-    # resumed after the diverged point, the next point starts from the same fresh state
-    store = PointStore(tmp_path / "store", {"test": 1})
-    first = continuation(runner, "k", [Lane(0, "up", lanes[0].values[:2])], seed=0, progress=False, store=store)
-    resumed = continuation(runner, "k", lanes, seed=0, progress=False, store=store)
+    # resumed after any point (right after a divergence: cuts 1 and 3), the rows are the same
     same = lambda a, b: json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)  # (NaN phases included)
-    assert same(first, rows[:2]) and same(resumed, rows)
+    for cut in range(1, len(rows)):
+        store = PointStore(tmp_path / f"store{cut}", {"test": 1})
+        first = continuation(runner, "k", [Lane(0, "up", lanes[0].values[:cut])], seed=0, progress=False, store=store)
+        resumed = continuation(runner, "k", lanes, seed=0, progress=False, store=store)
+        assert same(first, rows[:cut]) and same(resumed, rows), cut
+
+
+def test_a_store_of_another_format_is_refused_and_missing_points_are_an_error(tmp_path, monkeypatch):
+    """A store whose identity.json records no format (written before restarts drew from the lane's
+    stream) holds rows that would not mix with today's: refused, naming the format, while a store of
+    today's format resumes whatever gaitshift version wrote it; and a sweep whose workers finish
+    with points missing from the store (a Dask worker writing elsewhere) is an error, not a short
+    table."""
+    from gaitshift.experiments import executor
+    from gaitshift.experiments.executor import SweepJob, run_sweep
+    from gaitshift.experiments.store import STORE_FORMAT, PointStore
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "identity.json").write_text(json.dumps({"sweep": 1}))
+    with pytest.raises(GaitshiftError, match="store format 1"):
+        PointStore(old, {"sweep": 1})
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "identity.json").write_text(json.dumps({"sweep": 1, "store": {"format": STORE_FORMAT,
+                                                                            "gaitshift": "99.0"}}))
+    PointStore(other, {"sweep": 1})  # another release, the same format: resumes
+    with pytest.raises(GaitshiftError, match="different sweep"):
+        PointStore(other, {"sweep": 2})
+    from gaitshift.reduced.simulate import ReducedRunnerSpec
+    spec = ReducedRunnerSpec("biped", get_model("biped").params_cls(), RunSettings(t_transient=0.0, t_measure=5.0))
+    job = SweepJob(spec, "omega", 0, 1e-2, executor.store_path(tmp_path / "s"), {"t": 1})
+    monkeypatch.setattr(executor, "_run_local", lambda *a, **k: None)  # workers that wrote nothing here
+    with pytest.raises(GaitshiftError, match="holds 0 of 2 points"):
+        run_sweep(job, lanes_for((1.0, 1.5), False), executor="local", workers=1, progress=False)

@@ -354,7 +354,7 @@ class EpisodeConfig:
         (physics and control steps, estimated trajectory bytes) for size limits."""
         model = _load(self)
         require_names(model, SPECS[self.model])
-        check_lift_reach(model, SPECS[self.model], self.lift_height, self.stance_push)
+        self.check_lift_reach(model)
         dt_phys = float(model.opt.timestep)
         nsub = control_substeps(self.control_period, dt_phys)
         n_ctrl = int(round(self.duration / (nsub * dt_phys)))
@@ -363,6 +363,13 @@ class EpisodeConfig:
         row = 8 * (5 * n + 3 * model.nu + (model.nq + model.nv if self.record else 0) + 8) * 2 + 160
         return {"timestep": dt_phys, "substeps": nsub, "control_steps": n_ctrl,
                 "physics_steps": n_ctrl * nsub, "bytes": (n_ctrl + 1) * row}
+
+    def check_lift_reach(self, model: mujoco.MjModel | None = None) -> None:
+        """The lift H and the stance extension inside the body's lift servos' ctrlrange
+        (``models.body.check_lift_reach``); every end of a sweep or corner of a fit is checked, since
+        lift_height and stance_push can be swept or searched."""
+        check_lift_reach(model if model is not None else _load(self), SPECS[self.model], self.lift_height,
+                         self.stance_push)
 
     def gains(self) -> TrunkGains:
         g = TrunkGains(k_roll=self.gain_roll, k_pitch=self.gain_pitch, k_twist=self.gain_twist)

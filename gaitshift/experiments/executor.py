@@ -405,6 +405,8 @@ def check_embodied_cost(spec: Any, lanes: Sequence[Lane], param: str, workers: i
             sim_s += sweeps * spec.seconds(float(point["omega"]), float(point["sigma"]))
     check_size(f"{what}: {points:,} points of body time", sim_s, "embodied_sim_s", allow_large, unit=" s",
                eta_s=sim_s / EMBODIED_REALTIME / max(1, min(workers, sweeps * len(loop_units(lanes)))))
+    for c in ends.values():  # a swept lift_height or stance_push reaches its servos' range at either end
+        c.check_lift_reach()
     if ends:
         worst = max(ends.values(), key=lambda c: (c.duration, c.omega))
         sizes = worst.preflight()

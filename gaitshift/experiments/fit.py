@@ -296,7 +296,8 @@ class FitConfig:
         for corner in corners:
             for w in omegas:
                 try:
-                    runner.config_for({"omega": w, **{k.parts[1]: v for k, v in corner.items()}}, 0)
+                    # (the lift too: a clamped one would be calibrated and run as another H)
+                    runner.config_for({"omega": w, **{k.parts[1]: v for k, v in corner.items()}}, 0).check_lift_reach()
                 except GaitshiftError as exc:
                     at = ", ".join(f"{k.path}={v:g}" for k, v in corner.items())
                     raise GaitshiftError(f"the knobs at {at} and omega {w:g} (the grid's "
@@ -535,7 +536,9 @@ def candidate_lanes(cfg: FitConfig, candidates: Sequence[Candidate]) -> list[Lan
     held on them: candidate j's lanes are numbered from 2 x replicates x j (their stored points)
     and draw the random streams of lanes 0 ... 2 x replicates - 1, the ones they draw alone."""
     per = 2 * cfg.replicates
-    return [Lane(per * j + lane.id, lane.direction, lane.values, fixed=dict(cand.overrides), stream=lane.id,
+    # the body file absolute: a Dask worker runs in a folder of its own
+    return [Lane(per * j + lane.id, lane.direction, lane.values,
+                 fixed=dict(cand.overrides, model_file=str(Path(cand.xml_path).resolve())), stream=lane.id,
                  follows=None if lane.follows is None else per * j + lane.follows)
             for j, cand in enumerate(candidates) for lane in replicate_lanes(cfg.grid, cfg.replicates, cfg.loop)]
 
@@ -574,7 +577,7 @@ def _evaluate_batch(cfg: FitConfig, candidates: Sequence[Candidate], reduced: Se
               for c in candidates]
     identity = {"fit": cfg.body, "grid": list(cfg.grid), "seed": seed, "replicates": cfg.replicates,
                 "spec": spec_identity(spec), "candidates": bodies}
-    job = SweepJob(spec, "omega", seed, 1e-2, str(store_dir), identity)
+    job = SweepJob(spec, "omega", seed, 1e-2, str(Path(store_dir).resolve()), identity)  # (absolute: as above)
     rows = run_sweep(job, candidate_lanes(cfg, candidates), executor=executor, workers=workers,
                      scheduler=scheduler, progress=False)
     per = 2 * cfg.replicates

@@ -332,9 +332,9 @@ def _k2_row(peaks: Sequence[dict[str, Any]], cfg: ReproduceConfig) -> Row:
                  if hip else "no hip-sway offset sustains a gait")
     diverged = sorted(q["offset_deg"] for q in peaks if q["phase_source"] == "hip" and q["diverged"])
     if diverged:
-        ks = [k for q in peaks if q["phase_source"] == "hip" and q["diverged"] for k in q["diverged_k"]]
-        parts.append(f"δ ∈ {_ranges(diverged, step)}° diverge at k {min(ks):g}–{max(ks):g} (the lane then restarts "
-                     "from fresh phases)")
+        ks = sorted({k for q in peaks if q["phase_source"] == "hip" and q["diverged"] for k in q["diverged_k"]})
+        parts.append(f"δ ∈ {_ranges(diverged, step)}° diverge at k = {', '.join(f'{k:g}' for k in ks)} (the lane "
+                     "then restarts from fresh phases)")
     if hits:
         hit_text = ", ".join(f"δ = {q['offset_deg']}° ({q['phase_source']}): k = {q['peak_k']:g}"
                              + (", X_amp falling at every step (K3)" if q["x_amp_falls"] else "") for q in hits)

@@ -31,9 +31,24 @@ lane carried its non-finite state on). A store of another format is refused, not
 
 
 def _identity_text(identity: dict[str, Any]) -> str:
+    """identity.json's text: the sweep's identity, the store's format and, for information only (a
+    release that keeps the format resumes its stores), the gaitshift that wrote it."""
     import gaitshift
     return json.dumps({**identity, "store": {"format": STORE_FORMAT, "gaitshift": gaitshift.__version__}},
                       sort_keys=True, default=str)
+
+
+def _compared(text: str | None) -> tuple[Any, int | None]:
+    """(the sweep's identity, the store's format) read from identity.json's text; (None, None) where
+    it is unreadable; format 1 where it records none (stores written before the format was)."""
+    try:
+        stored = json.loads(text or "")
+    except ValueError:
+        return None, None
+    if not isinstance(stored, dict):
+        return None, None
+    store = stored.pop("store", None)
+    return stored, store.get("format") if isinstance(store, dict) else 1
 
 
 class PointStore:
@@ -59,20 +74,15 @@ class PointStore:
             old = ident.read_text()
         except (OSError, UnicodeDecodeError):
             old = None
-        if old != _identity_text(identity):
-            try:
-                stored = json.loads(old or "")
-                same_sweep = {k: v for k, v in stored.items() if k != "store"} == json.loads(
-                    json.dumps(identity, default=str))
-            except (ValueError, AttributeError):
-                same_sweep = False
-            if same_sweep:
-                by = stored.get("store", {"format": 1})
-                raise GaitshiftError(f"{root} holds this sweep's points from gaitshift {by.get('gaitshift', 'before 0.1.0')} "
-                                     f"(store format {by.get('format', 1)}; this one writes {STORE_FORMAT}), which would "
-                                     f"mix with today's; delete {root} to start over, or use another --out")
+        stored, fmt = _compared(old)
+        given, _ = _compared(json.dumps(identity, sort_keys=True, default=str))  # (an identity.json's own text too)
+        if stored != given:
             raise GaitshiftError(f"{root} holds points of a different sweep; use another --out "
                                  f"or delete {root} to start over")
+        if fmt != STORE_FORMAT:
+            raise GaitshiftError(f"{root} holds this sweep's points in store format {fmt} (an earlier gaitshift; this "
+                                 f"one writes {STORE_FORMAT}), whose rows would not mix with today's; delete {root} to "
+                                 "start over, or use another --out")
 
     def _path(self, lane: int, index: int) -> Path:
         return self.points / f"L{lane:04d}-P{index:05d}.pkl"

@@ -79,6 +79,9 @@ def grid(start: float, stop: float, step: float,
         raise GaitshiftError(f"the grid would have {n} points; use a larger {names[2]}")
     last = round(start + (n - 1) * step, 12)
     if abs(last - stop) > 1e-6 * abs(step):  # the grid is inclusive: a step that misses stop would drop it
+        if n == 1:
+            raise GaitshiftError(f"{names[2]} {step:g} is larger than {names[1]} {stop:g} - {names[0]} {start:g}: the "
+                                 f"grid would hold {start:g} alone; give a {names[2]} that divides {abs(stop - start):g}")
         raise GaitshiftError(f"{names[2]} {step:g} from {names[0]} {start:g} does not land on {names[1]} {stop:g} "
                              f"(the last value would be {last:g}); give {names[1]} {last:g}, or a {names[2]} that "
                              f"divides {abs(stop - start):g}")

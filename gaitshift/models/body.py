@@ -65,6 +65,7 @@ def load_model(path: str) -> mujoco.MjModel:
     diverged simulation keeps its non-finite state, which the engine reports as a divergence,
     instead of silently restarting); a missing or malformed file is a GaitshiftError with
     MuJoCo's message."""
+    _count_warnings_only()  # before compiling: a compiler's warning would reach the log file too
     try:
         spec = mujoco.MjSpec.from_file(str(path))
         spec.nuserdata += USERDATA_SLOTS
@@ -73,7 +74,6 @@ def load_model(path: str) -> mujoco.MjModel:
         msg = " ".join(str(exc).split())
         raise GaitshiftError(f"cannot load MJCF model {path!r}: {msg}") from None
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
-    _count_warnings_only()
     return model
 
 
@@ -85,8 +85,9 @@ def _count_warnings_only() -> None:
     """MuJoCo's default warning handler appends each warning to MUJOCO_LOG.TXT in the working
     folder, outside every --out, and prints it; a gaitshift episode counts the warnings in its
     metrics (``mujoco_warnings``, from MjData's counters, which do not go through the handler) and
-    reports a divergence there, so the handler is replaced, once a body is loaded (not at import)."""
-    if mujoco.get_mju_user_warning() is not _ignore_warning:
+    reports a divergence there, so MuJoCo's default is replaced, once a body is loaded (not at
+    import); a handler a caller set is left as it is."""
+    if mujoco.get_mju_user_warning() is None:
         mujoco.set_mju_user_warning(_ignore_warning)
 
 
@@ -121,9 +122,11 @@ def require_names(model: mujoco.MjModel, spec: BodySpec) -> None:
 
 
 def check_lift_reach(model: mujoco.MjModel, spec: BodySpec, lift_height: float, stance_push: float = 0.0) -> None:
-    """A lift of H (and a stance extension of stance_push H) inside every lift actuator's ctrlrange,
-    where MuJoCo would clamp the target and the run would not be the H its config records (nor the
-    gains a calibration at H gives); one line naming the range."""
+    """The nominal lift H (and stance extension stance_push H) inside every lift actuator's
+    ctrlrange: past it MuJoCo clamps the target, and the run would not be the H its config records
+    (nor the gains a calibration at H gives); one line naming the range. (The feed-forward, the
+    swing clearance and the roll leveling add a few mm on top, which the servos' range leaves room
+    for in the packaged bodies.)"""
     for leg in spec.leg_names:
         name = spec.lift_joint(leg)
         i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
@@ -134,9 +137,12 @@ def check_lift_reach(model: mujoco.MjModel, spec: BodySpec, lift_height: float, 
             raise GaitshiftError(f"lift_height {lift_height:g} m passes actuator {name}'s ctrlrange top {hi:g} m, "
                                  f"where MuJoCo clamps the lift; give lift_height <= {hi:g} (in metres)")
         if stance_push > 0.0 and -stance_push * lift_height < lo:
+            if lo >= 0.0:
+                raise GaitshiftError(f"stance_push {stance_push:g}: actuator {name}'s ctrlrange bottom is {lo:g} m, so "
+                                     "the stance leg cannot extend; leave stance_push at 0")
             raise GaitshiftError(f"stance_push {stance_push:g} x lift_height {lift_height:g} m extends the stance leg "
-                                 f"past actuator {name}'s ctrlrange bottom {lo:g} m; give stance_push x lift_height "
-                                 f"<= {-lo:g}")
+                                 f"past actuator {name}'s ctrlrange bottom {lo:g} m; give stance_push <= "
+                                 f"{-lo / lift_height:.3g} at this lift_height")
 
 
 class Body:

@@ -152,10 +152,17 @@ class ReducedRunner:
                    ) -> list[tuple[np.ndarray, dict[str, Any]]]:
         params = [self.model.make_params(self.base, **v) for v in values]
         batch = simulate(self.model, params, np.stack(states), self.settings)
-        # a diverged point's end is no start (its non-finite state would carry the divergence down
-        # the lane): None, and the sweep restarts the lane fresh
-        return [(batch.end_state[i] if np.all(np.isfinite(batch.end_state[i])) else None,
-                 measure(self.model, params[i], batch, i)) for i in range(len(params))]
+        out = []
+        for i in range(len(params)):
+            metrics = measure(self.model, params[i], batch, i)
+            if not np.all(np.isfinite(batch.end_state[i])) and not metrics["diverged"]:
+                # it blew up after its last sample: diverged all the same (the row says what the
+                # lane does next, as a resumed sweep reads it)
+                metrics = dict(gait="diverged", v=math.nan, stride_frequency=math.nan, diverged=True)
+            # a diverged point's end is no start (its non-finite state would carry the divergence
+            # down the lane): None, and the sweep restarts the lane fresh
+            out.append((None if metrics["diverged"] else batch.end_state[i], metrics))
+        return out
 
 
 def run_single(model: ReducedModel, params: Any, *, seed: int = 0, settings: RunSettings = RunSettings(),
