@@ -56,7 +56,8 @@ def test_a_body_that_is_its_reduced_model_meets_every_measure_but_speed():
     assert ms["fastest trot"]["met"] is False and ms["fastest trot"]["measured"].startswith("0.714 BL/s")
     assert "trot 5/3" in ms["bands of ≥ 3 points, both directions"]["measured"]
     assert "(reduced: stand 3/3, walk 3/3, trot 5/3" in ms["bands of ≥ 3 points, both directions"]["measured"]
-    assert ms["trot↔bound, bound↔pronk loops"]["measured"] == "0.6 and 1.0"
+    # the reduced model's widths beside the body's, in each seed's own cell (seeds' reduced draws differ)
+    assert ms["trot↔bound, bound↔pronk loops"]["measured"] == "0.6 and 1.0 (0.6 and 1.0)"
     assert "Froude number at walk→trot" in ms
 
 

@@ -251,9 +251,10 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     bod = {(t["lower"], t["upper"]): t for t in transition_table(contacts, param)}
     loops = [("trot", "bound"), ("bound", "pronk")]
     widths = [_f(bod.get(k, {}).get("width")) for k in loops]
-    add("trot↔bound, bound↔pronk loops", f"each ≥ {HYSTERESIS_MIN:g} ω_m (reduced "
-        f"{' and '.join(_fmt(_f(red.get(k, {}).get('width')), 1) for k in loops)})",
-        no_return if one_way else " and ".join(_fmt(w, 1) for w in widths),
+    # the reduced model's widths in each seed's own cell: its draws differ by seed too
+    add("trot↔bound, bound↔pronk loops", f"each ≥ {HYSTERESIS_MIN:g} ω_m (reduced in brackets)",
+        no_return if one_way else " and ".join(_fmt(w, 1) for w in widths)
+        + f" ({' and '.join(_fmt(_f(red.get(k, {}).get('width')), 1) for k in loops)})",
         None if one_way else all(math.isfinite(w) and w >= HYSTERESIS_MIN for w in widths))
     devs, parts = [], []
     for k in loops:
