@@ -164,19 +164,8 @@ def _progress(args: argparse.Namespace) -> bool:
 def _run_settings(args: argparse.Namespace):
     from .reduced.simulate import RunSettings
     s = RunSettings(t_transient=args.t_transient, t_measure=args.t_measure, dt=args.dt)
-    # the options' own words first (RunSettings names its fields, and sample_dt is no option)
-    for opt, v in (("--dt", args.dt), ("--t-transient", args.t_transient), ("--t-measure", args.t_measure)):
-        if not math.isfinite(v) or v < 0 or (opt != "--t-transient" and v == 0):
-            raise GaitshiftError(f"{opt} must be a positive finite number, got {v:g}")
-    for opt, v, of in (("--dt", s.sample_dt, f"the samples' spacing {s.sample_dt:g}"),
-                       ("--t-transient", args.t_transient, f"--t-transient {args.t_transient:g}"),
-                       ("--t-measure", args.t_measure, f"--t-measure {args.t_measure:g}")):
-        n = round(v / args.dt)
-        if not math.isclose(n * args.dt, v, rel_tol=1e-9, abs_tol=1e-12) or (opt == "--dt" and n < 1):
-            fix = ("use a --dt that divides it: 0.05, 0.025, 0.01, ..." if opt == "--dt" else
-                   f"use a multiple of --dt {args.dt:g}, e.g. {max(1, n) * args.dt:g}")
-            raise GaitshiftError(f"--dt {args.dt:g} does not divide {of} into whole steps; {fix}")
-    _, n_me, every = s.steps()  # whole numbers of steps, positive: checked before anything else
+    # whole numbers of steps, positive: checked before anything else, in the options' words
+    _, n_me, every = s.steps({"dt": "--dt", "t_transient": "--t-transient", "t_measure": "--t-measure"})
     samples = -(-n_me // every)
     if samples < MIN_SAMPLES:
         raise GaitshiftError(f"--t-measure {args.t_measure:g} holds {samples} sample(s) (one per {s.sample_dt:g}); "
@@ -846,17 +835,12 @@ def _parse_ramp(text: str) -> list[float]:
         raise GaitshiftError(f"--omega-ramp {text!r}: write FROM:TO:STEP, e.g. 0.4:4.8:0.4") from None
     if start < 0:
         raise GaitshiftError(f"--omega-ramp {text!r}: omega_m must be >= 0")
-    if not all(map(math.isfinite, (start, stop, step))) or step == 0 or (stop - start) * step < 0:
-        eg = (f"{min(start, stop):g}:{max(start, stop):g}:{abs(step) if math.isfinite(step) and step else 0.4:g}"
-              if math.isfinite(start) and math.isfinite(stop) else "0.4:4.8:0.4")
-        raise GaitshiftError(f"--omega-ramp {text!r}: FROM, TO and STEP must be finite and STEP must point from "
-                             f"FROM to TO (the ramp goes up to TO and back), e.g. {eg}")
     if stop == start:
         raise GaitshiftError(f"--omega-ramp {text!r}: FROM equals TO, and a ramp needs two omega_m; give TO above "
                              f"FROM, or --omega {start:g}")
     try:
         values = ramp_values(start, stop, step)
-    except GaitshiftError as e:  # grid()'s words name --step
+    except GaitshiftError as e:  # grid()'s checks (finite, STEP's sign, landing on TO), in its words
         words = str(e)
         for opt, part in (("--step", "STEP"), ("--from", "FROM"), ("--to", "TO")):
             words = words.replace(opt, part)
@@ -988,7 +972,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
     from .experiments.calibration import (CALIBRATION_LIFT, calibrate_gains, check_lift_height, lift_transmission,
                                           measure_modes, static_response)
     from .experiments.episode import body_digest, make_config
-    from .models.body import check_lift_reach, load_model
+    from .models.body import load_model
     from .models.names import SPECS, model_path
     from .output.files import dumps, versions
     from .reduced.biped import BipedParams
@@ -1008,7 +992,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
     check_lift_height(config.lift_height)
     model = load_model(args.model_file or str(model_path(args.model)))
     spec = SPECS[args.model]
-    check_lift_reach(model, spec, config.lift_height)  # a clamped lift would calibrate another H
+    config.check_lift_reach(model)  # a clamped lift would calibrate another H
     sigma = config.sigma
     if args.model == "quadruped":
         q = QuadrupedParams()

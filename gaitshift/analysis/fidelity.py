@@ -94,7 +94,7 @@ def duty_outside(rows: Sequence[Row], source: tuple[str, str] = CONTACT_DUTY) ->
 
 def _reduced_duty(reduced: Sequence[Row], spans: str) -> str:
     """The reduced model's own share of named cells inside the ranges, by its phases, and its spans."""
-    return f"{_fmt(100 * (1 - duty_outside(reduced, PHASE_DUTY)), 0)} % inside, {spans}" if spans else "—"
+    return f"{fmt_value(100 * (1 - duty_outside(reduced, PHASE_DUTY)), 0)} % inside, {spans}" if spans else "—"
 
 
 def duty_ranges(rows: Sequence[Row], source: tuple[str, str]) -> dict[str, tuple[float, float]]:
@@ -183,7 +183,9 @@ def _froude_at(contacts: Sequence[Row], param: str, lower: str, upper: str, whic
     return math.nan, math.nan
 
 
-def _fmt(x: float, digits: int = 2) -> str:
+def fmt_value(x: float, digits: int = 2) -> str:
+    """A measure's number as the report prints it; "—" where there is none (NaN: a direction or a
+    gait the tables lack)."""
     return "—" if x is None or not math.isfinite(x) else f"{x:.{digits}f}"
 
 
@@ -201,7 +203,7 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     pct = 100 * m["fraction"]
     # a share just under the 90 % would round to it: one decimal there, so the figure shows the miss
     add("contact gait = CPG gait", "≥ 90 % of stepping cells",
-        f"{m['same']} of {m['cells']} ({_fmt(pct, 1 if 89.5 <= pct < 90 else 0)} %)",
+        f"{m['same']} of {m['cells']} ({fmt_value(pct, 1 if 89.5 <= pct < 90 else 0)} %)",
         m["cells"] > 0 and m["fraction"] >= 0.9)
     step = stepping_cells(body)
     lands = sum(_lands(r) for r in step)
@@ -212,12 +214,12 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     ok = sum(_clears(r) for r in step)
     finite = [c for r in step for c in _legs(r, "swing_clearance_m_") if math.isfinite(c)]
     add("swing clearance", f"≥ {100 * CLEARANCE_MIN:g} cm, every leg, every stepping cell",
-        f"{ok} of {len(step)} cells; lowest foot's median peak {_fmt(100 * min(finite), 1) if finite else '—'} cm",
+        f"{ok} of {len(step)} cells; lowest foot's median peak {fmt_value(100 * min(finite), 1) if finite else '—'} cm",
         bool(step) and ok == len(step))
     sm = contact_in_stance_by_gait(body)
     add("feet down in their phases' stance", "reported: of each foot's ground time, the share in its "
         "phase's stance (1 = only then, 0.5 = unrelated, < 0.5 = inverted)",
-        ", ".join(f"{g} {_fmt(med)} ({_fmt(lo)}-{_fmt(hi)})" for g, (med, lo, hi) in sm.items())
+        ", ".join(f"{g} {fmt_value(med)} ({fmt_value(lo)}-{fmt_value(hi)})" for g, (med, lo, hi) in sm.items())
         or ("no named gait" if any(k.startswith("contact_in_stance_") for r in body for k in r)
             else "not in these rows (a sweep stored before this measure)"),
         None)
@@ -227,10 +229,10 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     d = duty_outside(body)
 
     def spans(rows: Sequence[Row], source: tuple[str, str]) -> str:
-        return ", ".join(f"{g} {_fmt(lo)}-{_fmt(hi)}" for g, (lo, hi) in duty_ranges(rows, source).items())
+        return ", ".join(f"{g} {fmt_value(lo)}-{fmt_value(hi)}" for g, (lo, hi) in duty_ranges(rows, source).items())
     body_spans = spans(body, CONTACT_DUTY)  # "" where no cell has a named contact gait
     add("contact duty factors in animal ranges", "walk > 0.5, trot 0.35-0.6, bound and pronk < 0.5",
-        (f"{_fmt(100 * (1 - d), 0)} % of named contact cells inside ({body_spans}; reduced, by its "
+        (f"{fmt_value(100 * (1 - d), 0)} % of named contact cells inside ({body_spans}; reduced, by its "
          f"phases: {_reduced_duty(reduced, spans(reduced, PHASE_DUTY))})") if body_spans
         else "no cell with a named contact gait",
         d == 0.0 if body_spans else None)
@@ -253,8 +255,8 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     widths = [_f(bod.get(k, {}).get("width")) for k in loops]
     # the reduced model's widths in each seed's own cell: its draws differ by seed too
     add("trot↔bound, bound↔pronk loops", f"each ≥ {HYSTERESIS_MIN:g} ω_m (reduced in brackets)",
-        no_return if one_way else " and ".join(_fmt(w, 1) for w in widths)
-        + f" ({' and '.join(_fmt(_f(red.get(k, {}).get('width')), 1) for k in loops)})",
+        no_return if one_way else " and ".join(fmt_value(w, 1) for w in widths)
+        + f" ({' and '.join(fmt_value(_f(red.get(k, {}).get('width')), 1) for k in loops)})",
         None if one_way else all(math.isfinite(w) and w >= HYSTERESIS_MIN for w in widths))
     devs, parts = [], []
     for k in loops:
@@ -262,29 +264,29 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
             r0, b0 = _f(red.get(k, {}).get(way)), _f(bod.get(k, {}).get(way))
             dev = (b0 - r0) / r0 if math.isfinite(r0) and math.isfinite(b0) and r0 else math.nan
             devs.append(dev)
-            parts.append(f"{k[0]}→{k[1]} {way} {_fmt(b0, 1)} ({_fmt(r0, 1)}, {'—' if not math.isfinite(dev) else f'{100 * dev:+.0f} %'})")
+            parts.append(f"{k[0]}→{k[1]} {way} {fmt_value(b0, 1)} ({fmt_value(r0, 1)}, {'—' if not math.isfinite(dev) else f'{100 * dev:+.0f} %'})")
     add("transitions near the reduced ones", f"within {100 * TRANSITION_TOLERANCE:g} % (reduced in brackets)",
         no_return if one_way else "; ".join(parts),
         None if one_way else all(math.isfinite(v) and abs(v) <= TRANSITION_TOLERANCE + 1e-9 for v in devs))
     # 4. agreement, judged from contacts, each direction (one way: the other prints "—")
     ag, ag_cpg = agreement_by_direction(reduced, contacts, param), agreement_by_direction(reduced, body, param)
     add("agreement with the reduced model, by contacts", f"≥ {AGREEMENT_MIN:g} each direction",
-        f"up {_fmt(ag['up'])}, down {_fmt(ag['down'])} (CPG phases: up {_fmt(ag_cpg['up'])}, down {_fmt(ag_cpg['down'])})",
+        f"up {fmt_value(ag['up'])}, down {fmt_value(ag['down'])} (CPG phases: up {fmt_value(ag_cpg['up'])}, down {fmt_value(ag_cpg['down'])})",
         None if one_way else all(math.isfinite(v) and v >= AGREEMENT_MIN for v in ag.values()))
     # 5. it moves like an animal of its size
     named = [r for r in step if r.get("gait_contacts") not in ("other",)]
     vmin = min((_f(r.get("forward_speed_m_s")) for r in named), default=math.nan)
     add("forward in every stepping gait", "speed > 0 in every named stepping cell",
-        f"slowest {_fmt(vmin, 3)} m/s", math.isfinite(vmin) and vmin > 0)
+        f"slowest {fmt_value(vmin, 3)} m/s", math.isfinite(vmin) and vmin > 0)
     tv = trot_speeds(body)
     add("trot speed", f"≥ {TROT_SPEED_BL:g} body length / s",
-        f"{_fmt(min(tv))}-{_fmt(max(tv))} BL/s (mean {_fmt(sum(tv) / len(tv))})" if tv else "no trot",
+        f"{fmt_value(min(tv))}-{fmt_value(max(tv))} BL/s (mean {fmt_value(sum(tv) / len(tv))})" if tv else "no trot",
         bool(tv) and min(tv) >= TROT_SPEED_BL)
     # the same bar on the body's best trot (an animal's trot has a slow end too); three decimals,
     # so a 0.998 does not print as a passing 1.00
     fast = fastest_trot(body, param)
     add("fastest trot", f"≥ {TROT_SPEED_BL:g} body length / s in one trot cell at least",
-        f"{_fmt(fast[0], 3)} BL/s (ω_m {_fmt(fast[1], 1)} {fast[2]})" if fast else "no trot",
+        f"{fmt_value(fast[0], 3)} BL/s (ω_m {fmt_value(fast[1], 1)} {fast[2]})" if fast else "no trot",
         bool(fast) and fast[0] >= TROT_SPEED_BL)
     for (lower, upper), which, label in ((("walk", "trot"), "upper", "walk→trot"), (("trot", "bound"), "lower", "trot→bound")):
         w, fr = _froude_at(contacts, param, lower, upper, which)
@@ -292,7 +294,7 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
             w, fr = _froude_at(contacts, param, "stand", "trot", "upper")
             label = "stand→trot (no walk)"
         add(f"Froude number at {label}", f"Alexander {ALEXANDER_FROUDE.get(label, '≈ 0.5')}",
-            f"{_fmt(fr, 3)} (ω_m {_fmt(w, 1)})", None)
+            f"{fmt_value(fr, 3)} (ω_m {fmt_value(w, 1)})", None)
     n_falls, n_div = falls(body), divergences(body)
     add("no falls", "0", str(n_falls) + (f" ({n_div} diverged)" if n_div else ""), n_falls == 0 and n_div == 0)
     return out

@@ -18,7 +18,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..analysis.compare import SPRING_CHANNELS, by_contacts, seed_summary, summarize
-from ..analysis.fidelity import _fmt
+from ..analysis.fidelity import fmt_value
 from ..analysis.transitions import in_sweep_order
 from ..analysis.gait import display_name
 from ..errors import GaitshiftError
@@ -397,8 +397,8 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
     if len(by_seed) > 1:
         lines += ["Every seed (agreement by contacts up / down; by CPG phases up / down; contact gait = CPG gait):", ""]
         # "—" for a direction the compare did not sweep
-        lines += [f"- seed {k}: {_fmt(v['agreement_contacts']['up'])} / {_fmt(v['agreement_contacts']['down'])}; "
-                  f"{_fmt(v['agreement_cpg']['up'])} / {_fmt(v['agreement_cpg']['down'])}; "
+        lines += [f"- seed {k}: {fmt_value(v['agreement_contacts']['up'])} / {fmt_value(v['agreement_contacts']['down'])}; "
+                  f"{fmt_value(v['agreement_cpg']['up'])} / {fmt_value(v['agreement_cpg']['down'])}; "
                   f"{v['contacts_match_cpg']['same']} of {v['contacts_match_cpg']['cells']}; falls {v['falls']}"
                   + (f"; diverged {v['diverged']}" if v.get("diverged") else "")
                   for k, v in by_seed.items()]

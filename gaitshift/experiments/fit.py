@@ -61,7 +61,7 @@ from ..models.names import SPECS, model_path
 from ..output.files import ensure_dir, versions, write_csv, write_json, write_text
 from .embodied_runner import EmbodiedRunnerSpec, spec_identity, threads_for
 from .executor import SweepJob, run_sweep
-from .sweep import Lane, continuation, grid, sweep_directions
+from .sweep import Lane, continuation, grid, lanes_for
 
 KINDS = ("config", "tendon", "joint", "actuators", "foot")
 ATTRS = {"tendon": ("stiffness", "damping"), "joint": ("stiffness", "damping"), "actuators": ("kp", "kv"),
@@ -468,14 +468,11 @@ def make_candidate(cfg: FitConfig, values: dict[str, float], folder: Path) -> Ca
 
 def replicate_lanes(values: Sequence[float], replicates: int, loop: bool = False) -> list[Lane]:
     """A lane over the grid and its return lane for each replicate (labelled by omega's direction,
-    ``sweep.sweep_directions``): lane ids 2r and 2r + 1 name each one's own random stream (fresh
+    ``sweep.lanes_for``): lane ids 2r and 2r + 1 name each one's own random stream (fresh
     start phases, continuation kicks); with ``loop`` the return lane continues from the first's end."""
-    first, back = sweep_directions(values)
-    lanes = []
-    for r in range(replicates):
-        lanes.append(Lane(2 * r, first, tuple(values)))
-        lanes.append(Lane(2 * r + 1, back, tuple(reversed(values)), follows=2 * r if loop else None))
-    return lanes
+    pair = lanes_for(values, True, loop=loop)  # lanes 0 and 1, as a sweep of the grid numbers them
+    return [dataclasses.replace(lane, id=2 * r + lane.id, follows=None if lane.follows is None else 2 * r + lane.follows)
+            for r in range(replicates) for lane in pair]
 
 
 def reference_rows(cfg: FitConfig) -> list[dict[str, Any]]:

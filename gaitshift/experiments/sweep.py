@@ -142,6 +142,8 @@ def loop_units(lanes: Sequence[Lane]) -> list[list[Lane]]:
     return list(units.values())
 
 
+ENDED = ("fell", "diverged")
+"""The row gaits of a point whose end is no start (its runner returned None): the next one restarts."""
 RESTART_STREAM = 1
 """The fourth key of a restart's random stream, [seed, lane stream, point, RESTART_STREAM]: the
 perturbations draw from [seed, lane stream, point]."""
@@ -163,7 +165,6 @@ def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed
     loop_units(lanes)  # every followed lane is here and starts fresh
     rows: dict[tuple[int, int], dict[str, Any]] = {}
     states: dict[int, Any] = {}
-    restarting: set[int] = set()  # lanes whose next point starts fresh after a fall or a divergence
     next_index: dict[int, int] = {}
     done = store.done() if store is not None else {}
     for lane in lanes:
@@ -173,10 +174,7 @@ def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed
             # the lane's own label: a store written when a grid from the top was labelled "up"
             rows[(lane.id, j)] = dict(store.load(lane.id, j)["row"], direction=lane.direction)
         if n:
-            last = store.load(lane.id, n - 1)
-            states[lane.id] = last["end_state"]
-            if last["row"].get("gait") in ("fell", "diverged"):
-                restarting.add(lane.id)
+            states[lane.id] = store.load(lane.id, n - 1)["end_state"]
         elif lane.follows is None:
             states[lane.id] = runner.initial_state(np.random.default_rng([seed, lane.rng_id]))
     bar = tqdm(total=n_points * len(lanes), initial=len(rows), desc=f"{runner.name} {param}", unit="pt",
@@ -193,22 +191,20 @@ def continuation(runner: PointRunner, param: str, lanes: Sequence[Lane], *, seed
             for l in batch:
                 if j == 0 and l.follows is not None:
                     states[l.id] = states[l.follows]
-                    if l.follows in restarting:
-                        restarting.add(l.id)
             starts = [runner.perturb(states[l.id], np.random.default_rng([seed, l.rng_id, j]), perturbation)
                       for l in batch]
             values = [{**l.fixed, param: l.values[j]} for l in batch]
             for lane, v, (end, metrics) in zip(batch, values, runner.run_points(starts, values)):
                 row = {"model": runner.name, "direction": lane.direction, "lane": lane.id, "index": j,
                        **v, **metrics}
-                if lane.id in restarting:  # (an embodied row names its fresh start itself)
+                before = rows.get((lane.id, j - 1)) if j else (
+                    rows.get((lane.follows, n_points - 1)) if lane.follows is not None else None)
+                if before is not None and before["gait"] in ENDED:  # (an embodied row names its fresh start itself)
                     row.setdefault("restarted", True)
-                    restarting.discard(lane.id)
                 if end is None:
                     # the point fell or diverged: its end is no start, so the lane's next point starts
                     # fresh, drawn from the lane's own stream (stored as the end, so a resume agrees)
                     end = runner.initial_state(np.random.default_rng([seed, lane.rng_id, j, RESTART_STREAM]))
-                    restarting.add(lane.id)
                 if store is not None:
                     store.save(lane.id, j, row, end)
                 rows[(lane.id, j)] = row

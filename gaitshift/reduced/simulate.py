@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -28,19 +28,27 @@ class RunSettings:
     sample_dt: float = 0.05
     """Spacing of stored samples in the measured window (events are interpolated between them)."""
 
-    def steps(self) -> tuple[int, int, int]:
-        """(transient steps, measured steps, steps per sample); each ratio must be whole."""
+    def steps(self, names: Mapping[str, str] | None = None) -> tuple[int, int, int]:
+        """(transient steps, measured steps, steps per sample); each ratio must be whole. ``names``:
+        the words a message uses for a field (the command line's ``--dt``; the field's own name by
+        default)."""
+        word = (lambda f: (names or {}).get(f, f))
+
         def whole(x: float, name: str) -> int:
             n = round(x / self.dt)
             if n < 0 or not math.isclose(n * self.dt, x, rel_tol=1e-9, abs_tol=1e-12):
-                raise GaitshiftError(f"{name} = {x} is not a whole number of steps dt = {self.dt}")
+                if name == "sample_dt":  # not the user's to set: the step must divide it
+                    raise GaitshiftError(f"{word('dt')} {self.dt:g} does not divide the samples' spacing {x:g} into "
+                                         f"a whole number of steps; use a {word('dt')} that divides it: 0.05, 0.025, 0.01, ...")
+                raise GaitshiftError(f"{word(name)} {x:g} is not a whole number of steps of {word('dt')} {self.dt:g}; "
+                                     f"use a multiple of it, e.g. {max(1, n) * self.dt:g}")
             return n
         for name in ("t_transient", "t_measure", "dt", "sample_dt"):
             v = getattr(self, name)
             if not math.isfinite(v) or v < 0 or (name != "t_transient" and v == 0):
-                raise GaitshiftError(f"{name} must be a positive finite number, got {v}")
+                raise GaitshiftError(f"{word(name)} must be a positive finite number, got {v:g}")
         return whole(self.t_transient, "t_transient"), whole(self.t_measure, "t_measure"), \
-            max(1, whole(self.sample_dt, "sample_dt"))
+            whole(self.sample_dt, "sample_dt")
 
 
 @dataclass(frozen=True)
@@ -99,7 +107,8 @@ def measure(model: ReducedModel, params: Any, batch: Batch, lane: int, reference
     """
     states = batch.states[lane]
     out: dict[str, Any] = {}
-    if not np.all(np.isfinite(states)):
+    # a blow-up after the last sample is a divergence too: the end state is the next point's start
+    if not (np.all(np.isfinite(states)) and np.all(np.isfinite(batch.end_state[lane]))):
         out.update(gait="diverged", v=math.nan, stride_frequency=math.nan, diverged=True)
         return out
     t = batch.t
@@ -152,17 +161,10 @@ class ReducedRunner:
                    ) -> list[tuple[np.ndarray, dict[str, Any]]]:
         params = [self.model.make_params(self.base, **v) for v in values]
         batch = simulate(self.model, params, np.stack(states), self.settings)
-        out = []
-        for i in range(len(params)):
-            metrics = measure(self.model, params[i], batch, i)
-            if not np.all(np.isfinite(batch.end_state[i])) and not metrics["diverged"]:
-                # it blew up after its last sample: diverged all the same (the row says what the
-                # lane does next, as a resumed sweep reads it)
-                metrics = dict(gait="diverged", v=math.nan, stride_frequency=math.nan, diverged=True)
-            # a diverged point's end is no start (its non-finite state would carry the divergence
-            # down the lane): None, and the sweep restarts the lane fresh
-            out.append((None if metrics["diverged"] else batch.end_state[i], metrics))
-        return out
+        # a diverged point's end is no start (its non-finite state would carry the divergence down
+        # the lane): None, and the sweep restarts the lane fresh
+        metrics = [measure(self.model, params[i], batch, i) for i in range(len(params))]
+        return [(None if m["diverged"] else batch.end_state[i], m) for i, m in enumerate(metrics)]
 
 
 def run_single(model: ReducedModel, params: Any, *, seed: int = 0, settings: RunSettings = RunSettings(),
