@@ -146,6 +146,13 @@ def _finite(name: str):
     return _number(name)
 
 
+def _file_name(text: str) -> str:
+    """A file option's value: an empty one would read as "not given" and write nothing."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"must name a file, got {text!r}")
+    return text
+
+
 def _allow_large(p: argparse.ArgumentParser) -> None:
     p.add_argument("--allow-large", action="store_true",
                    help="run work past the size limits (steps, points, frames, memory) that are otherwise refused")
@@ -317,6 +324,15 @@ SWEEP_DECIDED = {"duration": "--duration / --slow-duration", "seed": "--seed", "
                  "model": "the model argument"}
 
 
+_NOTES: list[str] = []
+"""Notes on a --config file (an older file, another body), printed once the command has run: a
+refused command prints its one error line only."""
+
+
+def _note(text: str) -> None:
+    _NOTES.append(text)
+
+
 def _config_file(path: str | None, body: str, drop: Sequence[str] = (), own_body: bool = False) -> dict[str, Any]:
     """The EpisodeConfig fields of a config.json written by `run` or `fit` (its "config" object),
     without ``drop`` and without nulls (an older file's "the body's default"); {} without --config. A missing, unreadable or foreign file is one line.
@@ -344,13 +360,13 @@ def _config_file(path: str | None, body: str, drop: Sequence[str] = (), own_body
         raise GaitshiftError(f"--config {path!r} is a {fields['model']} config, not a {body} one")
     filled = sorted(k for k, v in fields.items() if v is None and k != "model_file")
     if filled:  # written before every field had a value: say which take today's defaults
-        print(f"note: {path} leaves {', '.join(filled)} unset (an older gaitshift's file); "
-              f"they take this version's {body} defaults, so its numbers may differ", file=sys.stderr)
+        _note(f"note: {path} leaves {', '.join(filled)} unset (an older gaitshift's file); "
+              f"they take this version's {body} defaults, so its numbers may differ")
     today = dataclasses.asdict(EpisodeConfig(model=body))
     before = sorted(k for k in BEFORE_FIELD if k not in fields and k not in drop and BEFORE_FIELD[k] != today[k])
     if before:  # written before a field whose default changed the numbers: it keeps what it ran with
-        print(f"note: {path} predates {', '.join(before)}; it runs as it was written, with "
-              f"{', '.join(f'{k}={BEFORE_FIELD[k]:g}' for k in before)} (--set to change it)", file=sys.stderr)
+        _note(f"note: {path} predates {', '.join(before)}; it runs as it was written, with "
+              f"{', '.join(f'{k}={BEFORE_FIELD[k]:g}' for k in before)} (--set to change it)")
     fields = located_config(data, path)
     if not own_body:
         _note_changed_body(path, data, fields, body)
@@ -372,17 +388,17 @@ def _note_changed_body(path: str, data: dict[str, Any], fields: dict[str, Any], 
             raise GaitshiftError(f"--config {path!r} ran on model_file {model_file!r}, which cannot be read; "
                                  "give the body with --model-file") from None
         if change:
-            print(f"note: {path} ran on another version of {which} ({change}): "
-                  "its numbers will differ; --model-file with that version reproduces them", file=sys.stderr)
+            _note(f"note: {path} ran on another version of {which} ({change}): "
+                  "its numbers will differ; --model-file with that version reproduces them")
         return
     if model_file is None:
         packaged = DEFAULT_GAINS[body]
         own = {"gain_roll": packaged.k_roll, "gain_pitch": packaged.k_pitch, "gain_twist": packaged.k_twist}
         moved = [k for k, v in own.items() if isinstance(fields.get(k), (int, float)) and fields[k] != v]
         if moved:
-            print(f"note: {path} names no body (written before outputs carried body_sha256) and holds read-out "
+            _note(f"note: {path} names no body (written before outputs carried body_sha256) and holds read-out "
                   f"gains other than the packaged {body}'s ({', '.join(f'{k} {fields[k]:g}, now {own[k]:g}' for k in moved)}): "
-                  f"if it ran on an earlier packaged {body}.xml, its numbers will differ", file=sys.stderr)
+                  f"if it ran on an earlier packaged {body}.xml, its numbers will differ")
 
 
 def _model_file(args: argparse.Namespace, overrides: dict[str, Any]) -> dict[str, Any]:
@@ -391,9 +407,14 @@ def _model_file(args: argparse.Namespace, overrides: dict[str, Any]) -> dict[str
     both), otherwise the packaged body's."""
     if args.model_file is None:
         return overrides
-    if not Path(args.model_file).is_file():
-        raise GaitshiftError(f"--model-file {args.model_file!r} does not exist")
+    _check_model_file(args.model_file)
     return {**overrides, "model_file": args.model_file}
+
+
+def _check_model_file(path: str) -> None:
+    if not Path(path).is_file():
+        raise GaitshiftError(f"--model-file {path!r} " + ("is a folder; give an MJCF file" if Path(path).is_dir()
+                                                          else "does not exist"))
 
 
 def _embodied_sweep_job(args: argparse.Namespace, param: str, values: tuple[float, ...],
@@ -549,9 +570,14 @@ def cmd_stability(args: argparse.Namespace) -> int:
     from .reduced import stability
     from .output.files import dumps, versions
     from .reduced.models import get_model
-    model = get_model(args.model)
-    if model.is_kik:
-        raise GaitshiftError("stability is defined for the CPG models (biped, quadruped), not KIK")
+    try:
+        model = get_model(args.model)
+    except GaitshiftError:
+        model = None
+    if model is None or model.is_kik:
+        raise GaitshiftError(f"stability is defined for the CPG models, not {args.model!r}; "
+                             "valid: quadruped, biped (reduced-quadruped, reduced-biped)")
+    _check_stability_workers(args)
     if args.workers is not None and not args.gaits:
         raise GaitshiftError(f"--workers {args.workers} is for --gaits (the standstill's analysis runs in this process); "
                              "give --gaits, or leave --workers out")
@@ -589,7 +615,9 @@ def cmd_stability(args: argparse.Namespace) -> int:
             model, dataclasses.replace(params, omega=f * edge), found.grows_below)} for f in (0.97, 1.03)]
     out["in_phase"] = orbit
     if args.gaits and args.json:
-        out["gaits"] = _gait_edges(model, params, stability, echo=None, workers=_stability_workers(args))
+        # the JSON goes to stdout; the progress of the minute-long follow to stderr, as without --json
+        out["gaits"] = _gait_edges(model, params, stability, echo=None, workers=_stability_workers(args),
+                                   progress=lambda line: print("  " + line, file=sys.stderr, flush=True))
     if args.json:
         print(dumps({**out, "versions": versions()}))
         return 0
@@ -626,6 +654,15 @@ def cmd_stability(args: argparse.Namespace) -> int:
 def _stability_workers(args: argparse.Namespace) -> int:
     import os
     return args.workers or os.cpu_count() or 1
+
+
+def _check_stability_workers(args: argparse.Namespace) -> None:
+    """--gaits' worker processes, like a local sweep's: no more than this machine's CPUs."""
+    import os
+    cpus = os.cpu_count() or 1
+    if args.workers is not None and args.workers > cpus and not getattr(args, "allow_large", False):
+        raise GaitshiftError(f"--workers {args.workers} is more than this machine's {cpus} CPUs; use --workers "
+                             f"{cpus}" + (", or pass --allow-large" if hasattr(args, "allow_large") else ""))
 
 
 def _gait_side(e: dict[str, Any], end: str) -> str:
@@ -688,8 +725,8 @@ def _video_options(args: argparse.Namespace):
 
 
 def _add_media_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--video", metavar="MP4|GIF", help="render the episode to a video (.mp4 or .gif)")
-    p.add_argument("--rrd", metavar="RRD", help="save a rerun recording (open it with `rerun FILE`)")
+    p.add_argument("--video", type=_file_name, metavar="MP4|GIF", help="render the episode to a video (.mp4 or .gif)")
+    p.add_argument("--rrd", type=_file_name, metavar="RRD", help="save a rerun recording (open it with `rerun FILE`)")
     p.add_argument("--fps", type=_number("--fps", lo=1, hi=1000), default=30.0, help="video frames per simulated second")
     p.add_argument("--width", type=_number("--width", lo=1, hi=16384, integer=True), default=640,
                    help="video width in pixels (even for MP4; at most the model's framebuffer)")
@@ -979,8 +1016,8 @@ def cmd_modes(args: argparse.Namespace) -> int:
     from .reduced.quadruped import QuadrupedParams
     if args.model not in SPECS:
         raise GaitshiftError(f"unknown model {args.model!r}; valid: {', '.join(SPECS)}")
-    if args.model_file is not None and not Path(args.model_file).is_file():
-        raise GaitshiftError(f"--model-file {args.model_file!r} does not exist")
+    if args.model_file is not None:
+        _check_model_file(args.model_file)
     # the settings the time mapping and the calibration read, and the gains to set beside the
     # calibrated ones; checked before anything loads (any other setting would be ignored: refused)
     settings = _episode_settings(args.set, {"model": "the model argument", "model_file": "--model-file"})
@@ -1080,11 +1117,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_fit(args: argparse.Namespace) -> int:
-    from .experiments.executor import EMBODIED_REALTIME, check_size
+    from .experiments.executor import EMBODIED_REALTIME, check_size, count
     from .experiments.fit import FitConfig, check_body, parse_knob, run_fit
     from .output.files import check_out_folder
     executor = args.executor or "serial"
     _check_workers(args, executor)
+    if args.model_file is not None:
+        _check_model_file(args.model_file)
     knobs = tuple(parse_knob(k) for k in args.knob) if args.knob else None
     if knobs is not None and len({k.path for k in knobs}) != len(knobs):
         raise GaitshiftError("--knob: each PATH once (a knob named twice would be searched twice)")
@@ -1103,7 +1142,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
     judged = per_trial * cfg.judging.replicates / cfg.replicates
     total = per_trial * cfg.trials + judged * ((validated if validated > 1 else 0) + 2)
     check_body(cfg)
-    check_size(f"the fit: {cfg.trials} trials x {per_trial:,.0f} s of body time", total, "fit_sim_s",
+    check_size(f"the fit: {cfg.trials} trials x {count(per_trial)} s of body time", total, "fit_sim_s",
                args.allow_large, unit=" s", eta_s=total / EMBODIED_REALTIME / max(1, args.workers or 1))
     check_out_folder(args.out, "fit")
     run_fit(args.out, cfg, executor=executor, workers=args.workers, scheduler=args.scheduler,
@@ -1122,7 +1161,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--omega", type=_number("--omega", lo=0), help="intrinsic joint speed ω (default: the model's, 1.5)")
     r.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter (repeatable)")
     r.add_argument("--json", action="store_true", help="print one JSON object")
-    r.add_argument("--plot", metavar="PNG", help="write the Fig. 2 style figure (sin θ and footfalls)")
+    r.add_argument("--plot", type=_file_name, metavar="PNG", help="write the Fig. 2 style figure (sin θ and footfalls)")
     r.add_argument("--reference", default=None, metavar="LEG",
                    help="leg the relative phases are measured against (default: LF; biped L)")
     _add_time_options(r)
@@ -1356,7 +1395,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
         args.given = _given_options(argv)
         prog = f"gaitshift {args.command}"
-        return args.func(args)
+        _NOTES.clear()
+        rc = args.func(args)
+        for text in _NOTES:
+            print(text, file=sys.stderr)
+        return rc
     except UsageError as e:
         print(f"{e.prog}: error: {e}; see {e.prog} --help", file=sys.stderr)
         return 2

@@ -244,7 +244,49 @@ def test_size_limits_show_the_figure_and_the_flag(tmp_path):
     rc, _, err = _call(["sweep", "embodied-quadruped", "--from", "0.2", "--to", "5", "--step", "0.0001",
                         "--both-directions", "--out", "o"], str(tmp_path))
     assert rc == 2 and "96,002 points" in err and "--allow-large" in err
+    # a figure past 1e12 in three digits, not the 300 of a --duration 1e300
+    for argv in (["run", "quadruped", "--duration", "1e300", "--out", "o"], ["reduced", "quadruped", "--dt", "1e-300"],
+                 ["fit", "quadruped", "--duration", "1e300", "--out", "o"]):
+        rc, _, err = _call(argv, str(tmp_path))
+        assert rc == 2 and err.count("\n") == 1 and len(err) < 400 and "e+30" in err, err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_empty_file_names_are_refused(tmp_path):
+    """An empty --video, --rrd or --plot reads as "not given": it would write nothing, exit 0."""
+    for argv in (["run", "quadruped", "--duration", "0.5", "--out", "o", "--video", ""],
+                 ["run", "quadruped", "--duration", "0.5", "--out", "o", "--rrd", " "],
+                 ["reduced", "quadruped", "--plot", ""]):
+        rc, _, err = _call(argv, str(tmp_path))
+        assert rc == 2 and err.count("\n") == 1 and "must name a file" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_refused_config_file_prints_its_error_only(tmp_path):
+    """A --config file from before a setting (which prints a note) with a bad value: one line, the
+    error; the note is printed only once the command has run."""
+    path = tmp_path / "c.json"
+    path.write_text(json.dumps({"config": {"omega": "fast"}}))
+    rc, _, err = _call(["run", "quadruped", "--duration", "0.5", "--out", "o", "--config", str(path)], str(tmp_path))
+    assert rc == 2 and err.count("\n") == 1 and "omega" in err and "note" not in err, err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_sweeps_every_point_is_checked_before_its_folder(tmp_path):
+    """A swept gain_pitch through 0 with the pitch reflex on (which reads the pitch through it):
+    the middle point is refused before the store is made, not by a worker after the first point."""
+    rc, _, err = _call(["sweep", "embodied-quadruped", "--param", "gain_pitch", "--from", "-1", "--to", "1",
+                        "--step", "1", "--duration", "0.5", "--set", "pitch_reflex=1", "--out", "o"], str(tmp_path))
+    assert rc == 2 and err.count("\n") == 1 and "gain_pitch" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_stability_names_the_models_it_takes(tmp_path):
+    for name in ("foo", "kik"):
+        rc, _, err = _call(["stability", name], str(tmp_path))
+        assert rc == 2 and "valid: quadruped, biped" in err and "kik" not in err.split("valid:")[1], err
+    rc, _, err = _call(["stability", "quadruped", "--gaits", "--workers", "100000"], str(tmp_path))
+    assert rc == 2 and "CPUs" in err
 
 
 def test_help_shows_defaults_and_choices(capsys):

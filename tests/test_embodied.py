@@ -195,6 +195,41 @@ def test_continuation_equals_one_run(leveling):
     assert s2.roll_leveling == whole.end_state.roll_leveling and (s2.roll_leveling != 0.0) == (leveling > 0.0)
 
 
+@pytest.mark.parametrize("stepping", ["c", "python"])
+def test_a_continuation_inside_the_start_ramp_resumes_it(stepping):
+    """A 2 s start ramp cut at 1 s: the second segment goes on ramping the lift from where the first
+    stopped (EpisodeState.start_ramp), so 1 s + 1 s is bit-identical to one 2 s run, in the single
+    loop and the batch; after the ramp a state carries none. (Before, the continuation jumped to
+    the full lift: end qpos 0.24 off.)"""
+    from gaitshift.experiments.engine import run_batch
+    cfg = EpisodeConfig(omega=1.5, duration=2.0, seed=1, start_ramp=2.0)
+    whole = run_episode(cfg)
+    half = dataclasses.replace(cfg, duration=1.0)
+    s1, _ = run_segment(None, half)
+    assert s1.start_ramp == (100, 200)  # 10 ms periods
+    s2, _ = run_segment(s1, half)
+    assert_array_equal(s2.qpos, whole.end_state.qpos)
+    assert s2.theta == whole.end_state.theta and s2.start_ramp == (0, 0) and whole.end_state.start_ramp == (0, 0)
+    b1 = run_batch([half], nthread=1, stepping=stepping)[0].end_state
+    b2 = run_batch([half], [b1], nthread=1, stepping=stepping)[0].end_state
+    assert b1.start_ramp == s1.start_ramp
+    assert_array_equal(b2.qpos, whole.end_state.qpos)
+
+
+def test_a_model_with_a_delay_history_is_refused(tmp_path):
+    """A continued segment restores EpisodeState, which holds no actuator or sensor delay history
+    (MuJoCo's nsample=): a body with one would restart it empty at every continuation, so it is
+    refused, naming the actuator."""
+    xml = model_path("quadruped").read_text()
+    i = xml.index("<position", xml.index("<actuator>"))
+    xml = xml[:i] + '<position delay="0.006" nsample="4"' + xml[i + len("<position"):]
+    path = tmp_path / "delayed.xml"
+    path.write_text(xml)
+    with pytest.raises(GaitshiftError, match="keeps a delay history .* remove those attributes") as e:
+        run_episode(EpisodeConfig(model_file=str(path), duration=0.1))
+    assert "\n" not in str(e.value)
+
+
 def test_trot_range_shows_diagonal_pairing():
     """The README's main job (omega_m 1.5, 20 s, seed 0) is a trot by its CPG phases and by its real
     foot contacts (LF with RH, RF with LH, pairs in antiphase, the classifier's 0.1 cycle), every
@@ -455,6 +490,19 @@ def test_missing_or_malformed_model_file(tmp_path):
     with pytest.raises(GaitshiftError, match="lacks body 'fore', body 'hind', body 'LF_thigh'") as e:
         run_episode(EpisodeConfig(model_file=str(empty), duration=0.1))
     assert "joint 'twist'" in str(e.value) and "keyframe" not in str(e.value)  # the one it has is not named
+    # a body that cannot walk: no free joint on its trunk, or no weight to share among its feet
+    xml = model_path("quadruped").read_text()
+    fixed = xml.replace("<freejoint", "<!-- ").replace('name="root"/>', '-->', 1)
+    fixed = fixed.replace('qpos=".175 0 .26222 1 0 0 0  ', 'qpos="')  # the home pose without the free joint's 7
+    for name, text, match in (("fixed.xml", fixed, "has no free joint"),
+                              ("nograv.xml", xml.replace("<option", '<option gravity="0 0 0"', 1), "weight is 0 N")):
+        path = tmp_path / name
+        path.write_text(text)
+        with pytest.raises(GaitshiftError, match=match) as e:
+            run_episode(EpisodeConfig(model_file=str(path), duration=0.1))
+        assert "\n" not in str(e.value)
+    with pytest.raises(GaitshiftError, match="is a folder"):
+        run_episode(EpisodeConfig(model_file=str(tmp_path), duration=0.1))
 
 
 @pytest.mark.parametrize("feedback, hip_mode, push, clear, feedforward, reflex, clear_ref, stride, bound", [

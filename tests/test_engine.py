@@ -91,6 +91,10 @@ def test_a_ramp_is_one_continuous_episode():
     np.testing.assert_array_equal(r.trajectory["qpos"][:n], first.trajectory["qpos"])
     assert [s["omega_m"] for s in r.metrics["ramp"]] == [1.0, 2.0, 3.0]
     assert len(r.trajectory["caption_text"]) == 3 and "omega_m 2" in r.trajectory["caption_text"][1]
+    # at each seam the row kept is the next segment's first, with its control update: the
+    # previous segment's last (no update: ctrl all 0) is dropped, so only the ramp's final row is 0
+    idle = np.flatnonzero(~np.any(r.trajectory["ctrl"] != 0.0, axis=1))
+    assert list(idle) == [t.size - 1]
 
 
 def test_a_caption_is_drawn_into_the_frame():

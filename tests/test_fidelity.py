@@ -24,7 +24,8 @@ GRID = [0.2 * k for k in range(1, 26)]
 
 def _reduced_gait(w, direction):
     # a reduced map with stand, walk, trot, bound, pronk bands of >= 3 points and two hysteresis
-    # loops, trot-bound 2.4 up / 1.8 down (0.6) and bound-pronk 4.6 / 3.6 (1.0)
+    # loops, trot-bound 2.4 up / 1.8 down and bound-pronk 4.6 / 3.6 (the first cells of the new gaits;
+    # between the changes' middles, 2.3 - 1.9 = 0.4 and 4.5 - 3.7 = 0.8)
     if direction == "up":
         edges = ((0.7, "stand"), (1.3, "walk"), (2.3, "trot"), (4.5, "bound"), (9, "pronk"))
     else:
@@ -57,7 +58,7 @@ def test_a_body_that_is_its_reduced_model_meets_every_measure_but_speed():
     assert "trot 5/3" in ms["bands of ≥ 3 points, both directions"]["measured"]
     assert "(reduced: stand 3/3, walk 3/3, trot 5/3" in ms["bands of ≥ 3 points, both directions"]["measured"]
     # the reduced model's widths beside the body's, in each seed's own cell (seeds' reduced draws differ)
-    assert ms["trot↔bound, bound↔pronk loops"]["measured"] == "0.6 and 1.0 (0.6 and 1.0)"
+    assert ms["trot↔bound, bound↔pronk loops"]["measured"] == "0.4 and 0.8 (0.4 and 0.8)"
     assert "Froude number at walk→trot" in ms
 
 

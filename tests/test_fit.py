@@ -205,7 +205,7 @@ def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
 
 @pytest.mark.parametrize("args,needle", [
     (["--trials", "0"], "--trials"),
-    (["--model-file", "/no/such/body.xml"], "cannot load MJCF"),
+    (["--model-file", "/no/such/body.xml"], "does not exist"),
     (["--holdout-seed", "0"], "--holdout-seed must differ"),
     (["--validation-seed", "1000"], "--validation-seed must differ"),
     (["--validate-top", "0"], "--validate-top"),
@@ -464,8 +464,9 @@ def test_trial_0_names_a_baseline_clipped_into_the_knobs_ranges():
     from gaitshift.experiments.fit import _default_value, baseline_label
     inside = FitConfig(**dict(TINY, knobs=(Knob("joint:twist:stiffness", 100.0, 200.0),)))
     outside = FitConfig(**dict(TINY, knobs=(Knob("joint:twist:stiffness", 100.0, 120.0),)))
-    assert baseline_label(inside) == "packaged body"
+    assert baseline_label(inside) == "the packaged body"
     assert _default_value(inside, inside.space[0]) == pytest.approx(150.0)
-    assert baseline_label(outside) == ("packaged body (clipped into the knobs' ranges: "
+    assert baseline_label(outside) == ("the packaged body (clipped into the knobs' ranges: "
                                        "joint:twist:stiffness 150 -> 120)")
+    assert baseline_label(outside, detail=False) == "the packaged body, clipped"  # the fit's last line
     assert _default_value(outside, outside.space[0]) == pytest.approx(120.0)

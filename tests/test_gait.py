@@ -57,6 +57,13 @@ def test_stance_onsets_interpolate_crossings():
     np.testing.assert_allclose(gait.stance_onsets(t, theta), [1, 3, 5, 7, 9], atol=1e-12)
 
 
+def test_a_phase_that_wobbles_back_across_pi_enters_stance_once():
+    t = np.arange(8.0)
+    theta = np.array([3.0, 3.2, 3.1, 3.0, 3.2, 4.0, 5.0, 6.0])  # up across pi, back, up again
+    onsets = gait.stance_onsets(t, theta)
+    assert onsets.size == 1 and onsets[0] == pytest.approx((np.pi - 3.0) / 0.2)
+
+
 def test_touchdowns_are_rising_edges():
     t = np.arange(8.0)
     c = np.array([0, 1, 1, 0, 0, 1, 0, 1], bool)
@@ -179,14 +186,35 @@ def test_transitions_hysteresis_and_agreement():
     assert [(t.value, t.before, t.after) for t in tr.transitions(rows, "w", "up", skip=("other",))] == \
         [(1.0, "stand", "walk"), (3.0, "walk", "trot"), (5.0, "trot", "bound")]
     h = {(x.lower, x.upper): x for x in tr.hysteresis(rows, "w")}
-    # sweeping down, the trot is first seen at 2.0: hysteresis width 3
+    # sweeping down, the trot is first seen at 2.0: the change lies between 3 and 2 (middle 2.5),
+    # going up between 4 and 5 (4.5): width 2, not the first values' 5 - 2 = 3
     assert h[("trot", "bound")].up == 5.0 and h[("trot", "bound")].down == 2.0
-    assert h[("trot", "bound")].width == 3.0
-    assert h[("walk", "trot")].down == 1.0
+    assert h[("trot", "bound")].width == 2.0
+    # the 'other' at 2.0 going up is stepped over: walk -> trot between 1 and 3 (2.0); down 2 -> 1 (1.5)
+    assert h[("walk", "trot")].down == 1.0 and h[("walk", "trot")].width == 0.5
+    # no hysteresis at all: the same map both ways has loops of width 0
+    same = [dict(r, direction="down") for r in rows if r["direction"] == "up"]
+    same += [r for r in rows if r["direction"] == "up"]
+    assert all(x.width == 0.0 for x in tr.hysteresis(same, "w"))
     assert tr.differing(rows, "w") == [2.0, 3.0, 4.0]
     assert tr.agreement(rows, rows, "w", "w") == 1.0
     other = [dict(r, gait="pronk") if r["w"] == 5.0 else r for r in rows]
     assert tr.agreement(rows, other, "w", "w") == pytest.approx(10 / 12)  # both directions at w = 5
+
+
+def test_falls_are_stepped_over_and_a_flicker_keeps_the_paired_transition():
+    from gaitshift.analysis.compare import transition_table, transitions_by_pair
+    xs = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    up = ["trot", "fell", "trot", "bound", "trot", "bound"]  # a fall in the trot, a flicker in the bound
+    down = ["trot", "trot", "bound", "bound", "bound", "bound"]
+    rows = [{"direction": "up", "omega": x, "gait": g} for x, g in zip(xs, up)]
+    rows += [{"direction": "down", "omega": x, "gait": g} for x, g in zip(xs, down)]
+    table = transition_table(rows)
+    assert all("fell" not in (t["lower"], t["upper"]) for t in table)
+    # trot -> bound appears twice going up (3.0 and 5.0); only the first meets its return at 1.0
+    assert [t["up"] for t in table if (t["lower"], t["upper"]) == ("trot", "bound")] == [3.0, 5.0]
+    t = transitions_by_pair(table)[("trot", "bound")]
+    assert (t["up"], t["down"], t["width"]) == (3.0, 1.0, 1.0)
 
 
 def test_majority_gaits_reads_each_cell_as_most_draws_do():
@@ -223,6 +251,25 @@ def test_swing_clearance_and_touchdowns_per_stride():
     per = metrics.touchdowns_per_stride([td, np.array([])], 1.0, (1.0, 9.0))
     assert per[0] == pytest.approx(1.0) and per[1] == 0.0  # [1, 9): the touchdowns at 1 ... 8
     assert np.all(np.isnan(metrics.touchdowns_per_stride([td], 0.0, (1.0, 9.0))))
+
+
+def test_touchdowns_per_stride_do_not_jitter_at_the_windows_ends():
+    """A foot locked 1:1 whose landings sit at the reference leg's own onsets (the reference leg
+    itself, or every leg in a pronk) lands once a stride whatever its jitter (sd 0.02 stride, 7
+    strides): a window cut at those onsets counts 6, 7 or 8 (0.86-1.14). A foot that lands half a
+    stride off, one that lands every other stride (0.5), and one that steps for the first 3 of 7
+    strides only (3 touchdowns, 2 of the 6 counted strides: 1/3) are counted as they step."""
+    rng = np.random.default_rng(0)
+    ref = np.arange(8.0)
+    for _ in range(200):
+        at_ends = np.arange(-1.0, 10.0) + rng.normal(0.0, 0.02, 11)
+        feet = [at_ends, at_ends + 0.5, np.arange(-1.0, 10.0, 2.0), np.arange(0.0, 3.0)]
+        per = metrics.touchdowns_per_stride(feet, 1.0, (0.0, 7.0), ref)
+        np.testing.assert_allclose(per, [1.0, 1.0, 0.5, 1 / 3])
+    # the window cut at the onsets instead: the same feet jitter across its ends
+    cut = [metrics.touchdowns_per_stride([np.arange(-1.0, 10.0) + rng.normal(0.0, 0.02, 11)], 1.0, (0.0, 7.0))[0]
+           for _ in range(200)]
+    assert min(cut) < 1.0 < max(cut)
 
 
 def test_contact_in_stance_of_shifted_square_waves():

@@ -31,9 +31,23 @@ def peak_normalised(rows: Sequence[Row], key: str) -> list[float]:
 
 
 def transition_table(rows: Sequence[Row], param: str = "omega") -> list[dict[str, Any]]:
-    """Each transition between named gaits ('other' stepped over): where up, where down, width."""
+    """Each transition between named gaits ('other', falls and divergences stepped over): where up and
+    where down (the first value of the new gait), and the loop's width between the changes' middles
+    (transitions.Hysteresis.width)."""
     return [{"lower": h.lower, "upper": h.upper, "up": h.up, "down": h.down, "width": h.width}
             for h in hysteresis(rows, param)]
+
+
+def transitions_by_pair(table: Sequence[dict[str, Any]]) -> dict[tuple[str, str], dict[str, Any]]:
+    """A transition table keyed by (lower, upper). A gait that flickers inside a band makes a pair
+    appear again, unpaired: the entry with both directions found is kept, else the first."""
+    out: dict[tuple[str, str], dict[str, Any]] = {}
+    for t in table:
+        k = (t["lower"], t["upper"])
+        paired = math.isfinite(_f(t["up"])) and math.isfinite(_f(t["down"]))
+        if k not in out or (paired and not (math.isfinite(_f(out[k]["up"])) and math.isfinite(_f(out[k]["down"])))):
+            out[k] = t
+    return out
 
 
 def cot_minima(rows: Sequence[Row], speed_key: str = "forward_speed_m_s",

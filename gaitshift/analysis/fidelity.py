@@ -12,17 +12,19 @@ import statistics
 from typing import Any, Sequence
 
 from .compare import (Row, _f, agreement_by_direction, by_contacts, contacts_match_cpg, divergences, falls,
-                      transition_table)
+                      transition_table, transitions_by_pair)
 from .transitions import in_sweep_order
 
 ANIMAL_DUTY = {"walk": (0.5, 1.0), "trot": (0.35, 0.6), "bound": (0.0, 0.5), "pronk": (0.0, 0.5)}
 """Contact duty factors of animals' gaits (issue 13: a walk keeps each foot down more than half
 the stride, a trot 0.35-0.6, a bound or a pronk less than half): a cell whose named contact gait
-has a foot outside its range is a gait in name only (a bound that shuffles with duty 0.7)."""
-TOUCHDOWNS_MIN = 0.9
-"""Touchdowns per stride that count as "lands every stride": a foot locked 1:1 gives exactly 1 in the
-window (metrics.touchdowns_per_stride), one whose landing jitters across the window's end one
-fewer, 1 - 1/N for N strides (N is 10-30 on the compare grid)."""
+has a foot outside its range is a gait in name only (a bound that shuffles with duty 0.7). The
+ends count as inside: a duty factor measured at exactly 0.5 is the edge of both a walk and a bound."""
+TOUCHDOWNS_MIN = 1.0
+"""Touchdowns per stride that count as "lands every stride" (issue 13: >= 1 touchdown per stride
+for every leg): metrics.touchdowns_per_stride counts a foot over whole strides cut half a stride from
+its own landings, so a foot locked 1:1 gives exactly 1 and one that misses a stride of n - 1 gives
+1 - 1/(n - 1)."""
 CLEARANCE_MIN = 0.01
 """m: the sole's height at the top of a swing that counts as lifting clear (issue 13)."""
 INVERTED_BELOW = 0.5
@@ -31,7 +33,10 @@ its phase is down in its stance half of the time."""
 BAND_MIN = 3
 """Grid points a gait's band must span in each direction (issue 13, on the 0.2 grid)."""
 HYSTERESIS_MIN = 0.4
-"""omega_m: the smallest trot-bound and bound-pronk loop width issue 13 accepts (reduced: 0.8, 1.0)."""
+"""omega_m: the smallest trot-bound and bound-pronk loop width issue 13 accepts, between the middles of
+the steps where the gait changes (the reduced model on the 0.2 grid: 0.5 and 0.8-0.9; the issue's 0.8
+and 1.0 are between the first cells of the new gaits, one step wider and more where 'other' cells lie
+between)."""
 TRANSITION_TOLERANCE = 0.1
 """Largest relative distance of a body's transition from the reduced one's."""
 AGREEMENT_MIN = 0.8
@@ -59,7 +64,7 @@ def stepping_cells(body: Sequence[Row]) -> list[Row]:
 def _lands(r: Row) -> bool:
     """Every foot of the cell lands at least TOUCHDOWNS_MIN times a stride."""
     td = _legs(r, "touchdowns_per_stride_")
-    return bool(td) and all(math.isfinite(v) and v >= TOUCHDOWNS_MIN for v in td)
+    return bool(td) and all(math.isfinite(v) and v >= TOUCHDOWNS_MIN - 1e-9 for v in td)
 
 
 def _clears(r: Row) -> bool:
@@ -221,6 +226,7 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
         "phase's stance (1 = only then, 0.5 = unrelated, < 0.5 = inverted)",
         ", ".join(f"{g} {fmt_value(med)} ({fmt_value(lo)}-{fmt_value(hi)})" for g, (med, lo, hi) in sm.items())
         or ("no named gait" if any(k.startswith("contact_in_stance_") for r in body for k in r)
+            else "no cell ran (every one fell or diverged)" if body and not any(_alive(r) for r in body)
             else "not in these rows (a sweep stored before this measure)"),
         None)
     # beside the reduced model's own stance fractions (its phases'): a phase under a steady load spends
@@ -249,15 +255,15 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
         + " (reduced: " + ", ".join(f"{g} {u}/{dn}" for g, (u, dn) in own.items()) + ")",
         None if one_way else all(min(b) >= BAND_MIN for b in bands.values()))
     # 3. hysteresis like the reduced model's
-    red = {(t["lower"], t["upper"]): t for t in transition_table(reduced, param)}
-    bod = {(t["lower"], t["upper"]): t for t in transition_table(contacts, param)}
+    red = transitions_by_pair(transition_table(reduced, param))
+    bod = transitions_by_pair(transition_table(contacts, param))
     loops = [("trot", "bound"), ("bound", "pronk")]
     widths = [_f(bod.get(k, {}).get("width")) for k in loops]
     # the reduced model's widths in each seed's own cell: its draws differ by seed too
     add("trot↔bound, bound↔pronk loops", f"each ≥ {HYSTERESIS_MIN:g} ω_m (reduced in brackets)",
         no_return if one_way else " and ".join(fmt_value(w, 1) for w in widths)
         + f" ({' and '.join(fmt_value(_f(red.get(k, {}).get('width')), 1) for k in loops)})",
-        None if one_way else all(math.isfinite(w) and w >= HYSTERESIS_MIN for w in widths))
+        None if one_way else all(math.isfinite(w) and w >= HYSTERESIS_MIN - 1e-9 for w in widths))
     devs, parts = [], []
     for k in loops:
         for way in ("up", "down"):
@@ -274,7 +280,8 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
         f"up {fmt_value(ag['up'])}, down {fmt_value(ag['down'])} (CPG phases: up {fmt_value(ag_cpg['up'])}, down {fmt_value(ag_cpg['down'])})",
         None if one_way else all(math.isfinite(v) and v >= AGREEMENT_MIN for v in ag.values()))
     # 5. it moves like an animal of its size
-    named = [r for r in step if r.get("gait_contacts") not in ("other",)]
+    # named stepping gaits: a cell whose feet stand (its CPG stepping) moves by shuffling, not by a gait
+    named = [r for r in step if r.get("gait_contacts") not in ("other", "stand")]
     vmin = min((_f(r.get("forward_speed_m_s")) for r in named), default=math.nan)
     add("forward in every stepping gait", "speed > 0 in every named stepping cell",
         f"slowest {fmt_value(vmin, 3)} m/s", math.isfinite(vmin) and vmin > 0)

@@ -78,12 +78,13 @@ class GaitClass:
 def stance_onsets(t: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """Times at which an unwrapped phase theta(t) enters stance: crosses pi + 2 pi n upward.
 
-    Linear interpolation between samples; backward crossings are not counted.
+    Linear interpolation between samples; a phase that wobbles back across a level and forward
+    again enters that stance once (a crossing counts only above every cycle reached before).
     """
     t = np.asarray(t, dtype=float)
     theta = np.asarray(theta, dtype=float)
     cycle = np.floor((theta - np.pi) / (2.0 * np.pi))
-    idx = np.nonzero(cycle[1:] > cycle[:-1])[0]
+    idx = np.nonzero(cycle[1:] > np.maximum.accumulate(cycle)[:-1])[0]
     level = np.pi + 2.0 * np.pi * cycle[idx + 1]
     frac = (level - theta[idx]) / (theta[idx + 1] - theta[idx])
     return t[idx] + frac * (t[idx + 1] - t[idx])
@@ -180,8 +181,9 @@ def circular_distance(a: np.ndarray | float, b: np.ndarray | float) -> np.ndarra
     return np.minimum(d, 1.0 - d)
 
 
-def classify(onsets: Sequence[np.ndarray], legs: str = "quadruped", reference: int = 0) -> GaitClass:
-    """Classify a gait from each leg's stance onsets (see the module docstring for the rules)."""
+def classify(onsets: Sequence[np.ndarray], legs: str = "quadruped") -> GaitClass:
+    """Classify a gait from each leg's stance onsets (see the module docstring for the rules); the
+    templates are relative phases against leg 0, the reference leg."""
     if legs not in TEMPLATES:
         raise ValueError(f"unknown leg layout {legs!r}; valid: {', '.join(TEMPLATES)}")
     templates = TEMPLATES[legs]
@@ -189,6 +191,7 @@ def classify(onsets: Sequence[np.ndarray], legs: str = "quadruped", reference: i
     if len(onsets) != n_legs:
         raise ValueError(f"{legs} needs onsets for {n_legs} legs, got {len(onsets)}")
     counts = np.array([len(o) for o in onsets])
+    reference = 0
     phase, locking = relative_phases(onsets, reference)
     if np.all(counts < MIN_ONSETS):
         return GaitClass("stand", phase, locking, counts)

@@ -132,15 +132,38 @@ def contact_in_stance(t: np.ndarray, in_contact: np.ndarray, stance: np.ndarray,
 
 
 def touchdowns_per_stride(touchdowns: Sequence[np.ndarray], stride_frequency: float,
-                          window: tuple[float, float]) -> np.ndarray:
-    """Per leg: touchdowns in the window [a, b) per stride of the reference (window span x stride
-    frequency strides; half-open, so a foot locked 1:1 counts exactly one per stride); NaN where
-    the window holds no stride. 1 = the foot lands once a stride."""
-    strides = (window[1] - window[0]) * stride_frequency
-    if strides < 0.5:
-        return np.full(len(touchdowns), np.nan)
-    return np.array([np.count_nonzero((np.asarray(o) >= window[0]) & (np.asarray(o) < window[1])) / strides
-                     for o in touchdowns])
+                          window: tuple[float, float], reference_onsets: np.ndarray | None = None) -> np.ndarray:
+    """Per leg: touchdowns per stride of the reference leg (1 = the foot lands once a stride); NaN
+    where the window holds too few strides.
+
+    With the reference leg's stance onsets (the window's ends are two of them, ``stride_window``),
+    time is read as the reference's continuous phase (cycles, as ``gait.relative_phases``) and each
+    foot is counted over n - 1 of the window's n strides, starting half a stride from where that foot
+    usually lands: a foot whose landings sit at the window's ends (the reference leg itself, its
+    diagonal partner in a trot, every leg in a pronk) jitters in and out of a window cut there,
+    1 +- 1/n, but not of one cut half a stride away, so a foot locked 1:1 counts exactly 1. Without
+    them (the reference leg does not step), touchdowns in [a, b) per (b - a) x stride_frequency."""
+    a, b = window
+    ref = None if reference_onsets is None else np.asarray(reference_onsets, dtype=float)
+    ref = None if ref is None else ref[(ref >= a) & (ref <= b)]
+    if ref is None or ref.size < 3:
+        strides = (b - a) * stride_frequency
+        if strides < 0.5:
+            return np.full(len(touchdowns), np.nan)
+        return np.array([np.count_nonzero((np.asarray(o) >= a) & (np.asarray(o) < b)) / strides
+                         for o in touchdowns])
+    n = ref.size - 1
+    out = np.empty(len(touchdowns))
+    for j, o in enumerate(touchdowns):
+        o = np.asarray(o, dtype=float)
+        phi = np.interp(o[(o >= ref[0]) & (o < ref[-1])], ref, np.arange(ref.size, dtype=float))
+        if phi.size == 0:
+            out[j] = 0.0
+            continue
+        mean = np.mean(np.exp(2j * np.pi * phi))
+        start = (np.angle(mean) / (2.0 * np.pi) + 0.5) % 1.0 if abs(mean) > 1e-12 else 0.0
+        out[j] = np.count_nonzero((phi >= start) & (phi < start + n - 1)) / (n - 1)
+    return out
 
 
 def spring_response(t: np.ndarray, forcing: np.ndarray, k: float, c: float, sigma: float) -> np.ndarray:

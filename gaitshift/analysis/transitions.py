@@ -23,19 +23,33 @@ class Transition:
     """The first swept value at which the new gait is seen."""
     before: str
     after: str
+    last: float = math.nan
+    """The last swept value of the old gait before it (the change lies between ``last`` and ``value``;
+    gaits stepped over sit between them)."""
+
+    @property
+    def midpoint(self) -> float:
+        """Where the change lies, as the middle of the values between which it happened."""
+        return 0.5 * (self.last + self.value)
+
+
+OUTCOMES = ("fell", "diverged")
+"""Row "gaits" that are outcomes, not gaits: a sweep steps over them as over 'other' (a lane that
+fell restarts fresh; the fall is counted where falls are)."""
 
 
 def transitions(rows: Iterable[Row], param: str, direction: str, skip: Sequence[str] = ()) -> list[Transition]:
     """Changes of gait along one direction; gaits in ``skip`` (e.g. 'other') are stepped over."""
     out: list[Transition] = []
     prev: str | None = None
+    prev_value = math.nan
     for r in in_sweep_order(rows, param, direction):
         g = r["gait"]
         if g in skip:
             continue
         if prev is not None and g != prev:
-            out.append(Transition(float(r[param]), prev, g))
-        prev = g
+            out.append(Transition(float(r[param]), prev, g, prev_value))
+        prev, prev_value = g, float(r[param])
     return out
 
 
@@ -45,21 +59,32 @@ class Hysteresis:
     """The gait on the low side of the transition."""
     upper: str
     up: float
-    """Where lower -> upper happens sweeping up (NaN if it does not)."""
+    """Where lower -> upper happens sweeping up: the first value of ``upper`` (NaN if it does not)."""
     down: float
-    """Where upper -> lower happens sweeping down (NaN if it does not)."""
+    """Where upper -> lower happens sweeping down: the first value of ``lower`` (NaN if it does not)."""
+    up_mid: float = math.nan
+    down_mid: float = math.nan
+    """The middles of the steps across which each change happened (Transition.midpoint)."""
 
     @property
     def width(self) -> float:
-        return self.up - self.down
+        """The loop's width between the changes' middles, so up and down sweeps that change at the
+        same step give 0. (``up - down``, the first values of the new gaits, is one step wider: a
+        grid with no hysteresis at all would show a loop of one step.)"""
+        return round(self.up_mid - self.down_mid, 9)  # grid values' float noise off (0.6, not 0.5999999999999999)
 
 
-def hysteresis(rows: Sequence[Row], param: str, skip: Sequence[str] = ("other",)) -> list[Hysteresis]:
-    """Pair each up transition A->B with the down transition B->A (first occurrence of each)."""
+def hysteresis(rows: Sequence[Row], param: str, skip: Sequence[str] = ("other",) + OUTCOMES) -> list[Hysteresis]:
+    """Pair each up transition A->B with the down transition B->A (the first occurrence of each
+    going up, and the first met going down)."""
     up = transitions(rows, param, "up", skip)
-    down = {(t.after, t.before): t.value for t in reversed(transitions(rows, param, "down", skip))}
-    out = [Hysteresis(t.before, t.after, t.value, down.pop((t.before, t.after), math.nan)) for t in up]
-    out += [Hysteresis(lo, hi, math.nan, v) for (lo, hi), v in down.items()]
+    down = {(t.after, t.before): t for t in reversed(transitions(rows, param, "down", skip))}
+    out = []
+    for t in up:
+        d = down.pop((t.before, t.after), None)
+        out.append(Hysteresis(t.before, t.after, t.value, d.value if d else math.nan,
+                              t.midpoint, d.midpoint if d else math.nan))
+    out += [Hysteresis(lo, hi, math.nan, d.value, math.nan, d.midpoint) for (lo, hi), d in down.items()]
     return out
 
 

@@ -5,6 +5,7 @@ models room, which only describes the bodies and reads their state (``models/bod
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -94,6 +95,10 @@ def calibrate_gains(model: mujoco.MjModel, spec: BodySpec, *, lift_height: float
     for mode, (pattern, axis, deflection) in _patterns(spec).items():
         angle = static_attitude(model, spec, [a * on for on in pattern], lift_height=lift_height,
                                 lift_feedforward=lift_feedforward, pitch_reflex=pitch_reflex)[axis]
+        if not math.isfinite(angle):
+            raise GaitshiftError(f"the body diverged under the calibration's {mode} lift pattern (its {mode} "
+                                 f"angle is {angle:g}): it is unstable at its timestep; make its servos' gains or its "
+                                 "stiffnesses smaller, or its timestep shorter")
         if not abs(angle) > 1e-9:  # a trunk that does not turn has no gain to read it by
             raise GaitshiftError(f"the trunk does not {mode} under the calibration's {mode} lift pattern "
                                  f"({angle:g} rad): check that the lift joints carry the trunk")

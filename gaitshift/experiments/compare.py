@@ -412,7 +412,8 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
         lines += _fresh_lines(s["fresh_starts"])
     if s.get("springs_echo"):
         lines += _echo_table(s["springs_echo"])
-    lines += ["## Transitions (first ω_m of the new gait; 'other' stepped over)", "",
+    lines += ["## Transitions (ω up, ω down: the first ω_m of the new gait, 'other' and falls stepped over; the "
+              "width lies between the middles of the steps where the gait changes, so equal sweeps give 0)", "",
              "| model | lower | upper | ω up | ω down | hysteresis width |", "|---|---|---|---|---|---|"]
     labels = {"reduced": "reduced", "embodied": "body (CPG phases)", "embodied_contacts": "body (foot contacts)"}
     for name in ("reduced", "embodied", "embodied_contacts"):

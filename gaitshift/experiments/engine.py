@@ -175,8 +175,9 @@ def _period_one(i, k, status, n_ctrl, ramp, lift_scale, k_done, fall_time,
             cont_rec[i, k, j] = contact[i, j]
         return False
     # control
-    if ramp[i] > 0 and k <= ramp[i]:
-        lift_scale[i] = k / ramp[i]
+    # ramp[i]: (periods of the start ramp run before this segment, periods in it)
+    if ramp[i, 1] > 0 and k + ramp[i, 0] <= ramp[i, 1]:
+        lift_scale[i] = (k + ramp[i, 0]) / ramp[i, 1]
     drop = drop_buf[i]
     for j in range(n):
         drop[j] = reach[j] - xpos[hip_body[j], 2]
@@ -319,7 +320,7 @@ def _control(m, d):
     vn = (nsim, n)
     _period_one(
         i, s // x[_X_NSUB], status, carray(_voidptr(x[_A_NCTRL]), nsim, np.int64),
-        carray(_voidptr(x[_A_RAMP]), nsim, np.int64), carray(_voidptr(x[_A_LIFT]), nsim, np.float64),
+        carray(_voidptr(x[_A_RAMP]), (nsim, 2), np.int64), carray(_voidptr(x[_A_LIFT]), nsim, np.float64),
         carray(_voidptr(x[_A_KDONE]), nsim, np.int64), carray(_voidptr(x[_A_FALLT]), nsim, np.float64),
         carray(_voidptr(x[_A_TRUNK]), x[_X_NTRUNK], np.int64), x[_X_ROOT], x[_X_TWIST], x[_X_TOUCH],
         fl[0], fl[1], fl[2], time,
@@ -392,7 +393,8 @@ class _Sim:
     config: Any
     n_ctrl: int
     cpg: CPGController
-    ramp: int
+    ramp: tuple[int, int]
+    """(the start ramp's periods already run, periods in it): episode.start_ramp_periods."""
 
 
 def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nthread: int = 0,
@@ -478,8 +480,7 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
         cpg = CPGController(spec, c.controller_params(models[i], probe.lift_act), theta0, probe.weight, hip0,
                             leveling0)
         cpg.bind(ctrl[i], sensordata[i, ids["touch_adr"]:ids["touch_adr"] + n], probe.hip_act, probe.lift_act)
-        sims.append(_Sim(c, int(round(c.duration / dt)), cpg,
-                         int(round(c.start_ramp / dt)) if s is None else 0))
+        sims.append(_Sim(c, int(round(c.duration / dt)), cpg, ep.start_ramp_periods(c, s, dt)))
     T = max(s.n_ctrl for s in sims) + 1
     rec = bool(c0.record)
     theta = np.stack([s.cpg._k_theta for s in sims])
@@ -501,7 +502,7 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
     }
     status = np.zeros(nsim, dtype=np.int64)
     n_ctrl = np.array([s.n_ctrl for s in sims], dtype=np.int64)
-    ramp = np.array([s.ramp for s in sims], dtype=np.int64)
+    ramp = np.array([s.ramp for s in sims], dtype=np.int64).reshape(nsim, 2)
     lift_scale = np.ones(nsim)
     k_done = np.zeros(nsim, dtype=np.int64)
     fall_time = np.full(nsim, np.nan)
@@ -541,7 +542,7 @@ def run_batch(configs: Sequence[Any], states: Sequence[Any] | None = None, *, nt
         filter_state = (tuple(fg[i]) + tuple(fv[i])) if filt[i].any() else (tuple(float(v) for v in g_last) + (0.0, 0.0, 0.0))
         diverged = status[i] == DIVERGED or int(data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number) > 0
         out.append(ep._result(
-            sim.config, spec, probe.weight, dt, data, cpg, filter_state,
+            sim.config, spec, probe.weight, dt, data, cpg, filter_state, sim.ramp,
             t_rec=records["t"][i], theta_rec=records["theta"][i], load_rec=records["load"][i],
             foot_rec=records["foot"][i], sole_rec=records["sole"][i], cont_rec=records["cont"][i], af_rec=records["af"][i],
             av_rec=records["av"][i], ctrl_rec=records["ctrl"][i], scal=records["scal"][i, :kd],

@@ -38,7 +38,7 @@ from gaitshift.output.files import atomic_path, ensure_dir, versions, write_json
 from gaitshift.reduced import biped as reduced_biped, quadruped as reduced_quadruped
 from gaitshift.reduced.biped import BipedParams
 from gaitshift.reduced.quadruped import QuadrupedParams
-from gaitshift.models.body import (DEFAULT_GAINS, Body, TrunkGains, check_lift_reach, load_model, require_names,
+from gaitshift.models.body import (DEFAULT_GAINS, Body, TrunkGains, check_lift_reach, check_weight, load_model, require_names,
                                    suspension_rows)
 from gaitshift.models.names import SPECS, model_path
 
@@ -346,7 +346,7 @@ class EpisodeConfig:
             raise GaitshiftError(
                 f"omega {self.omega:g} and m {self.m:g} at sigma {self.sigma:g} 1/s move the "
                 f"CPG phase up to {rate * self.control_period:.3g} rad per control update of {self.control_period:g} s "
-                f"(at most {MAX_PHASE_PER_UPDATE:.2f}); lower --omega (or m) or --control-period")
+                f"(at most {MAX_PHASE_PER_UPDATE:.2f}); lower omega, sigma or m, or the control period")
 
     def preflight(self) -> dict[str, Any]:
         """Everything checkable without simulating: the model file loads and its names fit, the
@@ -606,6 +606,10 @@ class EpisodeState:
     """(g_x, g_y, psi, and their rates) of the software trunk filter, when it is on."""
     roll_leveling: float = 0.0
     """The roll leveling's low-passed g_x (``EpisodeConfig.roll_leveling``; 0 where it is off)."""
+    start_ramp: tuple[int, int] = (0, 0)
+    """(control periods of the fresh start's lift ramp run so far, periods in that ramp) where the
+    state was saved inside it, so a continuation resumes the ramp where it stopped (one
+    uninterrupted run's numbers); (0, 0) once it is over."""
     seed: int = 0
     """The seed of the fresh start this state continues (its random phases). A continued segment
     uses no randomness; a sweep passes the seed on so every row of a lane names its start."""
@@ -636,7 +640,8 @@ def body_digest(config: EpisodeConfig) -> str:
     input a config.json does not hold, so outputs and point stores carry it."""
     path = config.model_file if config.model_file is not None else str(model_path(config.model))
     if not os.path.isfile(path):
-        raise GaitshiftError(f"model_file {path!r} does not exist")
+        raise GaitshiftError(f"model_file {path!r} " + ("is a folder; give an MJCF file" if os.path.isdir(path)
+                                                        else "does not exist"))
     try:
         with open(path, "rb") as fh:
             return hashlib.sha256(fh.read()).hexdigest()
@@ -693,7 +698,10 @@ def _load(config: EpisodeConfig) -> mujoco.MjModel:
     point, and compiling it cost ~8 ms of a 10 s point's ~130 ms. Keyed by the file's contents,
     so an edited file is compiled again; callers never change the model (a Batch copies it)."""
     path = config.model_file if config.model_file is not None else str(model_path(config.model))
-    return _compiled_model(path, body_digest(config))
+    model = _compiled_model(path, body_digest(config))
+    require_names(model, SPECS[config.model])  # (what it lacks is named before what it weighs)
+    check_weight(model, SPECS[config.model])
+    return model
 
 
 @functools.lru_cache(maxsize=160)  # a fit round holds up to 64 candidates' bodies
@@ -745,8 +753,8 @@ def run_ramp(config: EpisodeConfig, omegas: list[float], *,
     """One continuous episode whose omega_m steps through ``omegas`` (each segment
     config.duration / len(omegas) s, continuing from the last): the source's sweep as a film.
 
-    The trajectory is the segments' concatenated (each segment's first row, which repeats the
-    previous one's last, dropped; forward distance accumulated), with ``omega_m`` per row and
+    The trajectory is the segments' concatenated (each segment's last row, which the next one's
+    first repeats with its control update, dropped; forward distance accumulated), with ``omega_m`` per row and
     ``caption_time``/``caption_text`` (each segment's start, its omega_m and the gaits read from its
     contacts and phases) for the video. ``metrics["ramp"]`` holds every segment's metrics; a fall
     ends the ramp there.
@@ -766,8 +774,10 @@ def run_ramp(config: EpisodeConfig, omegas: list[float], *,
         traj = dict(result.trajectory)
         m = result.metrics
         if traj:
-            start = 0 if i == 0 else 1
-            traj = {k: v[start:] for k, v in traj.items()}
+            if parts:
+                # the seam: the previous segment's last row is this one's first (same time, pose and
+                # loads) without its control update (ctrl 0, contact flags a period old): keep this one
+                parts[-1] = {k: v[:-1] for k, v in parts[-1].items()}
             traj["forward_distance"] = traj["forward_distance"] + offset
             offset = float(traj["forward_distance"][-1]) if traj["forward_distance"].size else offset
             traj["omega_m"] = np.full(traj["time"].shape, float(w))
@@ -889,7 +899,7 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
     # Forward distance: CoM displacement projected on the current heading, accumulated per
     # control period, so a body that turns is still measured along its own forward axis.
     fwd, cx_prev, cy_prev = 0.0, body.com_x(), body.com_y()
-    ramp_steps = int(round(config.start_ramp / dt)) if state is None else 0
+    ramp_from, ramp_steps = start_ramp_periods(config, state, dt)
     mj_step, mj_step1, mj_step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
     snapshot, heading, step, soles = body.snapshot, body.heading, cpg.step_bound, body.sole_heights
     drop_a = np.zeros(n)
@@ -937,8 +947,8 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
             load_rec[k] = cpg.model_loads(g_x, g_y, psi, touch.tolist())
             cont_rec[k] = cont_a
             break
-        if ramp_steps and k <= ramp_steps:
-            cpg.lift_scale = k / ramp_steps
+        if ramp_steps and k + ramp_from <= ramp_steps:
+            cpg.lift_scale = (k + ramp_from) / ramp_steps
         drop_a[:] = body.hip_drops()
         step(g_x, g_y, psi, dt, drop_a)
         load_rec[k] = load_a
@@ -954,15 +964,24 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
         # keep the filter state meaningful should a later segment switch the filter on
         fg, fv = [g_x, g_y, psi], [0.0, 0.0, 0.0]
     scal = np.asarray(scal_l, dtype=float).reshape(-1, 4)
-    return _result(config, spec, body.weight, dt, data, cpg, tuple(fg) + tuple(fv),
+    return _result(config, spec, body.weight, dt, data, cpg, tuple(fg) + tuple(fv), (ramp_from, ramp_steps),
                    t_rec=t_rec, theta_rec=theta_rec, load_rec=load_rec, foot_rec=foot_rec, sole_rec=sole_rec,
                    cont_rec=cont_rec, af_rec=af_rec, av_rec=av_rec, ctrl_rec=ctrl_rec, scal=scal, qpos_rec=qpos_rec,
                    qvel_rec=qvel_rec, k_done=k_done, fell=fell, fall_time=fall_time,
                    diverged=diverged or bool(warn_badqacc.number))
 
 
+def start_ramp_periods(config: EpisodeConfig, state: EpisodeState | None, dt: float) -> tuple[int, int]:
+    """(the start ramp's periods already run, periods in it) for a segment: a fresh start's whole
+    ramp, a continuation's rest of one (EpisodeState.start_ramp), or (0, 0): no ramp."""
+    if state is None:
+        return 0, int(round(config.start_ramp / dt))
+    done, total = state.start_ramp
+    return (int(done), int(total)) if done < total else (0, 0)
+
+
 def _result(config: EpisodeConfig, spec: Any, weight: float, dt: float, data: mujoco.MjData, cpg: CPGController,
-            filter_state: tuple[float, ...], *, t_rec: np.ndarray, theta_rec: np.ndarray, load_rec: np.ndarray,
+            filter_state: tuple[float, ...], ramp: tuple[int, int], *, t_rec: np.ndarray, theta_rec: np.ndarray, load_rec: np.ndarray,
             foot_rec: np.ndarray, sole_rec: np.ndarray, cont_rec: np.ndarray, af_rec: np.ndarray, av_rec: np.ndarray,
             ctrl_rec: np.ndarray, scal: np.ndarray, qpos_rec: np.ndarray | None, qvel_rec: np.ndarray | None,
             k_done: int, fell: bool, fall_time: float | None, diverged: bool) -> EpisodeResult:
@@ -974,6 +993,9 @@ def _result(config: EpisodeConfig, spec: Any, weight: float, dt: float, data: mu
     # the samples are the actuator forces and velocities at the control instants).
     pw = af_rec[:k_done] * av_rec[:k_done]
     work = float(np.sum(pw[pw > 0.0])) * dt
+    # the last row is the next segment's first: the ramp's period there, if it is still running
+    at = ramp[0] + k_done - 1
+    ramp_left = (at, ramp[1]) if 0 < ramp[1] and at < ramp[1] else (0, 0)
     g_rec = scal[:, :3]
     x_rec = scal[:, 3]
     sl = slice(0, k_done)
@@ -993,7 +1015,7 @@ def _result(config: EpisodeConfig, spec: Any, weight: float, dt: float, data: mu
                        data.act.copy(), data.ctrl.copy(), data.qacc_warmstart.copy(),
                        data.sensordata.copy(),
                        tuple(cpg.theta), tuple(cpg.hip), tuple(float(v) for v in filter_state), cpg.leveling,
-                       int(config.seed))
+                       ramp_left, int(config.seed))
     metrics = _metrics(config, spec, weight, traj, work, fell, fall_time, diverged,
                        _warning_counts(data), dt)
     if not rec:
@@ -1056,7 +1078,7 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
         "gait_cpg_detail": _gait_summary(g_cpg), "gait_contacts_detail": _gait_summary(g_con),
         "duty_factor_cpg": [_f(v_) for v_ in metrics_mod.duty_factor(tw, stance, window)],
         "duty_factor_contacts": [_f(v_) for v_ in metrics_mod.duty_factor(tw, con, window)],
-        "touchdowns_per_stride": [_f(v_) for v_ in metrics_mod.touchdowns_per_stride(td, f_cpg, window)],
+        "touchdowns_per_stride": [_f(v_) for v_ in metrics_mod.touchdowns_per_stride(td, f_cpg, window, cpg_onsets[0])],
         "swing_clearance_m": [_f(v_) for v_ in metrics_mod.swing_clearance(tw, con, traj["sole_height"][w], window)],
         "contact_in_stance": [_f(v_) for v_ in metrics_mod.contact_in_stance(tw, con, stance, window)],
         "flight_fraction_cpg": _f(metrics_mod.flight_fraction(tw, stance, window)),

@@ -347,13 +347,19 @@ def physical_memory() -> int | None:
         return None
 
 
+def count(x: float) -> str:
+    """A count for a message: with thousands separators, or 3 digits past 1e12 (not the 300 digits
+    of a --duration 1e300)."""
+    return f"{x:,.0f}" if x < 1e12 else f"{x:.3g}"
+
+
 def check_size(what: str, figure: float, limit_key: str, allow_large: bool, *, unit: str = "",
                eta_s: float | None = None) -> None:
     """Refuse (one line, with the figure and the flag that allows it) work past ``LIMITS[key]``."""
     limit = LIMITS[limit_key]
     if figure > limit and not allow_large:
         eta = f", about {human_time(eta_s)}" if eta_s is not None else ""
-        raise GaitshiftError(f"{what} = {figure:,.0f}{unit}{eta}, past the limit of {limit:,.0f}{unit}; "
+        raise GaitshiftError(f"{what} = {count(figure)}{unit}{eta}, past the limit of {limit:,.0f}{unit}; "
                              f"make it smaller, or pass {ALLOW_LARGE} to run it anyway")
 
 
@@ -375,7 +381,7 @@ def check_reduced_cost(settings: Any, n_lanes: int, n_points: int, n_state: int,
     n_tr, n_me, every = settings.steps()
     steps = float(n_tr + n_me) * n_lanes * n_points
     key = "reduced_run_steps" if n_lanes * n_points == 1 else "reduced_steps"
-    check_size(f"{what}: {n_lanes * n_points:,} point(s) x {n_tr + n_me:,} RK4 steps (dt {settings.dt:g})",
+    check_size(f"{what}: {count(n_lanes * n_points)} point(s) x {count(n_tr + n_me)} RK4 steps (dt {settings.dt:g})",
                steps, key, allow_large, unit=" steps", eta_s=steps / REDUCED_STEPS_PER_S)
     samples = -(-n_me // every)
     # samples + accumulator samples + converted copies, for one point's batch of lanes
@@ -385,18 +391,20 @@ def check_reduced_cost(settings: Any, n_lanes: int, n_points: int, n_state: int,
 def check_embodied_cost(spec: Any, lanes: Sequence[Lane], param: str, workers: int, allow_large: bool,
                         what: str = "the embodied sweep", sweeps: int = 1) -> None:
     """Points, simulated seconds and per-point steps of ``sweeps`` embodied sweeps of these lanes
-    (one per seed, sharing the workers: ``run_sweeps``; ``spec``: an EmbodiedRunnerSpec). The configs
-    at each lane's ends are built and the longest one is preflighted (model file, control period),
-    so a bad setting fails here, not in a worker."""
+    (one per seed, sharing the workers: ``run_sweeps``; ``spec``: an EmbodiedRunnerSpec). Every
+    point's config is built and the longest one is preflighted (model file, control period), so a
+    bad setting fails here, not in a worker."""
     points = sweeps * sum(len(l.values) for l in lanes)
     check_size(f"{what}: its points", points, "sweep_points", allow_large)
     runner = spec.build()
-    ends: dict[tuple, Any] = {}
+    configs: dict[tuple, Any] = {}
     for lane in lanes:
-        for v in (lane.values[0], lane.values[-1]) if lane.values else ():
+        for v in lane.values:
+            # every point's config is built here, with its checks (a swept gain that a reflex needs
+            # nonzero, a phase advance past the control period), so no worker meets a refusal mid-sweep
             key = (tuple(sorted(lane.fixed.items())), v)
-            if key not in ends:
-                ends[key] = runner.config_for({**lane.fixed, param: v}, 0)
+            if key not in configs:
+                configs[key] = runner.config_for({**lane.fixed, param: v}, 0)
     base = {"omega": float(runner.base.omega), "sigma": float(runner.base.sigma)}
     sim_s = 0.0
     for lane in lanes:
@@ -405,10 +413,10 @@ def check_embodied_cost(spec: Any, lanes: Sequence[Lane], param: str, workers: i
             sim_s += sweeps * spec.seconds(float(point["omega"]), float(point["sigma"]))
     check_size(f"{what}: {points:,} points of body time", sim_s, "embodied_sim_s", allow_large, unit=" s",
                eta_s=sim_s / EMBODIED_REALTIME / max(1, min(workers, sweeps * len(loop_units(lanes)))))
-    for c in ends.values():  # a swept lift_height or stance_push reaches its servos' range at either end
+    for c in configs.values():  # a swept lift_height or stance_push past its servos' range
         c.check_lift_reach()
-    if ends:
-        worst = max(ends.values(), key=lambda c: (c.duration, c.omega))
+    if configs:
+        worst = max(configs.values(), key=lambda c: (c.duration, c.omega))
         sizes = worst.preflight()
         check_size(f"one point of {what}: {worst.duration:g} s at the {sizes['timestep']:g} s step",
                    sizes["physics_steps"], "episode_physics_steps", allow_large, unit=" physics steps")

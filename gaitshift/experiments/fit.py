@@ -106,7 +106,7 @@ class Knob:
             from .episode import NUMERIC_FIELDS
             if parts[1] not in NUMERIC_FIELDS:
                 raise GaitshiftError(f"knob {self.path!r}: {parts[1]!r} is not a numeric episode setting; "
-                                     f"name one of {', '.join(NUMERIC_FIELDS)}")
+                                     f"name one of {', '.join(f for f in NUMERIC_FIELDS if f not in FIT_DECIDED)}")
 
 
 def parse_knob(text: str) -> Knob:
@@ -228,7 +228,7 @@ class FitConfig:
     docs/embodied.md 12.21 counts it)."""
     clearance_weight: float = 0.25
     """Score weight of the fraction of stepping cells with a foot that does not step clear
-    (``fidelity.feet_short``: fewer than 0.9 touchdowns a stride, or swing peaks below 1 cm)."""
+    (``fidelity.feet_short``: fewer than 1 touchdown a stride (fidelity.TOUCHDOWNS_MIN), or swing peaks below 1 cm)."""
     inverted_weight: float = 0.0
     """Score weight of the fraction of named stepping cells whose feet invert their phases
     (``fidelity.feet_inverted``). 0 by default: the packaged body's slow bound is inverted
@@ -617,31 +617,41 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
         study.enqueue_trial({k.path: _default_value(cfg, k) for k in cfg.space}, user_attrs={"baseline": True},
                             skip_if_exists=True)
         if "clipped" in (label := baseline_label(cfg)):
-            echo(f"note: trial 0, the baseline, is the {label}")
+            echo(f"note: trial 0, the baseline, is {label}")
     # a trial killed half-way stays RUNNING in the study: run its parameters again, in the same
     # order (its round's sweep resumes from its store), rather than leaving a hole
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
         study.tell(t.number, state=optuna.trial.TrialState.FAIL)
         study.enqueue_trial(t.params, user_attrs={"baseline": True} if t.user_attrs.get("baseline") else None)
-    done = sum(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials)
+    # a candidate body that cannot be built (its calibration fails: it does not roll, it diverges)
+    # is a failed trial marked "refused", counted as done, and the search goes on
+    done = sum(t.state == optuna.trial.TrialState.COMPLETE or "refused" in t.user_attrs for t in study.trials)
     bar = tqdm(total=cfg.trials, initial=done, desc=f"fit {cfg.body}", unit="trial", disable=not progress)
 
     try:
         while done < cfg.trials:
             # a round: up to ``batch`` proposals (the enqueued first), swept together
-            trials = [study.ask() for _ in range(min(cfg.batch, cfg.trials - done))]
-            values = [{k.path: sample(t, k) for k in cfg.space} for t in trials]
-            folders = [_trial_folder(v) for v in values]
-            cands = [make_candidate(cfg, v, out / "trials" / f) for v, f in zip(values, folders)]
-            round_store = out / "rounds" / _folder_of(folders) / "store"
-            judged = evaluate(cfg, cands, reduced, round_store, cfg.seed,
-                              executor=executor, workers=workers, scheduler=scheduler)
+            asked = [study.ask() for _ in range(min(cfg.batch, cfg.trials - done))]
+            trials, cands, folders = [], [], []
+            for t in asked:
+                v = {k.path: sample(t, k) for k in cfg.space}
+                try:
+                    cands.append(make_candidate(cfg, v, out / "trials" / _trial_folder(v)))
+                except GaitshiftError as exc:
+                    t.set_user_attr("refused", str(exc))
+                    study.tell(t, state=optuna.trial.TrialState.FAIL)
+                    echo(f"note: trial {t.number} refused ({exc})")
+                    continue
+                trials.append(t)
+                folders.append(_trial_folder(v))
+            judged = evaluate(cfg, cands, reduced, out / "rounds" / _folder_of(folders) / "store", cfg.seed,
+                              executor=executor, workers=workers, scheduler=scheduler) if cands else []
             for trial, (measures, _) in zip(trials, judged):
                 for k, v in measures.items():
                     trial.set_user_attr(k, v)
                 study.tell(trial, measures["score"])
-            done += len(trials)
-            bar.update(len(trials))
+            done += len(asked)
+            bar.update(len(asked))
             bar.set_postfix(best=f"{_best(study):.3f}")
     finally:
         bar.close()
@@ -684,13 +694,16 @@ def _default_value(cfg: FitConfig, knob: Knob) -> float:
     return float(min(max(_current_value(cfg, knob), knob.low), knob.high))
 
 
-def baseline_label(cfg: FitConfig) -> str:
+def baseline_label(cfg: FitConfig, detail: bool = True) -> str:
     """What trial 0 is: the packaged body (or the user's MJCF), or, where a knob's range leaves out
-    its current value, that body clipped into the ranges, which the label names."""
-    who = "your body" if cfg.model_file else "packaged body"
+    its current value, that body clipped into the ranges, which the label names (``detail``) or
+    says it is."""
+    who = "your body" if cfg.model_file else "the packaged body"
     out = [f"{k.path} {v:g} -> {min(max(v, k.low), k.high):g}" for k in cfg.space
            for v in (_current_value(cfg, k),) if not k.low <= v <= k.high]
-    return f"{who} (clipped into the knobs' ranges: {'; '.join(out)})" if out else who
+    if not out:
+        return who
+    return f"{who} (clipped into the knobs' ranges: {'; '.join(out)})" if detail else f"{who}, clipped"
 
 
 def _current_value(cfg: FitConfig, knob: Knob) -> float:
@@ -746,6 +759,11 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
     import optuna
     from . import episode
     complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    refused = [t for t in study.trials if "refused" in t.user_attrs]
+    if not complete and refused:
+        raise GaitshiftError(f"no trial of the fit in {out} could be run: {len(refused)} candidate bodies were "
+                             f"refused, trial {refused[0].number} because {refused[0].user_attrs['refused']}; "
+                             "narrow the knobs' ranges (a new --out)")
     trials_rows = [{"trial": t.number, **{k: t.params[k] for k in sorted(t.params)}, **t.user_attrs}
                    for t in complete]
     write_csv(out / "trials.csv", trials_rows)
@@ -780,7 +798,7 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
            f"{picked['score']:.3f}, contact agreement {picked['agreement_contacts']:.2f})" if picked else "")
     echo(f"fit {cfg.body}: {len(complete)} trials; best #{best.number}{how}; training score {best.value:.3f} "
          f"(contact agreement {best.user_attrs.get('agreement_contacts', math.nan):.2f}); held-out: score "
-         f"{held['score']:.3f}, contact agreement {held['agreement_contacts']:.2f} ({baseline_label(cfg)} "
+         f"{held['score']:.3f}, contact agreement {held['agreement_contacts']:.2f} ({baseline_label(cfg, detail=False)} "
          f"{base_held['agreement_contacts']:.2f}); body {out / 'best' / 'body.xml'}")
     return summary
 

@@ -119,6 +119,31 @@ def require_names(model: mujoco.MjModel, spec: BodySpec) -> None:
         if model.sensor_type[i] != mujoco.mjtSensor.mjSENS_TOUCH:
             raise GaitshiftError(f"sensor {spec.touch_sensor(leg)!r} is a {mujoco.mjtSensor(model.sensor_type[i]).name} "
                                  "sensor; the foot loads are read from a <touch> sensor of that name")
+    root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, spec.root_body)
+    j = model.body_jntadr[root]
+    if model.body_jntnum[root] < 1 or model.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE:
+        # the body walks: its trunk must be free to move (the engine's start, the falls, the speed)
+        raise GaitshiftError(f"body {spec.root_body!r} has no free joint, so the {spec.kind} cannot move over the "
+                             f"floor; give it a <freejoint/>")
+    if model.nhistory:
+        # a sweep's point or a ramp's segment continues from EpisodeState, which carries no delay
+        # history: a delayed actuator or sensor would restart empty at every continuation
+        delayed = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or f"actuator {i}"
+                   for i in range(model.nu) if model.actuator_history[i, 0] > 0]
+        delayed += [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, i) or f"sensor {i}"
+                    for i in range(model.nsensor) if model.sensor_history[i, 0] > 0]
+        raise GaitshiftError(f"{', '.join(delayed) or 'the model'} keeps a delay history (delay= / nsample=), "
+                             "which gaitshift's continued episodes do not carry; remove those attributes")
+
+
+def check_weight(model: mujoco.MjModel, spec: BodySpec) -> None:
+    """An episode's body has weight: its feet's loads are shares of M g, and its falls are judged
+    against the floor below it (the calibration's trunk modes run without gravity on purpose)."""
+    if -model.opt.gravity[2] <= 0.0 or float(np.sum(model.body_mass)) <= 0.0:
+        raise GaitshiftError(f"the model's weight is {float(np.sum(model.body_mass)) * -float(model.opt.gravity[2]) + 0.0:g} N "
+                             f"(gravity {' '.join(f'{g:g}' for g in model.opt.gravity)}, mass "
+                             f"{float(np.sum(model.body_mass)):g} kg): a {spec.kind} needs gravity pulling down "
+                             "(-z) and mass; leave <option gravity> at its default")
 
 
 def check_lift_reach(model: mujoco.MjModel, spec: BodySpec, lift_height: float, stance_push: float = 0.0) -> None:
