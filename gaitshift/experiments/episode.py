@@ -284,9 +284,10 @@ class EpisodeConfig:
     gains must be recalibrated for any other value (``calibrate_gains(..., pitch_reflex=)``; ``fit``
     does)."""
     start_ramp: float = 1.0
-    """s over which the foot lift ramps from 0 to H on a fresh start (not on a continuation):
-    seeded random phases can put every foot into swing at t = 0, and a biped dropped that way
-    falls (1 of 3 seeds did without the ramp)."""
+    """s over which the foot lift ramps from 0 to H on a fresh start (a continuation inside it
+    resumes it, EpisodeState.start_ramp; one after it starts at H): seeded random phases can put
+    every foot into swing at t = 0, and a biped dropped that way falls (1 of 3 seeds did without
+    the ramp)."""
     transient: float = 0.5
     """Fraction of the duration discarded before metrics (gaits, speeds) are computed."""
     record: bool = True
