@@ -412,6 +412,8 @@ def _model_file(args: argparse.Namespace, overrides: dict[str, Any]) -> dict[str
 
 
 def _check_model_file(path: str) -> None:
+    if not path.strip():
+        raise GaitshiftError("--model-file is empty; give an MJCF file")
     if not Path(path).is_file():
         raise GaitshiftError(f"--model-file {path!r} " + ("is a folder; give an MJCF file" if Path(path).is_dir()
                                                           else "does not exist"))
@@ -577,10 +579,10 @@ def cmd_stability(args: argparse.Namespace) -> int:
     if model is None or model.is_kik:
         raise GaitshiftError(f"stability is defined for the CPG models, not {args.model!r}; "
                              "valid: quadruped, biped (reduced-quadruped, reduced-biped)")
-    _check_stability_workers(args)
     if args.workers is not None and not args.gaits:
         raise GaitshiftError(f"--workers {args.workers} is for --gaits (the standstill's analysis runs in this process); "
                              "give --gaits, or leave --workers out")
+    _check_stability_workers(args)
     values = _settings(args.set)
     params = model.make_params(**values)
     _check_resolution(model, params, STABILITY_DT, what=None)

@@ -206,10 +206,13 @@ def test_a_continuation_inside_the_start_ramp_resumes_it(stepping):
     whole = run_episode(cfg)
     half = dataclasses.replace(cfg, duration=1.0)
     s1, _ = run_segment(None, half)
-    assert s1.start_ramp == (100, 200)  # 10 ms periods
+    assert s1.start_ramp == pytest.approx((1.0, 2.0))
     s2, _ = run_segment(s1, half)
     assert_array_equal(s2.qpos, whole.end_state.qpos)
-    assert s2.theta == whole.end_state.theta and s2.start_ramp == (0, 0) and whole.end_state.start_ramp == (0, 0)
+    assert s2.theta == whole.end_state.theta and s2.start_ramp == (0.0, 0.0) == whole.end_state.start_ramp
+    # at another control period the ramp goes on in seconds: 1 s at 10 ms, then 1 s at 20 ms, ends it
+    s2b, _ = run_segment(s1, dataclasses.replace(half, control_period=0.02))
+    assert s2b.start_ramp == (0.0, 0.0)
     b1 = run_batch([half], nthread=1, stepping=stepping)[0].end_state
     b2 = run_batch([half], [b1], nthread=1, stepping=stepping)[0].end_state
     assert b1.start_ramp == s1.start_ramp

@@ -99,6 +99,24 @@ def test_each_failure_is_named():
     assert "bound→pronk up 4.2 (4.6, -9 %)" in tr["measured"] and tr["met"] is True
 
 
+def test_a_foot_that_misses_one_stride_in_twenty_does_not_land_every_stride():
+    """Issue 13's bar is >= 1 touchdown a stride: 0.95 (19 of 20 strides) fails, 1.0 passes, and a
+    foot that lands twice (2.0) passes; a cell whose feet stand under a stepping CPG is no stepping
+    gait for "forward": its -0.01 m/s (shuffling back) is not the slowest gait's speed."""
+    body = _rows(_reduced_gait)
+    ms = _by_name(fidelity.measures(_reduced(), body))
+    assert ms["every foot lands every stride"]["met"] is True
+    body[5]["touchdowns_per_stride_LH"] = 2.0
+    assert _by_name(fidelity.measures(_reduced(), body))["every foot lands every stride"]["met"] is True
+    body[5]["touchdowns_per_stride_LH"] = 0.95
+    ms = _by_name(fidelity.measures(_reduced(), body))
+    assert ms["every foot lands every stride"]["met"] is False
+    i = next(k for k, r in enumerate(body) if r["gait"] == "trot")
+    body[i] = dict(body[i], gait_contacts="stand", forward_speed_m_s=-0.01)
+    fwd = _by_name(fidelity.measures(_reduced(), body))["forward in every stepping gait"]
+    assert fwd["met"] is True and "0.500 m/s" in fwd["measured"]
+
+
 @pytest.mark.parametrize("gait, duty, inside", [("trot", 0.34, False), ("trot", 0.6, True), ("walk", 0.5, True),
                                                 ("bound", 0.51, False), ("pronk", 0.3, True)])
 def test_duty_ranges(gait, duty, inside):

@@ -264,8 +264,15 @@ def test_touchdowns_per_stride_do_not_jitter_at_the_windows_ends():
     for _ in range(200):
         at_ends = np.arange(-1.0, 10.0) + rng.normal(0.0, 0.02, 11)
         feet = [at_ends, at_ends + 0.5, np.arange(-1.0, 10.0, 2.0), np.arange(0.0, 3.0)]
-        per = metrics.touchdowns_per_stride(feet, 1.0, (0.0, 7.0), ref)
+        per = metrics.touchdowns_per_stride(feet, 1.0, (0.0, 7.0), [ref] * len(feet))
         np.testing.assert_allclose(per, [1.0, 1.0, 0.5, 1 / 3])
+    # a missed landing counts wherever it falls: a foot locked at phase 0.2 that misses the first of
+    # 10 strides (the span read 0.6 stride either side of the window) lands 9 times in 10; one that
+    # lands 9 times in 10 strides at a drifting phase (not locked) is counted in the window: 0.9
+    ten = np.arange(11.0)
+    missed = metrics.touchdowns_per_stride([np.arange(1.0, 10.0) + 0.2], 1.0, (0.0, 10.0), [ten], (-0.6, 10.6))
+    drift = metrics.touchdowns_per_stride([0.01 + np.arange(9) * 10 / 9], 1.0, (0.0, 10.0), [ten])
+    assert missed[0] == pytest.approx(0.9) and drift[0] == pytest.approx(0.9)
     # the window cut at the onsets instead: the same feet jitter across its ends
     cut = [metrics.touchdowns_per_stride([np.arange(-1.0, 10.0) + rng.normal(0.0, 0.02, 11)], 1.0, (0.0, 7.0))[0]
            for _ in range(200)]

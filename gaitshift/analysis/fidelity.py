@@ -50,6 +50,11 @@ def _legs(r: Row, prefix: str) -> list[float]:
     return [_f(v) for k, v in r.items() if k.startswith(prefix)]
 
 
+def _width(w: float) -> str:
+    """A loop's width as measured (0.375 on a 0.25 grid, not a rounded 0.4 beside a 0.4 bar it misses)."""
+    return f"{round(w, 3):g}" if math.isfinite(w) else "—"
+
+
 def _alive(r: Row) -> bool:
     return r["gait"] not in ("fell", "diverged")
 
@@ -261,8 +266,8 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     widths = [_f(bod.get(k, {}).get("width")) for k in loops]
     # the reduced model's widths in each seed's own cell: its draws differ by seed too
     add("trot↔bound, bound↔pronk loops", f"each ≥ {HYSTERESIS_MIN:g} ω_m (reduced in brackets)",
-        no_return if one_way else " and ".join(fmt_value(w, 1) for w in widths)
-        + f" ({' and '.join(fmt_value(_f(red.get(k, {}).get('width')), 1) for k in loops)})",
+        no_return if one_way else " and ".join(_width(w) for w in widths)
+        + f" ({' and '.join(_width(_f(red.get(k, {}).get('width'))) for k in loops)})",
         None if one_way else all(math.isfinite(w) and w >= HYSTERESIS_MIN - 1e-9 for w in widths))
     devs, parts = [], []
     for k in loops:

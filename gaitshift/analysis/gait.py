@@ -84,7 +84,7 @@ def stance_onsets(t: np.ndarray, theta: np.ndarray) -> np.ndarray:
     t = np.asarray(t, dtype=float)
     theta = np.asarray(theta, dtype=float)
     cycle = np.floor((theta - np.pi) / (2.0 * np.pi))
-    idx = np.nonzero(cycle[1:] > np.maximum.accumulate(cycle)[:-1])[0]
+    idx = np.nonzero(cycle[1:] > np.fmax.accumulate(cycle)[:-1])[0]  # (fmax: a NaN sample hides no later onset)
     level = np.pi + 2.0 * np.pi * cycle[idx + 1]
     frac = (level - theta[idx]) / (theta[idx + 1] - theta[idx])
     return t[idx] + frac * (t[idx + 1] - t[idx])

@@ -131,38 +131,65 @@ def contact_in_stance(t: np.ndarray, in_contact: np.ndarray, stance: np.ndarray,
     return np.divide(both, down, out=np.full_like(down, np.nan), where=down > 0)
 
 
-def touchdowns_per_stride(touchdowns: Sequence[np.ndarray], stride_frequency: float,
-                          window: tuple[float, float], reference_onsets: np.ndarray | None = None) -> np.ndarray:
-    """Per leg: touchdowns per stride of the reference leg (1 = the foot lands once a stride); NaN
-    where the window holds too few strides.
+LOCKED_LANDINGS = 0.5
+"""Mean resultant length of a foot's landing phases (in its own leg's strides) above which its
+landings sit near one phase, so its strides can be cut half a stride from them
+(``touchdowns_per_stride``): 0.5 is landings spread evenly over +-0.3 of a cycle, still clear of
+cuts +-0.5 away; a foot drifting through its phases (9 landings in 10 strides) gives about 0."""
 
-    With the reference leg's stance onsets (the window's ends are two of them, ``stride_window``),
-    time is read as the reference's continuous phase (cycles, as ``gait.relative_phases``) and each
-    foot is counted over n - 1 of the window's n strides, starting half a stride from where that foot
-    usually lands: a foot whose landings sit at the window's ends (the reference leg itself, its
-    diagonal partner in a trot, every leg in a pronk) jitters in and out of a window cut there,
-    1 +- 1/n, but not of one cut half a stride away, so a foot locked 1:1 counts exactly 1. Without
-    them (the reference leg does not step), touchdowns in [a, b) per (b - a) x stride_frequency."""
+
+def touchdowns_per_stride(touchdowns: Sequence[np.ndarray], stride_frequency: float,
+                          window: tuple[float, float], leg_onsets: Sequence[np.ndarray] | None = None,
+                          observed: tuple[float, float] | None = None) -> np.ndarray:
+    """Per leg: touchdowns per stride (1 = the foot lands once a stride); NaN where the window
+    holds too few strides.
+
+    With each leg's own stance onsets (its oscillator's strides), time is read as that leg's
+    continuous phase (cycles, as ``gait.relative_phases``, carried on past its first and last onset
+    at those strides' rates). A foot whose landings sit at one phase m of its leg's cycle (locked:
+    LOCKED_LANDINGS) is counted over the whole strides [m + j - 1/2, m + j + 1/2) that lie inside
+    ``observed`` (the span its touchdowns were read from; the window if not given): counted in a
+    window cut at some leg's onsets, a foot landing near them jitters in and out at the ends, 1 +-
+    1/n for n strides, but not in strides cut half a stride from its landings, so a foot locked 1:1
+    counts exactly 1 and a missed landing counts wherever it is. Any other foot, and every foot
+    without onsets, is counted as touchdowns in the window [a, b) per stride of leg 0 in it (the
+    window's ends are two of its onsets, ``stride_window``; (b - a) x stride_frequency without them)."""
     a, b = window
-    ref = None if reference_onsets is None else np.asarray(reference_onsets, dtype=float)
-    ref = None if ref is None else ref[(ref >= a) & (ref <= b)]
-    if ref is None or ref.size < 3:
-        strides = (b - a) * stride_frequency
-        if strides < 0.5:
-            return np.full(len(touchdowns), np.nan)
-        return np.array([np.count_nonzero((np.asarray(o) >= a) & (np.asarray(o) < b)) / strides
-                         for o in touchdowns])
-    n = ref.size - 1
-    out = np.empty(len(touchdowns))
+    t0, t1 = observed if observed is not None else window
+    strides = (b - a) * stride_frequency
+    if leg_onsets is not None:  # the window is the reference leg's (leg 0's) whole strides: count them
+        ref0 = np.asarray(leg_onsets[0], dtype=float)
+        n0 = np.count_nonzero((ref0 >= a) & (ref0 <= b)) - 1
+        strides = float(n0) if n0 >= 1 and abs(strides - n0) < 0.5 else strides
+    out = np.array([np.count_nonzero((np.asarray(o) >= a) & (np.asarray(o) < b)) / strides if strides >= 0.5
+                    else math.nan for o in touchdowns], dtype=float)
     for j, o in enumerate(touchdowns):
+        ref = None if leg_onsets is None else np.asarray(leg_onsets[j], dtype=float)
+        if ref is None:
+            continue
+        ref = ref[(ref >= t0) & (ref <= t1)]
+        if ref.size < 3:
+            continue
+        cycles = np.arange(ref.size, dtype=float)
+
+        def phase(t: np.ndarray) -> np.ndarray:
+            t = np.asarray(t, dtype=float)
+            return np.where(t < ref[0], (t - ref[0]) / (ref[1] - ref[0]),
+                            np.where(t > ref[-1], cycles[-1] + (t - ref[-1]) / (ref[-1] - ref[-2]),
+                                     np.interp(t, ref, cycles)))
         o = np.asarray(o, dtype=float)
-        phi = np.interp(o[(o >= ref[0]) & (o < ref[-1])], ref, np.arange(ref.size, dtype=float))
-        if phi.size == 0:
-            out[j] = 0.0
+        phi = phase(o[(o >= t0) & (o <= t1)])
+        if phi.size < 2:
             continue
         mean = np.mean(np.exp(2j * np.pi * phi))
-        start = (np.angle(mean) / (2.0 * np.pi) + 0.5) % 1.0 if abs(mean) > 1e-12 else 0.0
-        out[j] = np.count_nonzero((phi >= start) & (phi < start + n - 1)) / (n - 1)
+        if abs(mean) < LOCKED_LANDINGS:
+            continue
+        m = (np.angle(mean) / (2.0 * np.pi)) % 1.0
+        lo, hi = float(phase(t0)), float(phase(t1))
+        first = m - 0.5 + math.ceil(lo - m + 0.5)    # the first stride edge inside the observed span
+        last = m + 0.5 + math.floor(hi - m - 0.5)    # the last one
+        if last - first >= 2.0 - 1e-9:
+            out[j] = np.count_nonzero((phi >= first) & (phi < last)) / round(last - first)
     return out
 
 

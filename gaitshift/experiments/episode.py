@@ -607,10 +607,10 @@ class EpisodeState:
     """(g_x, g_y, psi, and their rates) of the software trunk filter, when it is on."""
     roll_leveling: float = 0.0
     """The roll leveling's low-passed g_x (``EpisodeConfig.roll_leveling``; 0 where it is off)."""
-    start_ramp: tuple[int, int] = (0, 0)
-    """(control periods of the fresh start's lift ramp run so far, periods in that ramp) where the
-    state was saved inside it, so a continuation resumes the ramp where it stopped (one
-    uninterrupted run's numbers); (0, 0) once it is over."""
+    start_ramp: tuple[float, float] = (0.0, 0.0)
+    """(s of the fresh start's lift ramp run so far, s in that ramp) where the state was saved inside
+    it, so a continuation resumes the ramp where it stopped (one uninterrupted run's numbers, at any
+    control period); (0, 0) once it is over."""
     seed: int = 0
     """The seed of the fresh start this state continues (its random phases). A continued segment
     uses no randomness; a sweep passes the seed on so every row of a lane names its start."""
@@ -973,12 +973,13 @@ def simulate_reference(config: EpisodeConfig, state: EpisodeState | None,
 
 
 def start_ramp_periods(config: EpisodeConfig, state: EpisodeState | None, dt: float) -> tuple[int, int]:
-    """(the start ramp's periods already run, periods in it) for a segment: a fresh start's whole
-    ramp, a continuation's rest of one (EpisodeState.start_ramp), or (0, 0): no ramp."""
+    """(the start ramp's control periods already run, periods in it) for a segment: a fresh start's
+    whole ramp, a continuation's rest of one (EpisodeState.start_ramp, in seconds, read at this
+    segment's control period dt), or (0, 0): no ramp."""
     if state is None:
         return 0, int(round(config.start_ramp / dt))
-    done, total = state.start_ramp
-    return (int(done), int(total)) if done < total else (0, 0)
+    done, total = (int(round(x / dt)) for x in state.start_ramp)
+    return (done, total) if done < total else (0, 0)
 
 
 def _result(config: EpisodeConfig, spec: Any, weight: float, dt: float, data: mujoco.MjData, cpg: CPGController,
@@ -996,7 +997,7 @@ def _result(config: EpisodeConfig, spec: Any, weight: float, dt: float, data: mu
     work = float(np.sum(pw[pw > 0.0])) * dt
     # the last row is the next segment's first: the ramp's period there, if it is still running
     at = ramp[0] + k_done - 1
-    ramp_left = (at, ramp[1]) if 0 < ramp[1] and at < ramp[1] else (0, 0)
+    ramp_left = (at * dt, ramp[1] * dt) if 0 < ramp[1] and at < ramp[1] else (0.0, 0.0)
     g_rec = scal[:, :3]
     x_rec = scal[:, 3]
     sl = slice(0, k_done)
@@ -1079,7 +1080,7 @@ def _metrics(config: EpisodeConfig, spec, weight: float, traj: dict[str, np.ndar
         "gait_cpg_detail": _gait_summary(g_cpg), "gait_contacts_detail": _gait_summary(g_con),
         "duty_factor_cpg": [_f(v_) for v_ in metrics_mod.duty_factor(tw, stance, window)],
         "duty_factor_contacts": [_f(v_) for v_ in metrics_mod.duty_factor(tw, con, window)],
-        "touchdowns_per_stride": [_f(v_) for v_ in metrics_mod.touchdowns_per_stride(td, f_cpg, window, cpg_onsets[0])],
+        "touchdowns_per_stride": [_f(v_) for v_ in metrics_mod.touchdowns_per_stride(td, f_cpg, window, cpg_onsets, (float(tw[0]), float(tw[-1])))],
         "swing_clearance_m": [_f(v_) for v_ in metrics_mod.swing_clearance(tw, con, traj["sole_height"][w], window)],
         "contact_in_stance": [_f(v_) for v_ in metrics_mod.contact_in_stance(tw, con, stance, window)],
         "flight_fraction_cpg": _f(metrics_mod.flight_fraction(tw, stance, window)),

@@ -397,14 +397,16 @@ def check_embodied_cost(spec: Any, lanes: Sequence[Lane], param: str, workers: i
     points = sweeps * sum(len(l.values) for l in lanes)
     check_size(f"{what}: its points", points, "sweep_points", allow_large)
     runner = spec.build()
-    configs: dict[tuple, Any] = {}
+    worst = None
     for lane in lanes:
         for v in lane.values:
             # every point's config is built here, with its checks (a swept gain that a reflex needs
-            # nonzero, a phase advance past the control period), so no worker meets a refusal mid-sweep
-            key = (tuple(sorted(lane.fixed.items())), v)
-            if key not in configs:
-                configs[key] = runner.config_for({**lane.fixed, param: v}, 0)
+            # nonzero, a phase advance past the control period, a lift past its servos' range), so no
+            # worker meets a refusal mid-sweep; the longest is kept to be preflighted
+            c = runner.config_for({**lane.fixed, param: v}, 0)
+            c.check_lift_reach()
+            if worst is None or (c.duration, c.omega) > (worst.duration, worst.omega):
+                worst = c
     base = {"omega": float(runner.base.omega), "sigma": float(runner.base.sigma)}
     sim_s = 0.0
     for lane in lanes:
@@ -413,10 +415,7 @@ def check_embodied_cost(spec: Any, lanes: Sequence[Lane], param: str, workers: i
             sim_s += sweeps * spec.seconds(float(point["omega"]), float(point["sigma"]))
     check_size(f"{what}: {points:,} points of body time", sim_s, "embodied_sim_s", allow_large, unit=" s",
                eta_s=sim_s / EMBODIED_REALTIME / max(1, min(workers, sweeps * len(loop_units(lanes)))))
-    for c in configs.values():  # a swept lift_height or stance_push past its servos' range
-        c.check_lift_reach()
-    if configs:
-        worst = max(configs.values(), key=lambda c: (c.duration, c.omega))
+    if worst is not None:
         sizes = worst.preflight()
         check_size(f"one point of {what}: {worst.duration:g} s at the {sizes['timestep']:g} s step",
                    sizes["physics_steps"], "episode_physics_steps", allow_large, unit=" physics steps")

@@ -638,6 +638,8 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
                 try:
                     cands.append(make_candidate(cfg, v, out / "trials" / _trial_folder(v)))
                 except GaitshiftError as exc:
+                    if t.user_attrs.get("baseline"):  # the body the fit is judged against (left RUNNING: a resume tries it again)
+                        raise GaitshiftError(f"trial 0, the baseline ({baseline_label(cfg)}), cannot be built: {exc}") from None
                     t.set_user_attr("refused", str(exc))
                     study.tell(t, state=optuna.trial.TrialState.FAIL)
                     echo(f"note: trial {t.number} refused ({exc})")

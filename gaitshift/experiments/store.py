@@ -24,10 +24,12 @@ from ..output.files import atomic_path, clean_stale, ensure_dir
 _NAME = re.compile(r"L(\d{4})-P(\d{5})\.pkl$")
 
 
-STORE_FORMAT = 2
-"""What a store's points mean beyond the sweep's identity, recorded beside it: 2, a lane that fell
-or diverged restarts from its own random stream (1: from a fixed seed, and a diverged reduced
-lane carried its non-finite state on). A store of another format is refused, not mixed."""
+STORE_FORMAT = 3
+"""What a store's points mean beyond the sweep's identity, recorded beside it: 3, touchdowns per
+stride counted over strides cut half a stride from each foot's landings, and a point's end state
+carries the start ramp's progress; 2, a lane that fell or diverged restarts from its own random
+stream (1: from a fixed seed, and a diverged reduced lane carried its non-finite state on). A store
+of another format is refused, not mixed."""
 
 
 def _identity_text(identity: dict[str, Any]) -> str:
