@@ -1,6 +1,8 @@
 """Issue 13's measures, from hand-made sweep rows whose answers are known."""
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from gaitshift.analysis import fidelity
@@ -115,6 +117,18 @@ def test_a_foot_that_misses_one_stride_in_twenty_does_not_land_every_stride():
     body[i] = dict(body[i], gait_contacts="stand", forward_speed_m_s=-0.01)
     fwd = _by_name(fidelity.measures(_reduced(), body))["forward in every stepping gait"]
     assert fwd["met"] is True and "0.500 m/s" in fwd["measured"]
+
+
+def test_froude_is_read_at_the_change_itself():
+    """Walk at 0.2, stand at 0.4, trot from 0.6 going up: that is stand -> trot, not walk -> trot;
+    'other' between two gaits is stepped over."""
+    from gaitshift.analysis.fidelity import _froude_at
+    rows = [{"direction": "up", "omega": w, "gait": g, "froude": w / 10}
+            for w, g in ((0.2, "walk"), (0.4, "stand"), (0.6, "trot"), (0.8, "trot"))]
+    assert math.isnan(_froude_at(rows, "omega", "walk", "trot", "upper")[0])
+    assert _froude_at(rows, "omega", "stand", "trot", "upper") == (0.6, pytest.approx(0.06))
+    rows[1]["gait"] = "other"
+    assert _froude_at(rows, "omega", "walk", "trot", "lower") == (0.2, pytest.approx(0.02))
 
 
 @pytest.mark.parametrize("gait, duty, inside", [("trot", 0.34, False), ("trot", 0.6, True), ("walk", 0.5, True),

@@ -181,7 +181,8 @@ def longest_band(rows: Sequence[Row], param: str, direction: str, gait: str) -> 
 
 def _froude_at(contacts: Sequence[Row], param: str, lower: str, upper: str, which: str) -> tuple[float, float]:
     """(omega, Froude) of the body going up at a lower -> upper transition: the first ``upper`` cell
-    (which = "upper") or the last ``lower`` cell before it (which = "lower")."""
+    (which = "upper") or the last ``lower`` cell before it (which = "lower"); only 'other' cells and
+    falls may lie between them."""
     rows = in_sweep_order(contacts, param, "up")
     last_lower = None
     for r in rows:
@@ -190,6 +191,8 @@ def _froude_at(contacts: Sequence[Row], param: str, lower: str, upper: str, whic
         elif r["gait"] == upper and last_lower is not None:
             pick = r if which == "upper" else last_lower
             return _f(pick[param]), _f(pick.get("froude"))
+        elif r["gait"] not in ("other", "fell", "diverged"):
+            last_lower = None  # another named gait between: lower -> upper is not this change
     return math.nan, math.nan
 
 
