@@ -132,6 +132,31 @@ def test_score_counts_falls_and_contacts():
     assert score(reduced, body, inverted_weight=0.6)["score"] == pytest.approx(base["score"] - 0.6 * 0.5)
 
 
+def test_a_candidate_that_cannot_be_built_is_a_refused_trial(tmp_path, monkeypatch):
+    """A candidate body whose calibration fails (here the second one built) is a failed trial marked
+    "refused", counted as done: the fit goes on with the others, and a resume does not ask again."""
+    import optuna
+    from gaitshift.experiments import fit as fit_mod
+    real, calls = fit_mod.make_candidate, []
+
+    def flaky(cfg, values, folder):
+        calls.append(values)
+        if len(calls) == 2:
+            raise GaitshiftError("the body diverged under the calibration's roll lift pattern")
+        return real(cfg, values, folder)
+    monkeypatch.setattr(fit_mod, "make_candidate", flaky)
+    cfg = FitConfig(**dict(TINY, trials=3, validate_top=1))
+    out, lines = tmp_path / "fit", []
+    run_fit(out, cfg, progress=False, echo=lines.append)
+    assert any("trial 1 refused (the body diverged" in line for line in lines)
+    assert [int(r["trial"]) for r in read_csv(out / "trials.csv")] == [0, 2]
+    study = optuna.load_study(study_name="gaitshift-fit-quadruped", storage=f"sqlite:///{out / 'study.db'}")
+    assert study.trials[1].state == optuna.trial.TrialState.FAIL and "refused" in study.trials[1].user_attrs
+    run_fit(out, cfg, progress=False, echo=lambda s: None)  # resumed: 3 trials done, none asked again
+    again = optuna.load_study(study_name="gaitshift-fit-quadruped", storage=f"sqlite:///{out / 'study.db'}")
+    assert len(again.trials) == 3
+
+
 def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     cfg = FitConfig(**dict(TINY, trials=2))
     out = tmp_path / "fit"
