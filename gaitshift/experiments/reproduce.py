@@ -30,9 +30,10 @@ from ..reduced.simulate import ReducedRunner, RunSettings, leg_phases, run_singl
 from .sweep import continuation, grid, lanes_for
 
 
-def near(measured: float | None, claimed: float) -> bool:
-    """Within max(0.15, 20 %) of the source's approximate value."""
-    return measured is not None and abs(measured - claimed) <= max(0.15, 0.2 * abs(claimed))
+def near(measured: float | None, claimed: float, slack: float = 1e-9) -> bool:
+    """Within max(0.15, 20 %) of the source's approximate value (``slack``: grid values' float noise,
+    0.45 - 0.3 is 0.15000000000000002)."""
+    return measured is not None and abs(measured - claimed) <= max(0.15, 0.2 * abs(claimed)) + slack
 
 
 @dataclass
@@ -157,7 +158,8 @@ def reproduce(out: str | Path, cfg: ReproduceConfig = ReproduceConfig(), *, prog
             "reproduced" if pace_pts["up"] and pace_pts["down"] else "not reproduced"))
 
     up = qs.direction("up")
-    walk_on = next((r["omega"] for r in up if r["gait"] != "stand"), None)
+    step_on = next((r["omega"] for r in up if r["gait"] != "stand"), None)
+    walk_on = qs.first_reaching("up", "walk")
     trot_on = qs.first_reaching("up", "trot")
     bound_on = qs.first_reaching("up", "bound")
     pronk_on = qs.first_reaching("up", "pronk")
@@ -175,8 +177,8 @@ def reproduce(out: str | Path, cfg: ReproduceConfig = ReproduceConfig(), *, prog
               near(bound_on, 2.3), jump > 0, bound_slope > 0, near(pronk_on, 4.3)]
     add(Row("Q6", "quadruped", "v(ω) up: stand, walk ≈0.3, trot ≈1, v peak ≈2, bound ≈2.3 with a jump, "
             "v rises in bound, all legs together ≈4.3",
-            f"stand to ω={up[0]['omega']:g}…, stepping from {walk_on} (standstill linearly unstable above "
-            f"{thr_q:.3f}), trot from {trot_on}, trot v peaks {peak['v']:.3f} at ω={peak['omega']:g}, "
+            f"stand to ω={up[0]['omega']:g}…, stepping from {step_on} (standstill linearly unstable above "
+            f"{thr_q:.3f}), walk from {walk_on}, trot from {trot_on}, trot v peaks {peak['v']:.3f} at ω={peak['omega']:g}, "
             f"bound from {bound_on} (v jumps {jump:+.3f}), bound slope dv/dω={bound_slope:.3f}, "
             f"pronk from {pronk_on}; transitions {_fmt_transitions(qs.transitions('up'))}"
             if peak else f"transitions {_fmt_transitions(qs.transitions('up'))}",
@@ -234,6 +236,7 @@ def reproduce(out: str | Path, cfg: ReproduceConfig = ReproduceConfig(), *, prog
     add(Row("K1", "KIK", "a biped gait emerges with the defaults",
             f"hip-sway phase: {m_k['gait']}, relative phase R {format_phase(m_k['phase_R'])}, X_amp {m_k['X_amp']:.3f}, "
             f"v {m_k['v']:.4f}, f {m_k['stride_frequency']:.3f}; alternative leg-own phase: {m_leg['gait']}, "
+            f"relative phase R {format_phase(m_leg['phase_R'])} (locking {m_leg['locking_R']:.2f}), "
             f"X_amp {m_leg['X_amp']:.3g}, v {m_leg['v']:.3g}", "reproduced" if sustained else "not reproduced"))
     ks = _sweep("kik", "k", 0.1, 3.0, step, cfg, progress)
     write_csv(out / "sweep_kik.csv", ks.rows)
@@ -345,10 +348,13 @@ def _k2_row(peaks: Sequence[dict[str, Any]], cfg: ReproduceConfig) -> Row:
     parts.append(f"each leg's own phase sustains a gait at {len(legs)} of "
                  f"{sum(q['phase_source'] == 'leg' for q in peaks)} offsets"
                  + (f", v rising to the end of its range (peak k = {', '.join(f'{k:g}' for k in leg_ks)})" if legs else ""))
+    only = ", ".join(f"{q['offset_deg']}°" for q in hits)
     if hits and not default_hit:
-        parts.append("K2 holds only under " + ", ".join(f"δ = {q['offset_deg']}°" for q in hits))
-    return Row("K2", "KIK", "v(k) rises, peaks near k ≈ 1.0, then falls", "; ".join(parts),
-               "reproduced" if default_hit or hits else "refuted")
+        parts.append(f"K2 holds only under δ = {only}")
+    # the default definition decides: picking the offset that fits the claim would fit the definition
+    # to the claim (README, "K2"); which offsets would fit is in the measured text
+    verdict = "reproduced" if default_hit else "not reproduced" if hits else "refuted"
+    return Row("K2", "KIK", "v(k) rises, peaks near k ≈ 1.0, then falls", "; ".join(parts), verdict)
 
 
 def _report(out: Path, rows: Sequence[Row], cfg: ReproduceConfig) -> None:

@@ -97,14 +97,19 @@ class ReducedModel:
                 out.append(float(v))
         return np.array(out)
 
-    def initial_state(self, rng: np.random.Generator) -> np.ndarray:
+    def initial_state(self, rng: np.random.Generator, params: Any = None) -> np.ndarray:
         """Seeded random leg phases (symmetric starts stay symmetric), trunk at rest.
 
-        KIK starts from a small random hip sway and legs at rest (the rest point itself has no phase).
+        KIK starts from a small random hip sway and legs at rest; where the legs' phases are their own
+        (``params.phase_source == "leg"``), the legs start displaced too (drawn after the sway, so the
+        hip-sway starts are as before): a leg at its rest point has no phase, and from there it would
+        never be pushed, so "the body comes to rest" would be the start's, not the model's.
         """
         state = np.zeros(len(self.state_names))
         if self.is_kik:
             state[:2] = rng.normal(0.0, 0.1, 2)
+            if getattr(params, "phase_source", "hip") == "leg":
+                state[2:6] = rng.normal(0.0, 0.1, 4)
         else:
             state[: len(self.leg_names)] = rng.uniform(0.0, 2.0 * np.pi, len(self.leg_names))
         return state

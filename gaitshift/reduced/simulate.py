@@ -152,7 +152,7 @@ class ReducedRunner:
         settings.steps()  # validate once, before any work
 
     def initial_state(self, rng: np.random.Generator) -> np.ndarray:
-        return self.model.initial_state(rng)
+        return self.model.initial_state(rng, self.base)
 
     def perturb(self, state: np.ndarray, rng: np.random.Generator, scale: float) -> np.ndarray:
         return self.model.perturb(state, rng, scale)
@@ -170,7 +170,7 @@ class ReducedRunner:
 def run_single(model: ReducedModel, params: Any, *, seed: int = 0, settings: RunSettings = RunSettings(),
                reference: int = 0) -> tuple[dict[str, Any], Batch]:
     """One run from seeded random leg phases: its metrics and its samples."""
-    x0 = model.initial_state(np.random.default_rng(seed))
+    x0 = model.initial_state(np.random.default_rng(seed), params)
     batch = simulate(model, [params], x0[None], settings)
     return measure(model, params, batch, 0, reference), batch
 
