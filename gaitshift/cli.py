@@ -510,7 +510,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         elif is_kik:
             figures.kik_figure(out / "kik.png", rows, param)
         else:
-            figures.speed_figure(out / "speed.png", rows, param, f"{args.model}: v({param})")
+            # an embodied row's v is the body's forward speed (m/s), coloured by its CPG gait
+            figures.speed_figure(out / "speed.png", rows, param,
+                                 f"{args.model}: v({param})" + (", coloured by the CPG phases' gait" if embodied else ""),
+                                 ylabel="forward speed v (m/s)" if embodied else "mean speed v (model units)")
     from .analysis.transitions import gait_table
     if second:  # a map: one table per value of its second parameter
         for w in second[1]:
@@ -955,6 +958,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         _check_frames(args, sizes["control_steps"] * sizes["substeps"] * sizes["timestep"])
     if args.force and out.is_dir():  # (after every check: a refused command prints its one line only)
         _note_left_behind(out, [p for p in (args.video, args.rrd) if p])
+        for p in (args.video, args.rrd):
+            # the media this run writes replace the old ones now: a run cut before its video is
+            # written leaves none, not the previous run's beside the new config.json
+            if p and Path(p).is_file():
+                Path(p).unlink()
     from .experiments.episode import run_episode, run_ramp, save
     if ramp:
         result = _with_bar(args, len(ramp), "ramp", "segment", lambda cb: run_ramp(cfg, ramp, on_progress=cb))

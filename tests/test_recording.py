@@ -303,3 +303,21 @@ def test_unwritable_folder_is_one_line_error(model, tmp_path):
     with pytest.raises(GaitshiftError, match="cannot write in") as info:
         write_recording(folder / "x.rrd", model, times, qpos, series)
     assert "\n" not in str(info.value)
+
+
+def test_a_recording_carries_what_made_it_and_labels_whose_series_is_whose(model, tmp_path):
+    """The "gaitshift" recording property holds the config, versions and seed (a recording is often
+    moved away from its run's folder); the reduced model's lines are labelled as the reduced model's
+    where they share a plot with the body's; the unwrapped phase angle has a plot of its own."""
+    times, qpos, _, series, footfall = _episode(model)
+    out = tmp_path / "ep.rrd"
+    write_recording(out, model, times, qpos, series, footfall, LEGS, reduced={"theta": series["theta"]},
+                    properties={"config": '{"omega": 1.5}', "versions": '{"gaitshift": "x"}', "seed": 7})
+    ch = _chunks(out)
+    rb = ch["/__properties/gaitshift"][0].to_record_batch()
+    got = {n: rb.column(n).to_pylist()[0] for n in ("config", "versions", "seed")}
+    assert got == {"config": ['{"omega": 1.5}'], "versions": ['{"gaitshift": "x"}'], "seed": [7]}
+    assert _static(ch["/reduced/theta"], "SeriesLines:names") == ["reduced theta L", "reduced theta R"]
+    assert _static(ch["/series/theta"], "SeriesLines:names") == ["theta L", "theta R"]
+    groups = recording.group_series(["theta", "sin_theta", "g_x"])
+    assert groups["phase angle θ (rad, unwrapped)"] == ["theta"] and groups["phases"] == ["sin_theta"]

@@ -168,3 +168,19 @@ def test_frame_clock_matches_sample_indices():
     clock = FrameClock(30.0)
     due = [i for i, t in enumerate(times) if clock.due(t)]
     np.testing.assert_array_equal(due, sample_indices(times, 30.0))
+
+
+def test_a_video_carries_what_made_it(tmp_path):
+    """The comment goes into the MP4's metadata and the GIF's comment block."""
+    import subprocess
+    import imageio_ffmpeg
+    from PIL import Image
+    frame = np.zeros((16, 16, 3), np.uint8)
+    for name in ("v.mp4", "v.gif"):
+        with VideoWriter(tmp_path / name, fps=10, width=16, height=16, comment='{"seed": 3}') as video:
+            video.write(frame)
+            video.write(frame + 50)
+    meta = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-i", str(tmp_path / "v.mp4"), "-f", "ffmetadata", "-"],
+                          capture_output=True, text=True).stdout
+    assert 'comment={"seed": 3}' in meta
+    assert Image.open(tmp_path / "v.gif").info.get("comment") == b'{"seed": 3}'

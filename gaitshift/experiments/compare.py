@@ -10,6 +10,7 @@ impulse responses and mapped to reduced time (omega_n / sigma), sit at the reduc
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -269,13 +270,21 @@ def _in_phase(model: Any, params: Any, settings: RunSettings) -> dict[str, Any]:
 
 def _chosen(body: list[dict[str, Any]], n: int) -> list[tuple[str, float]]:
     """(gait, omega) at the middle of each named gait's band in the body's up sweep (a one-way
-    compare from the top: its down sweep), up to n."""
+    compare from the top: its down sweep), up to n; of the band's cells, those the other direction
+    reads as the same gait where there are any: the recordings and diagrams start fresh, and inside
+    a hysteresis loop a fresh start may settle in the other gait."""
     bands: dict[str, list[float]] = {}
     way = "up" if any(r["direction"] == "up" for r in body) else "down"
+    back = {round(float(r["omega"]), 6): r["gait"] for r in body if r["direction"] != way}
     for r in in_sweep_order(body, "omega", way):
         if r["gait"] not in ("stand", "other", "fell", "diverged"):
             bands.setdefault(r["gait"], []).append(float(r["omega"]))
-    return [(g, ws[len(ws) // 2]) for g, ws in list(bands.items())[:n]]
+    out = []
+    for g, ws in list(bands.items())[:n]:
+        both = [w for w in ws if back.get(round(w, 6)) == g]
+        pick = both or ws
+        out.append((g, pick[len(pick) // 2]))
+    return out
 
 
 def _recordings(out: Path, cfg: CompareConfig, model: Any, body: list[dict[str, Any]], sigma: float) -> list[str]:
@@ -288,7 +297,7 @@ def _recordings(out: Path, cfg: CompareConfig, model: Any, body: list[dict[str, 
     from .episode import make_config, run_episode
     from .media import write_episode_recording
     paths = []
-    for gait, omega in _chosen(body, cfg.recordings):
+    for _band, omega in _chosen(body, cfg.recordings):
         ecfg = make_config(model=cfg.body, omega=omega, duration=cfg.recording_duration, seed=cfg.seed,
                            **cfg.overrides)
         episode = run_episode(ecfg)
@@ -302,7 +311,9 @@ def _recordings(out: Path, cfg: CompareConfig, model: Any, body: list[dict[str, 
         for i, name in enumerate(model.state_names):
             if name in ("g_x", "g_y", "psi"):
                 reduced[name] = batch.states[0, :, i]
-        path = out / f"episode_{gait}_omega{omega:g}.rrd"
+        # named after the gait the recorded (fresh) episode itself shows by its feet, not the band's
+        own = episode.metrics.get("gait_contacts") or episode.metrics.get("gait_cpg") or "other"
+        path = out / f"episode_{own}_omega{omega:g}.rrd"
         write_episode_recording(path, dataclasses.asdict(ecfg), episode.trajectory, reduced=reduced,
                                 reduced_times=batch.t / sigma)
         paths.append(path.name)
@@ -445,8 +456,11 @@ def _report(out: Path, cfg: CompareConfig, sigma: float, s: dict[str, Any],
                   "foot contacts)", ""]
         lines += [f"![{p}]({p})" for p in s["diagrams"]]
     if s.get("recordings"):
-        lines += ["", "## Recordings (body and reduced model on one timeline; open with `rerun FILE`)", ""]
+        lines += ["", "## Recordings (body and reduced model on one timeline, each a fresh start at the middle of "
+                  "one of the body's gait bands, named after the gait its own feet show; open with `rerun FILE`)", ""]
         lines += [f"- `{p}`" for p in s["recordings"]]
     lines += ["", "![cot](cot.png)", "", "Tables: `reduced/sweep.csv`, `embodied/sweep.csv`; numbers: `summary.json` "
-              "(recomputable with `gaitshift.analysis.compare.summarize`)."]
+              "(recomputable with `gaitshift.analysis.compare.summarize`).",
+              "", "## Run", "", f"- config: `{json.dumps(dataclasses.asdict(cfg), sort_keys=True, default=str)}`",
+              f"- versions: `{json.dumps(versions(), sort_keys=True)}`"]
     write_text(out / "report.md", "\n".join(lines) + "\n")

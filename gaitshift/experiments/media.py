@@ -142,7 +142,20 @@ def write_episode_video(path: str | os.PathLike, config: Mapping[str, Any], traj
                        height=opts.height, camera=opts.camera,
                        track_body=None if opts.camera else spec.root_body,
                        footfall=_footfall(traj) if opts.overlay else None, leg_names=spec.leg_names,
-                       shadows=opts.shadows, on_frame=on_frame, captions=_captions(traj))
+                       shadows=opts.shadows, on_frame=on_frame, captions=_captions(traj),
+                       comment=provenance(config, as_json=True))
+
+
+def provenance(config: Mapping[str, Any], as_json: bool = False) -> Any:
+    """What produced a video or a recording, carried inside it (they are often moved away from the
+    run's folder): the episode's config, the versions and the seed; a recording's properties hold
+    the first two as JSON text, a video's comment is one JSON object (``as_json``)."""
+    from ..output.files import versions
+    seed = int(config.get("seed", 0))
+    if as_json:
+        return json.dumps({"config": dict(config), "versions": versions(), "seed": seed}, sort_keys=True, default=str)
+    return {"config": json.dumps(dict(config), sort_keys=True, default=str),
+            "versions": json.dumps(versions(), sort_keys=True), "seed": seed}
 
 
 def _captions(traj: Mapping[str, np.ndarray]) -> list[tuple[float, str]] | None:
@@ -162,4 +175,6 @@ def write_episode_recording(path: str | os.PathLike, config: Mapping[str, Any], 
     series = {k: np.asarray(traj[k]) for k in SERIES if k in traj}
     write_recording(path, model, traj["time"], traj["qpos"], series, _footfall(traj), spec.leg_names,
                     reduced=reduced, reduced_times=reduced_times,
-                    recording_name=f"gaitshift {config['model']} omega={config.get('omega')}")
+                    recording_name=f"gaitshift {config['model']} "
+                    + (f"omega ramp from {config.get('omega')}" if "caption_time" in traj else f"omega={config.get('omega')}"),
+                    properties=provenance(config))

@@ -316,10 +316,12 @@ def log_series(
         path = _join(prefix, root, _safe(name))
         k = arr.shape[1]
         if k > 1:  # a single line is named after its entity; several need names
+            # a series beside the body's in the same plot (the reduced model's) says whose it is
+            who = "" if root == "series" else f"{root} "
             if leg_names is not None and k == len(leg_names):
-                labels = [f"{name} {leg}" for leg in leg_names]
+                labels = [f"{who}{name} {leg}" for leg in leg_names]
             else:
-                labels = [f"{name}[{j}]" for j in range(k)]
+                labels = [f"{who}{name}[{j}]" for j in range(k)]
             rec.log(path, rr.SeriesLines(names=labels), static=True)
         rec.send_columns(path, indexes=_time(times),
                          columns=rr.Scalars.columns(scalars=arr if k > 1 else arr[:, 0]))
@@ -391,12 +393,16 @@ def phase_stance(theta: np.ndarray) -> np.ndarray:
 
 # -- blueprint ----------------------------------------------------------------------------------
 def group_series(names: Sequence[str]) -> dict[str, list[str]]:
-    """Default plot groups by name: phases (theta, phase), loads (load, N), foot heights (sole),
-    trunk (the rest)."""
-    groups: dict[str, list[str]] = {"phases": [], "loads": [], "foot heights": [], "trunk": []}
+    """Default plot groups by name: phases (sin theta, phase), the unwrapped phase angle theta (rad,
+    its own plot: it grows by 2 pi a stride, and beside sin theta in [-1, 1] it flattened that),
+    loads (load, N), foot heights (sole), trunk (the rest)."""
+    groups: dict[str, list[str]] = {"phases": [], "phase angle θ (rad, unwrapped)": [], "loads": [],
+                                    "foot heights": [], "trunk": []}
     for name in names:
         low = name.lower()
-        if "theta" in low or "phase" in low:
+        if low == "theta":
+            groups["phase angle θ (rad, unwrapped)"].append(name)
+        elif "theta" in low or "phase" in low:
             groups["phases"].append(name)
         elif "sole" in low:
             groups["foot heights"].append(name)
@@ -475,6 +481,7 @@ def write_recording(
     scene_fps: float | None = 50.0,
     recording_name: str | None = None,
     blueprint: bool = True,
+    properties: Mapping[str, str | int | float] | None = None,
 ) -> None:
     """Save one episode as a rerun recording at ``path`` (.rrd), written under a temporary name
     and renamed when complete.
@@ -487,7 +494,8 @@ def write_recording(
     on ``reduced_times`` (R,) (default: ``times``), logged under ``reduced/``. The 3-D scene is
     logged on every ``max(1, floor(rate / scene_fps))``-th row (``rate`` = rows per simulated
     second; ``None``: every row): 50 Hz is smooth in the viewer and halves the cost of a 100 Hz
-    record. Time series and footfall always keep every row.
+    record. Time series and footfall always keep every row. ``properties`` (name -> a string or a
+    number: what produced the recording) are sent as the recording's "gaitshift" property.
     """
     times = np.asarray(times, dtype=np.float64)
     if times.ndim != 1 or times.size == 0:
@@ -528,6 +536,8 @@ def write_recording(
         rec.save(tmp, default_blueprint=bp)
         if recording_name:
             rec.send_recording_name(recording_name)
+        if properties:
+            rec.send_property("gaitshift", rr.AnyValues(**dict(properties)))
         if has_scene:
             log_scene(rec, model, times[rows], None if qpos is None else np.asarray(qpos)[rows],
                       body_pose=None if body_pose is None else

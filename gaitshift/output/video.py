@@ -87,7 +87,8 @@ class VideoWriter:
     """Write (height, width, 3) uint8 frames to ``path`` (.mp4 or .gif); a context manager.
 
     On a clean exit the file appears under its final name; on an exception (or :meth:`abort`) the
-    temporary file is removed. ``quality`` is imageio-ffmpeg's 0-10 scale and ``preset`` x264's
+    temporary file is removed. ``comment`` goes into the file's metadata (the MP4's comment tag, the
+    GIF's comment block): what produced it. ``quality`` is imageio-ffmpeg's 0-10 scale and ``preset`` x264's
     speed preset (MP4 only): "ultrafast" costs ~3.7 ms of CPU per 640x480 frame here against ~7 for
     "veryfast" and ~50 for x264's default "medium" (files ~1.5x larger than "veryfast"), which
     matters when the encoder shares the cores with a software (llvmpipe) renderer. GIF frames
@@ -105,8 +106,10 @@ class VideoWriter:
         quality: float = 7.0,
         preset: str = "ultrafast",
         max_queued: int = 16,
+        comment: str | None = None,
     ) -> None:
         self.fps = check_fps(fps)
+        self._comment = comment
         if int(width) != width or int(height) != height or width <= 0 or height <= 0:
             raise GaitshiftError(f"video size must be positive integers, got {width}x{height}")
         self.width, self.height = int(width), int(height)
@@ -151,7 +154,8 @@ class VideoWriter:
         gen = imageio_ffmpeg.write_frames(
             str(self._tmp), (self.width, self.height), fps=self.fps, codec="libx264",
             quality=self._quality, macro_block_size=2, ffmpeg_log_level="error",
-            output_params=["-preset", self._preset],
+            output_params=["-preset", self._preset]
+            + (["-metadata", f"comment={self._comment}"] if self._comment else []),
         )
         gen.send(None)  # start ffmpeg
         try:
@@ -166,7 +170,8 @@ class VideoWriter:
         self.frames_written = len(frames)
         if frames and not self._abort:
             iio.imwrite(self._tmp, np.stack(frames), extension=".gif",
-                        duration=1000.0 / self.fps, loop=0)
+                        duration=1000.0 / self.fps, loop=0,
+                        **({"comment": self._comment.encode()} if self._comment else {}))
 
     # -- caller ---------------------------------------------------------------------------------
     def _raise_worker_error(self) -> None:
@@ -342,13 +347,14 @@ def write_video(
     preset: str = "ultrafast",
     on_frame: Callable[[float, np.ndarray], None] | None = None,
     captions: Sequence[tuple[float, str]] | None = None,
+    comment: str | None = None,
 ) -> int:
     """Render the trajectory ``qpos`` (T, nq) at ``times`` (T,) seconds into ``path`` (.mp4/.gif),
     sampled at ``fps`` frames per simulated second (real-time playback). ``footfall`` (T, n_legs)
     bool (True = stance) adds the stance/swing overlay. ``captions`` [(t_start, text), ...] writes
     the latest caption that has started in the frame's top-left corner (a ramp's ω and gait).
     ``on_frame(t, frame)`` sees each frame (e.g. to keep JPEGs for a recording:
-    ``recording.encode_jpeg``). Returns the frame count."""
+    ``recording.encode_jpeg``); ``comment`` is written into the file's metadata. Returns the frame count."""
     times = np.asarray(times, dtype=np.float64)
     qpos = np.asarray(qpos, dtype=np.float64)
     check_trajectory(model, times, qpos)
@@ -363,7 +369,7 @@ def write_video(
     indices = sample_indices(times, fps)
     # The writer first: a bad output path fails before a GL context is made.
     with VideoWriter(path, fps=fps, width=width, height=height, quality=quality,
-                     preset=preset) as video, \
+                     preset=preset, comment=comment) as video, \
             OffscreenRenderer(model, width=width, height=height, camera=camera,
                               track_body=track_body, shadows=shadows) as renderer:
         for i in indices:
