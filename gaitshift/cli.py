@@ -768,7 +768,10 @@ def _check_frames(args: argparse.Namespace, span_s: float) -> None:
         check_memory(f"the GIF of {frames:,} frames", frames * args.width * args.height * 3.0, args.allow_large)
 
 
-def _write_media(args: argparse.Namespace, config: dict[str, Any], traj: dict[str, Any]) -> None:
+def _write_media(args: argparse.Namespace, config: dict[str, Any], traj: dict[str, Any],
+                 origin: dict[str, Any] | None = None) -> None:
+    """The video and the recording a run or a render asks for; ``origin`` goes inside them beside
+    the config (media.provenance)."""
     from .experiments import media
     # with --json, stdout holds the one JSON object: what was written goes to stderr
     say = sys.stderr if getattr(args, "json", False) else sys.stdout
@@ -777,10 +780,10 @@ def _write_media(args: argparse.Namespace, config: dict[str, Any], traj: dict[st
         n_frames = media.video_frames(traj, args.fps)
         with tqdm(total=n_frames, desc="rendering", unit="frame", disable=not _progress(args), leave=False) as bar:
             n = media.write_episode_video(args.video, config, traj, _video_options(args),
-                                          on_frame=lambda t, f: bar.update(1))
+                                          on_frame=lambda t, f: bar.update(1), origin=origin)
         print(f"video: {args.video} ({n} frames)", file=say)
     if args.rrd:
-        media.write_episode_recording(args.rrd, config, traj)
+        media.write_episode_recording(args.rrd, config, traj, origin=origin)
         print(f"recording: {args.rrd} (open with: rerun {args.rrd})", file=say)
 
 
@@ -959,9 +962,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.force and out.is_dir():  # (after every check: a refused command prints its one line only)
         _note_left_behind(out, [p for p in (args.video, args.rrd) if p])
         for p in (args.video, args.rrd):
-            # the media this run writes replace the old ones now: a run cut before its video is
-            # written leaves none, not the previous run's beside the new config.json
-            if p and Path(p).is_file():
+            # the media this run writes into its own folder replace the old ones now: a run cut
+            # before its video is written leaves none, not the previous run's beside the new
+            # config.json (a file elsewhere is replaced only when the new one is complete)
+            if p and Path(p).is_file() and Path(p).resolve().parent == out.resolve():
                 Path(p).unlink()
     from .experiments.episode import run_episode, run_ramp, save
     if ramp:
@@ -989,7 +993,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                  f"gait {m.get('gait_cpg')} (phases) / {m.get('gait_contacts')} (contacts); "
                  f"v = {m.get('forward_speed_m_s') or 0:.3f} m/s; ")
               + f"fell: {m['fell']}; saved {out}")
-    _write_media(args, config, result.trajectory)
+    _write_media(args, config, result.trajectory, {"omega_ramp": ramp} if ramp else None)
     return 0
 
 
@@ -1005,7 +1009,12 @@ def cmd_render(args: argparse.Namespace) -> int:
     _check_frames(args, float(t[-1] - t[0]))
     for note in notes:  # after every check: a refused command prints its one line only
         print(note, file=sys.stderr)
-    _write_media(args, config, traj)
+    import json
+    from .output.files import versions
+    stored = json.loads((Path(args.run_dir) / "config.json").read_text())  # (load_run has read it)
+    # the run's own versions and ramp go inside the media, today's as what rendered them
+    origin = {k: stored[k] for k in ("versions", "omega_ramp", "body_sha256") if stored.get(k) is not None}
+    _write_media(args, config, traj, {**origin, "rendered_by": versions()})
     return 0
 
 

@@ -307,7 +307,7 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
         w, fr = _froude_at(contacts, param, lower, upper, which)
         if not math.isfinite(w) and lower == "walk":  # no walk band: the first trot out of stand
             w, fr = _froude_at(contacts, param, "stand", "trot", "upper")
-            label = "stand→trot (no walk)"
+            label = "stand→trot (no walk→trot)"
         add(f"Froude number at {label}", f"Alexander {ALEXANDER_FROUDE.get(label, '≈ 0.5')}",
             f"{fmt_value(fr, 3)} (ω_m {fmt_value(w, 1)})", None)
     n_falls, n_div = falls(body), divergences(body)

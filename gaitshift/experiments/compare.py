@@ -245,6 +245,10 @@ def run_compare(out: str | Path, cfg: CompareConfig, *, executor: str = "serial"
     summary = summarize(reduced, body)
     by_seed = {str(seed): seed_summary(r, b) for seed, (r, b) in tables.items()}
     sigma = float(body[0]["sigma"]) if body else math.nan
+    # the recordings and diagrams are made again each time, named after what they show: an earlier
+    # run's in this folder (another ω, another gait) would sit beside them unlisted
+    for stale in [*out.glob("episode_*.rrd"), *out.glob("diagram_omega*.png")]:
+        stale.unlink()
     summary["recordings"] = _recordings(out, cfg, model, body, sigma) if cfg.recordings else []
     summary["diagrams"] = _diagrams(out, cfg, reduced) if cfg.recordings else []
     summary["in_phase"] = in_phase

@@ -132,7 +132,8 @@ def video_frames(traj: Mapping[str, np.ndarray], fps: float) -> int:
 
 def write_episode_video(path: str | os.PathLike, config: Mapping[str, Any], traj: Mapping[str, np.ndarray],
                         opts: VideoOptions = VideoOptions(), *,
-                        on_frame: Callable[[float, np.ndarray], None] | None = None) -> int:
+                        on_frame: Callable[[float, np.ndarray], None] | None = None,
+                        origin: Mapping[str, Any] | None = None) -> int:
     """Render the saved trajectory to ``path`` (.mp4 or .gif); returns the number of frames.
     ``on_frame(t, frame)`` is called after each frame (a progress bar)."""
     from ..output.video import write_video
@@ -143,19 +144,22 @@ def write_episode_video(path: str | os.PathLike, config: Mapping[str, Any], traj
                        track_body=None if opts.camera else spec.root_body,
                        footfall=_footfall(traj) if opts.overlay else None, leg_names=spec.leg_names,
                        shadows=opts.shadows, on_frame=on_frame, captions=_captions(traj),
-                       comment=provenance(config, as_json=True))
+                       comment=provenance(config, as_json=True, origin=origin))
 
 
-def provenance(config: Mapping[str, Any], as_json: bool = False) -> Any:
+def provenance(config: Mapping[str, Any], as_json: bool = False, origin: Mapping[str, Any] | None = None) -> Any:
     """What produced a video or a recording, carried inside it (they are often moved away from the
-    run's folder): the episode's config, the versions and the seed; a recording's properties hold
-    the first two as JSON text, a video's comment is one JSON object (``as_json``)."""
+    run's folder): the episode's config, the versions and the seed, and ``origin``'s entries over
+    them (a ramp's omega_ramp; for a saved run rendered again, the run's own versions, with today's
+    as rendered_by). A recording's properties hold each as JSON text (the seed a number), a video's
+    comment is one JSON object (``as_json``)."""
     from ..output.files import versions
-    seed = int(config.get("seed", 0))
+    info: dict[str, Any] = {"config": dict(config), "versions": versions(), "seed": int(config.get("seed", 0)),
+                            **dict(origin or {})}
     if as_json:
-        return json.dumps({"config": dict(config), "versions": versions(), "seed": seed}, sort_keys=True, default=str)
-    return {"config": json.dumps(dict(config), sort_keys=True, default=str),
-            "versions": json.dumps(versions(), sort_keys=True), "seed": seed}
+        return json.dumps(info, sort_keys=True, default=str)
+    return {k: v if isinstance(v, (int, float)) and not isinstance(v, bool) else json.dumps(v, sort_keys=True, default=str)
+            for k, v in info.items()}
 
 
 def _captions(traj: Mapping[str, np.ndarray]) -> list[tuple[float, str]] | None:
@@ -167,7 +171,8 @@ def _captions(traj: Mapping[str, np.ndarray]) -> list[tuple[float, str]] | None:
 
 def write_episode_recording(path: str | os.PathLike, config: Mapping[str, Any], traj: Mapping[str, np.ndarray],
                             *, reduced: Mapping[str, np.ndarray] | None = None,
-                            reduced_times: np.ndarray | None = None) -> None:
+                            reduced_times: np.ndarray | None = None,
+                            origin: Mapping[str, Any] | None = None) -> None:
     """Save the episode (scene, series, footfall; optionally a reduced run beside it) as an .rrd."""
     from ..output.recording import write_recording
     model, spec = _model_and_legs(config)
@@ -177,4 +182,4 @@ def write_episode_recording(path: str | os.PathLike, config: Mapping[str, Any], 
                     reduced=reduced, reduced_times=reduced_times,
                     recording_name=f"gaitshift {config['model']} "
                     + (f"omega ramp from {config.get('omega')}" if "caption_time" in traj else f"omega={config.get('omega')}"),
-                    properties=provenance(config))
+                    properties=provenance(config, origin=origin))

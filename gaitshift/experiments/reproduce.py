@@ -351,8 +351,9 @@ def _k2_row(peaks: Sequence[dict[str, Any]], cfg: ReproduceConfig) -> Row:
     only = ", ".join(f"{q['offset_deg']}°" for q in hits)
     if hits and not default_hit:
         parts.append(f"K2 holds only under δ = {only}")
-    # the default definition decides: picking the offset that fits the claim would fit the definition
-    # to the claim (README, "K2"); which offsets would fit is in the measured text
+    # the default definition decides whether it is reproduced: picking the offset that fits the claim
+    # would fit the definition to the claim (README, "K2"); which offsets would fit is in the measured
+    # text, and with none at all the claim is refuted
     verdict = "reproduced" if default_hit else "not reproduced" if hits else "refuted"
     return Row("K2", "KIK", "v(k) rises, peaks near k ≈ 1.0, then falls", "; ".join(parts), verdict)
 

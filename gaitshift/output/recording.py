@@ -315,10 +315,13 @@ def log_series(
         arr = _as_2d(name, values, times.shape[0])
         path = _join(prefix, root, _safe(name))
         k = arr.shape[1]
-        if k > 1:  # a single line is named after its entity; several need names
-            # a series beside the body's in the same plot (the reduced model's) says whose it is
-            who = "" if root == "series" else f"{root} "
-            if leg_names is not None and k == len(leg_names):
+        # a series beside the body's in the same plot (the reduced model's) says whose it is; the
+        # body's single lines are named after their entity, several need names
+        who = "" if root == "series" else f"{root} "
+        if k > 1 or who:
+            if k == 1:
+                labels = [f"{who}{name}"]
+            elif leg_names is not None and k == len(leg_names):
                 labels = [f"{who}{name} {leg}" for leg in leg_names]
             else:
                 labels = [f"{who}{name}[{j}]" for j in range(k)]
