@@ -119,6 +119,14 @@ def test_a_foot_that_misses_one_stride_in_twenty_does_not_land_every_stride():
     assert fwd["met"] is True and "0.500 m/s" in fwd["measured"]
 
 
+def test_a_bipeds_duty_factors_are_read_too():
+    """The duty measure reads a biped's two feet (L, R) as it reads a quadruped's four."""
+    row = {"direction": "up", "omega": 1.0, "gait": "walk", "gait_contacts": "walk",
+           "duty_factor_contacts_L": 0.2, "duty_factor_contacts_R": 0.7}
+    assert fidelity.duty_outside([row]) == 1.0
+    assert fidelity.duty_outside([dict(row, duty_factor_contacts_L=0.6)]) == 0.0
+
+
 def test_froude_is_read_at_the_change_itself():
     """Walk at 0.2, stand at 0.4, trot from 0.6 going up: that is stand -> trot, not walk -> trot;
     'other' between two gaits is stepped over."""

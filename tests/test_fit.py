@@ -157,6 +157,18 @@ def test_a_candidate_that_cannot_be_built_is_a_refused_trial(tmp_path, monkeypat
     assert len(again.trials) == 3
 
 
+def test_a_fit_grown_in_two_runs_proposes_what_one_run_does(tmp_path):
+    """--trials 2 then --trials 4 in the same folder gives the trials of one --trials 4 run: the
+    sampler is seeded each round from the seed and the trials done, not from where a run began."""
+    cfg = FitConfig(**dict(TINY, trials=4, batch=2, validate_top=1))
+    run_fit(tmp_path / "one", cfg, progress=False, echo=lambda s: None)
+    run_fit(tmp_path / "two", dataclasses.replace(cfg, trials=2), progress=False, echo=lambda s: None)
+    run_fit(tmp_path / "two", cfg, progress=False, echo=lambda s: None)
+    one, two = (read_csv(tmp_path / d / "trials.csv") for d in ("one", "two"))
+    keys = [k.path for k in cfg.space]
+    assert [[r[k] for k in keys] for r in one] == [[r[k] for k in keys] for r in two]
+
+
 def test_fit_writes_a_body_that_runs_and_resumes(tmp_path):
     cfg = FitConfig(**dict(TINY, trials=2))
     out = tmp_path / "fit"

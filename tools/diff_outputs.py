@@ -314,9 +314,9 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     jobs = FULL_JOBS if args.full else SHORT_JOBS
     if args.only:
-        unknown = sorted(set(args.only) - {n for n, _, _ in jobs})
+        unknown = sorted(set(args.only) - {n for n, _ in jobs})
         if unknown:
-            p.error(f"unknown job {unknown[0]!r}; valid: {', '.join(n for n, _, _ in jobs)}")
+            p.error(f"unknown job {unknown[0]!r}; valid: {', '.join(n for n, _ in jobs)}")
         jobs = [j for j in jobs if j[0] in args.only]
     if args.keep and Path(args.keep).exists():
         p.error(f"--keep {args.keep} exists; give a new folder")

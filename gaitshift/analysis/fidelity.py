@@ -82,14 +82,14 @@ CONTACT_DUTY = ("gait_contacts", "duty_factor_contacts_")
 """(gait key, duty columns' prefix) of a body's rows: its feet."""
 PHASE_DUTY = ("gait", "duty_")
 """The same of a reduced model's rows: its phases' stance (sin theta < 0), the only feet it has."""
-QUADRUPED_LEGS = ("LF", "RF", "LH", "RH")
-"""The duty columns read: prefix + leg, exactly (a bare prefix such as PHASE_DUTY's would also match
-a body row's other duty columns)."""
+BODY_LEGS = ("LF", "RF", "LH", "RH", "L", "R")
+"""The duty columns read: prefix + leg, exactly, for a quadruped's legs or a biped's (a bare prefix
+such as PHASE_DUTY's would also match a body row's other duty columns)."""
 
 
 def _duty_cells(rows: Sequence[Row], source: tuple[str, str]) -> list[tuple[str, list[float]]]:
     gait_key, prefix = source
-    return [(r[gait_key], [d for d in (_f(r.get(prefix + leg)) for leg in QUADRUPED_LEGS) if math.isfinite(d)])
+    return [(r[gait_key], [d for d in (_f(r[prefix + leg]) for leg in BODY_LEGS if prefix + leg in r) if math.isfinite(d)])
             for r in rows if r.get(gait_key) in ANIMAL_DUTY and _alive(r)]
 
 

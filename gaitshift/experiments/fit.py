@@ -42,6 +42,7 @@ from __future__ import annotations
 import dataclasses
 import fnmatch
 import hashlib
+import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -605,11 +606,7 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
     storage = f"sqlite:///{(out / 'study.db').resolve()}"
     study = optuna.create_study(study_name=f"gaitshift-fit-{cfg.body}", storage=storage, direction="maximize",
                                 sampler=optuna.samplers.TPESampler(seed=cfg.seed), load_if_exists=True)
-    if study.trials:
-        # a resumed study's sampler restarts its random stream: seeded by the seed alone it would
-        # propose the startup points it proposed before; seeded by the history as well, it goes on
-        n = len(study.trials)
-        study.sampler = optuna.samplers.TPESampler(seed=int(np.random.SeedSequence([cfg.seed, n]).generate_state(1)[0]))
+
     reduced = reference_rows(cfg)
     write_csv(out / "reference.csv", reduced)
     # the packaged body first (trial 0), so every study starts from the known point
@@ -630,7 +627,11 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
 
     try:
         while done < cfg.trials:
-            # a round: up to ``batch`` proposals (the enqueued first), swept together
+            # a round: up to ``batch`` proposals (the enqueued first), swept together. The sampler
+            # is seeded afresh each round from the seed and the trials done, so a fit stopped and
+            # resumed (or run again with more --trials) proposes what one uninterrupted run does
+            study.sampler = optuna.samplers.TPESampler(
+                seed=int(np.random.SeedSequence([cfg.seed, done]).generate_state(1)[0]))
             asked = [study.ask() for _ in range(min(cfg.batch, cfg.trials - done))]
             trials, cands, folders = [], [], []
             for t in asked:
@@ -665,7 +666,6 @@ def _claim(out: Path, cfg: FitConfig) -> None:
     refused (``trials`` may grow, and ``batch``, ``validate_top``, ``validation_seed`` and
     ``validation_replicates`` change: none moves a trial's numbers). A folder from before the score's weights were settings reads as
     their defaults."""
-    import json
     # trials, batch and the validation choose among the trials, they move no trial's numbers
     ident = json.dumps(dict(_config_dict(cfg), trials=None, batch=None, validate_top=None, validation_seed=None,
                             validation_replicates=None), sort_keys=True, default=str)
@@ -745,7 +745,6 @@ def _folder_of(folders: Sequence[str]) -> str:
 
 def _trial_folder(values: dict[str, float]) -> str:
     """A trial's folder is named by its parameters (a re-run trial finds its own body)."""
-    import json
     return hashlib.sha1(json.dumps(values, sort_keys=True).encode()).hexdigest()[:12]
 
 
@@ -776,8 +775,10 @@ def _finish(out: Path, cfg: FitConfig, study: Any, reduced: Sequence[dict[str, A
     cand = make_candidate(cfg, values, out / "best")
     base_cand = make_candidate(cfg, dict(baseline.params) if baseline else
                                {k.path: _default_value(cfg, k) for k in cfg.space}, out / "baseline")
-    # keyed by the two bodies: a resumed fit with another best judges it in a store of its own
-    pair = [Path(c.xml_path).read_bytes() for c in (cand, base_cand)]
+    # keyed by the two bodies and their settings (a config knob is not in the MJCF): a resumed fit
+    # with another best judges it in a store of its own
+    pair = [Path(c.xml_path).read_bytes() + json.dumps({k: v for k, v in c.overrides.items() if k != "model_file"},
+                                                       sort_keys=True, default=str).encode() for c in (cand, base_cand)]
     holdout_store = out / "holdout" / _folder_of([hashlib.sha1(b).hexdigest() for b in pair]
                                                  + cfg.judging_key) / "store"
     (held, held_rows), (base_held, _) = evaluate(
