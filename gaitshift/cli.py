@@ -256,18 +256,24 @@ def _check_scheduler_address(address: str) -> None:
 
 
 def _check_workers(args: argparse.Namespace, executor: str) -> None:
-    import os
     if args.scheduler and executor != "dask":
         raise GaitshiftError("--scheduler is for --executor dask")
     if executor == "dask" and not args.scheduler:
         raise GaitshiftError("--executor dask needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
     if executor == "dask":
         _check_scheduler_address(args.scheduler)
-    if executor == "local" and args.workers is not None:
-        cpus = os.cpu_count() or 1
-        if args.workers > cpus and not args.allow_large:
-            raise GaitshiftError(f"--workers {args.workers} is more than this machine's {cpus} CPUs (each worker "
-                                 f"holds a body, ~200 MB); use --workers {cpus}, or pass --allow-large")
+    if executor == "local":
+        _check_cpus(args)
+
+
+def _check_cpus(args: argparse.Namespace) -> None:
+    """Worker processes (a local executor's, stability --gaits'): no more than this machine's CPUs."""
+    import os
+    cpus = os.cpu_count() or 1
+    allow = getattr(args, "allow_large", None)  # (stability has no --allow-large)
+    if args.workers is not None and args.workers > cpus and not allow:
+        raise GaitshiftError(f"--workers {args.workers} is more than this machine's {cpus} CPUs (each worker "
+                             f"holds a model, a body ~200 MB); use --workers {cpus}" + (", or pass --allow-large" if allow is not None else ""))
 
 
 def _check_plot_path(path: str) -> None:
@@ -585,7 +591,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
     if args.workers is not None and not args.gaits:
         raise GaitshiftError(f"--workers {args.workers} is for --gaits (the standstill's analysis runs in this process); "
                              "give --gaits, or leave --workers out")
-    _check_stability_workers(args)
+    _check_cpus(args)
     values = _settings(args.set)
     params = model.make_params(**values)
     _check_resolution(model, params, STABILITY_DT, what=None)
@@ -660,14 +666,6 @@ def _stability_workers(args: argparse.Namespace) -> int:
     import os
     return args.workers or os.cpu_count() or 1
 
-
-def _check_stability_workers(args: argparse.Namespace) -> None:
-    """--gaits' worker processes, like a local sweep's: no more than this machine's CPUs."""
-    import os
-    cpus = os.cpu_count() or 1
-    if args.workers is not None and args.workers > cpus and not getattr(args, "allow_large", False):
-        raise GaitshiftError(f"--workers {args.workers} is more than this machine's {cpus} CPUs; use --workers "
-                             f"{cpus}" + (", or pass --allow-large" if hasattr(args, "allow_large") else ""))
 
 
 def _gait_side(e: dict[str, Any], end: str) -> str:
@@ -1003,17 +1001,14 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise GaitshiftError("render needs --video and/or --rrd")
     _check_video_only(args)
     notes: list[str] = []
-    config, traj = load_run(args.run_dir, notes)
+    config, traj, origin = load_run(args.run_dir, notes)
     check_outputs(config, args.video, args.rrd, _video_options(args))
     t = traj["time"]
     _check_frames(args, float(t[-1] - t[0]))
     for note in notes:  # after every check: a refused command prints its one line only
         print(note, file=sys.stderr)
-    import json
     from .output.files import versions
-    stored = json.loads((Path(args.run_dir) / "config.json").read_text())  # (load_run has read it)
     # the run's own versions and ramp go inside the media, today's as what rendered them
-    origin = {k: stored[k] for k in ("versions", "omega_ramp", "body_sha256") if stored.get(k) is not None}
     _write_media(args, config, traj, {**origin, "rendered_by": versions()})
     return 0
 

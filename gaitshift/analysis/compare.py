@@ -41,11 +41,12 @@ def transition_table(rows: Sequence[Row], param: str = "omega") -> list[dict[str
 def transitions_by_pair(table: Sequence[dict[str, Any]]) -> dict[tuple[str, str], dict[str, Any]]:
     """A transition table keyed by (lower, upper). A gait that flickers inside a band makes a pair
     appear again, unpaired: the entry with both directions found is kept, else the first."""
+    def paired(t: dict[str, Any]) -> bool:
+        return math.isfinite(_f(t["up"])) and math.isfinite(_f(t["down"]))
     out: dict[tuple[str, str], dict[str, Any]] = {}
     for t in table:
         k = (t["lower"], t["upper"])
-        paired = math.isfinite(_f(t["up"])) and math.isfinite(_f(t["down"]))
-        if k not in out or (paired and not (math.isfinite(_f(out[k]["up"])) and math.isfinite(_f(out[k]["down"])))):
+        if k not in out or (paired(t) and not paired(out[k])):
             out[k] = t
     return out
 

@@ -138,6 +138,15 @@ landings sit near one phase, so its strides can be cut half a stride from them
 cuts +-0.5 away; a foot drifting through its phases (9 landings in 10 strides) gives about 0."""
 
 
+def _cycles(onsets: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Times as a leg's continuous phase in cycles: k at its k-th onset, linear between onsets and
+    carried on past the first and the last at those strides' rates."""
+    k = np.arange(onsets.size, dtype=float)
+    return np.where(t < onsets[0], (t - onsets[0]) / (onsets[1] - onsets[0]),
+                    np.where(t > onsets[-1], k[-1] + (t - onsets[-1]) / (onsets[-1] - onsets[-2]),
+                             np.interp(t, onsets, k)))
+
+
 def touchdowns_per_stride(touchdowns: Sequence[np.ndarray], stride_frequency: float,
                           window: tuple[float, float], leg_onsets: Sequence[np.ndarray] | None = None,
                           observed: tuple[float, float] | None = None) -> np.ndarray:
@@ -170,22 +179,15 @@ def touchdowns_per_stride(touchdowns: Sequence[np.ndarray], stride_frequency: fl
         ref = ref[(ref >= t0) & (ref <= t1)]
         if ref.size < 3:
             continue
-        cycles = np.arange(ref.size, dtype=float)
-
-        def phase(t: np.ndarray) -> np.ndarray:
-            t = np.asarray(t, dtype=float)
-            return np.where(t < ref[0], (t - ref[0]) / (ref[1] - ref[0]),
-                            np.where(t > ref[-1], cycles[-1] + (t - ref[-1]) / (ref[-1] - ref[-2]),
-                                     np.interp(t, ref, cycles)))
         o = np.asarray(o, dtype=float)
-        phi = phase(o[(o >= t0) & (o <= t1)])
+        phi = _cycles(ref, o[(o >= t0) & (o <= t1)])
         if phi.size < 2:
             continue
         mean = np.mean(np.exp(2j * np.pi * phi))
         if abs(mean) < LOCKED_LANDINGS:
             continue
         m = (np.angle(mean) / (2.0 * np.pi)) % 1.0
-        lo, hi = float(phase(t0)), float(phase(t1))
+        lo, hi = (float(x) for x in _cycles(ref, np.array([t0, t1])))
         first = m - 0.5 + math.ceil(lo - m + 0.5)    # the first stride edge inside the observed span
         last = m + 0.5 + math.floor(hi - m - 0.5)    # the last one
         if last - first >= 2.0 - 1e-9:

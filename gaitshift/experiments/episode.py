@@ -353,8 +353,7 @@ class EpisodeConfig:
         """Everything checkable without simulating: the model file loads and its names fit, the
         control period is a whole number of physics steps; returns the episode's sizes
         (physics and control steps, estimated trajectory bytes) for size limits."""
-        model = _load(self)
-        require_names(model, SPECS[self.model])
+        model = _load(self)  # (its names and weight checked there)
         self.check_lift_reach(model)
         dt_phys = float(model.opt.timestep)
         nsub = control_substeps(self.control_period, dt_phys)
@@ -699,15 +698,17 @@ def _load(config: EpisodeConfig) -> mujoco.MjModel:
     point, and compiling it cost ~8 ms of a 10 s point's ~130 ms. Keyed by the file's contents,
     so an edited file is compiled again; callers never change the model (a Batch copies it)."""
     path = config.model_file if config.model_file is not None else str(model_path(config.model))
-    model = _compiled_model(path, body_digest(config))
-    require_names(model, SPECS[config.model])  # (what it lacks is named before what it weighs)
-    check_weight(model, SPECS[config.model])
-    return model
+    return _compiled_model(path, body_digest(config), config.model)
 
 
 @functools.lru_cache(maxsize=160)  # a fit round holds up to 64 candidates' bodies
-def _compiled_model(path: str, digest: str) -> mujoco.MjModel:
-    return load_model(path)
+def _compiled_model(path: str, digest: str, kind: str) -> mujoco.MjModel:
+    """The compiled body, checked once as a ``kind`` body: what it lacks is named before what it
+    weighs (a refused file is not cached, so it is named again on every try)."""
+    model = load_model(path)
+    require_names(model, SPECS[kind])
+    check_weight(model, SPECS[kind])
+    return model
 
 
 def _warning_counts(data: mujoco.MjData) -> dict[str, int]:

@@ -604,9 +604,9 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
     _claim(out, cfg)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = f"sqlite:///{(out / 'study.db').resolve()}"
+    # (its sampler is set, seeded, at every round below)
     study = optuna.create_study(study_name=f"gaitshift-fit-{cfg.body}", storage=storage, direction="maximize",
-                                sampler=optuna.samplers.TPESampler(seed=cfg.seed), load_if_exists=True)
-
+                                load_if_exists=True)
     reduced = reference_rows(cfg)
     write_csv(out / "reference.csv", reduced)
     # the packaged body first (trial 0), so every study starts from the known point
@@ -636,8 +636,9 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
             trials, cands, folders = [], [], []
             for t in asked:
                 v = {k.path: sample(t, k) for k in cfg.space}
+                folder = _trial_folder(v)
                 try:
-                    cands.append(make_candidate(cfg, v, out / "trials" / _trial_folder(v)))
+                    cands.append(make_candidate(cfg, v, out / "trials" / folder))
                 except GaitshiftError as exc:
                     if t.user_attrs.get("baseline"):  # the body the fit is judged against (left RUNNING: a resume tries it again)
                         raise GaitshiftError(f"trial 0, the baseline ({baseline_label(cfg)}), cannot be built: {exc}") from None
@@ -646,7 +647,7 @@ def run_fit(out: str | os.PathLike, cfg: FitConfig, *, executor: str = "serial",
                     echo(f"note: trial {t.number} refused ({exc})")
                     continue
                 trials.append(t)
-                folders.append(_trial_folder(v))
+                folders.append(folder)
             judged = evaluate(cfg, cands, reduced, out / "rounds" / _folder_of(folders) / "store", cfg.seed,
                               executor=executor, workers=workers, scheduler=scheduler) if cands else []
             for trial, (measures, _) in zip(trials, judged):

@@ -34,10 +34,16 @@ class VideoOptions:
     """Off by default: ~5x faster under Mesa llvmpipe on a CPU."""
 
 
-def load_run(run_dir: str | os.PathLike, notes: list[str]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """The saved config and trajectory of ``gaitshift run --out DIR``; a missing, broken or
-    mismatched file is one GaitshiftError naming it. A body edited since the run is a note, added
-    to ``notes`` (the caller prints it once every check has passed)."""
+RUN_ORIGIN = ("versions", "omega_ramp", "body_sha256")
+"""What a run's config.json holds beside its config that a rendered video or recording carries."""
+
+
+def load_run(run_dir: str | os.PathLike, notes: list[str]
+             ) -> tuple[dict[str, Any], dict[str, np.ndarray], dict[str, Any]]:
+    """The saved config, trajectory and origin (its config.json's RUN_ORIGIN entries) of ``gaitshift
+    run --out DIR``; a missing, broken or mismatched file is one GaitshiftError naming it. A body
+    edited since the run is a note, added to ``notes`` (the caller prints it once every check has
+    passed)."""
     import zipfile
     d = Path(run_dir)
     cfg_path, traj_path = d / "config.json", d / "trajectory.npz"
@@ -80,7 +86,7 @@ def load_run(run_dir: str | os.PathLike, notes: list[str]) -> tuple[dict[str, An
     for k in SERIES + ("contact",):
         if k in traj and np.shape(traj[k])[:1] != (t.size,):
             raise GaitshiftError(f"{traj_path} is broken ({k} has shape {np.shape(traj[k])}, time {t.shape})")
-    return config, traj
+    return config, traj, {k: data[k] for k in RUN_ORIGIN if data.get(k) is not None}
 
 
 def _model_and_legs(config: Mapping[str, Any]):
@@ -144,22 +150,16 @@ def write_episode_video(path: str | os.PathLike, config: Mapping[str, Any], traj
                        track_body=None if opts.camera else spec.root_body,
                        footfall=_footfall(traj) if opts.overlay else None, leg_names=spec.leg_names,
                        shadows=opts.shadows, on_frame=on_frame, captions=_captions(traj),
-                       comment=provenance(config, as_json=True, origin=origin))
+                       comment=json.dumps(provenance(config, origin), sort_keys=True, default=str))
 
 
-def provenance(config: Mapping[str, Any], as_json: bool = False, origin: Mapping[str, Any] | None = None) -> Any:
+def provenance(config: Mapping[str, Any], origin: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """What produced a video or a recording, carried inside it (they are often moved away from the
     run's folder): the episode's config, the versions and the seed, and ``origin``'s entries over
     them (a ramp's omega_ramp; for a saved run rendered again, the run's own versions, with today's
-    as rendered_by). A recording's properties hold each as JSON text (the seed a number), a video's
-    comment is one JSON object (``as_json``)."""
+    as rendered_by). A video's comment is it as one JSON object, a recording's properties its entries."""
     from ..output.files import versions
-    info: dict[str, Any] = {"config": dict(config), "versions": versions(), "seed": int(config.get("seed", 0)),
-                            **dict(origin or {})}
-    if as_json:
-        return json.dumps(info, sort_keys=True, default=str)
-    return {k: v if isinstance(v, (int, float)) and not isinstance(v, bool) else json.dumps(v, sort_keys=True, default=str)
-            for k, v in info.items()}
+    return {"config": dict(config), "versions": versions(), "seed": int(config.get("seed", 0)), **dict(origin or {})}
 
 
 def _captions(traj: Mapping[str, np.ndarray]) -> list[tuple[float, str]] | None:
@@ -182,4 +182,4 @@ def write_episode_recording(path: str | os.PathLike, config: Mapping[str, Any], 
                     reduced=reduced, reduced_times=reduced_times,
                     recording_name=f"gaitshift {config['model']} "
                     + (f"omega ramp from {config.get('omega')}" if "caption_time" in traj else f"omega={config.get('omega')}"),
-                    properties=provenance(config, origin=origin))
+                    properties=provenance(config, origin))

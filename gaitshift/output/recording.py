@@ -32,9 +32,11 @@ it builds and every log/send_columns call, so ~30 per-body entities cost more th
 """
 from __future__ import annotations
 
+import json
 import os
 import re
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import imageio.v3 as iio
 import mujoco
@@ -484,7 +486,7 @@ def write_recording(
     scene_fps: float | None = 50.0,
     recording_name: str | None = None,
     blueprint: bool = True,
-    properties: Mapping[str, str | int | float] | None = None,
+    properties: Mapping[str, Any] | None = None,
 ) -> None:
     """Save one episode as a rerun recording at ``path`` (.rrd), written under a temporary name
     and renamed when complete.
@@ -497,8 +499,9 @@ def write_recording(
     on ``reduced_times`` (R,) (default: ``times``), logged under ``reduced/``. The 3-D scene is
     logged on every ``max(1, floor(rate / scene_fps))``-th row (``rate`` = rows per simulated
     second; ``None``: every row): 50 Hz is smooth in the viewer and halves the cost of a 100 Hz
-    record. Time series and footfall always keep every row. ``properties`` (name -> a string or a
-    number: what produced the recording) are sent as the recording's "gaitshift" property.
+    record. Time series and footfall always keep every row. ``properties`` (name -> value: what
+    produced the recording) are sent as the recording's "gaitshift" property, a number or a string
+    as itself and anything else as JSON text.
     """
     times = np.asarray(times, dtype=np.float64)
     if times.ndim != 1 or times.size == 0:
@@ -540,7 +543,9 @@ def write_recording(
         if recording_name:
             rec.send_recording_name(recording_name)
         if properties:
-            rec.send_property("gaitshift", rr.AnyValues(**dict(properties)))
+            rec.send_property("gaitshift", rr.AnyValues(**{
+                k: v if isinstance(v, (str, int, float)) and not isinstance(v, bool) else json.dumps(v, sort_keys=True, default=str)
+                for k, v in properties.items()}))
         if has_scene:
             log_scene(rec, model, times[rows], None if qpos is None else np.asarray(qpos)[rows],
                       body_pose=None if body_pose is None else
