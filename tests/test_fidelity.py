@@ -184,6 +184,7 @@ def test_bands_are_set_beside_the_reduced_models_own():
     m = _by_name(fidelity.measures(red, _rows(short_walk)))["bands of ≥ 3 points, both directions"]
     assert m["met"] is False
     assert "walk 1/1" in m["measured"].split("(reduced:")[0] and "(reduced: stand 3/3, walk 1/1," in m["measured"]
+    assert m["measured"].endswith("; its own walk shorter than 3)")
 
 
 def test_contact_in_stance_is_reported_per_named_gait():

@@ -255,12 +255,14 @@ def measures(reduced: Sequence[Row], body: Sequence[Row], param: str = "omega") 
     # of a gait (its stand and walk on the 0.2 grid), a body that agrees with it cannot have more
     bands = {g: (longest_band(contacts, param, "up", g), longest_band(contacts, param, "down", g)) for g in GAITS}
     own = {g: (longest_band(reduced, param, "up", g), longest_band(reduced, param, "down", g)) for g in GAITS}
+    short = [g for g, b in own.items() if min(b) < BAND_MIN]
     # a one-way compare (no return sweep) cannot show what needs both directions: those rows are reported
     one_way = len({r["direction"] for r in body}) < 2
     no_return = "— (a one-way compare has no return sweep)"
     add("bands of ≥ 3 points, both directions", "stand, walk, trot, bound, pronk",
         ", ".join(f"{g} {u}/{dn}" for g, (u, dn) in bands.items())
-        + " (reduced: " + ", ".join(f"{g} {u}/{dn}" for g, (u, dn) in own.items()) + ")",
+        + " (reduced: " + ", ".join(f"{g} {u}/{dn}" for g, (u, dn) in own.items())
+        + (f"; its own {', '.join(short)} shorter than {BAND_MIN}" if short else "") + ")",
         None if one_way else all(min(b) >= BAND_MIN for b in bands.values()))
     # 3. hysteresis like the reduced model's
     red = transitions_by_pair(transition_table(reduced, param))
