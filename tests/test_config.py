@@ -67,6 +67,11 @@ def test_controller_takes_every_setting_from_the_config():
     # the packaged roll leveling (12.22), off in the biped; passed on as set
     assert (q.roll_leveling, q.roll_leveling_tau, q.roll_leveling_from, q.roll_leveling_to) == (0.04, 4.0, 7.1, 7.9)
     assert make_config(model="biped").roll_leveling == 0.0
+    # the loaded swing hold (12.27): off in both bodies, its quadruped schedule the slow strides
+    assert (q.swing_hold, q.swing_hold_from, q.swing_hold_to) == (0.0, 7.1, 7.9)
+    assert make_config(model="biped").swing_hold == 0.0
+    hold = make_config(cfg, swing_hold=0.5, swing_hold_from=3.0, swing_hold_to=4.0).controller_params(model, [4, 5, 6, 7])
+    assert (hold.swing_hold, hold.swing_hold_from, hold.swing_hold_to) == (0.5, 3.0, 4.0)
     lev = make_config(cfg, roll_leveling=0.02, roll_leveling_tau=1.5, roll_leveling_from=3.0,
                       roll_leveling_to=4.0).controller_params(model, [4, 5, 6, 7])
     assert (lev.roll_leveling, lev.roll_leveling_tau, lev.roll_leveling_from, lev.roll_leveling_to) == \

@@ -17,7 +17,7 @@ from gaitshift.analysis import gait as gait_mod
 from gaitshift.controllers.cpg import CPGController
 from gaitshift.errors import GaitshiftError
 from gaitshift.experiments.episode import (EpisodeConfig, control_substeps, run_episode,
-                                           run_segment, save)
+                                           make_config, run_segment, save)
 from gaitshift.models.body import load_model
 from gaitshift.models.names import QUADRUPED, SPECS, model_path
 from gaitshift.reduced.quadruped import QuadrupedParams, loads as reduced_loads
@@ -759,6 +759,53 @@ def test_roll_leveling_moves_every_lift_by_the_mean_roll_in_a_trot():
         CPGController(SPECS["biped"], dataclasses.replace(_params(model="biped"), roll_leveling=0.04),
                       [0.0, 3.0], weight=85.0)
 
+
+
+def test_loaded_swing_hold_withholds_only_a_loaded_swinging_legs_lift():
+    """With the loaded swing hold h at share s of its schedule (1 below swing_hold_from, 1/2 midway,
+    0 from swing_hold_to), a leg whose phase swings while its foot is loaded (the contact test) gets
+    (1 - h s) of the lift target it gets with the hold off; every other lift target, every hip
+    target, the phases and the contact flags are the hold-off controller's, over 200 random control
+    periods; the compiled kernel and the plain-Python update agree to 1e-12. Bad schedules are
+    refused."""
+    rng = np.random.default_rng(11)
+    model = load_model(model_path("quadruped"))
+    cfg = EpisodeConfig(omega=0.6, lift_feedforward=0.0, bound_swing_feedforward=0.0,  # targets as commanded
+                        roll_leveling=0.0, swing_hold=0.0)
+    w, h = cfg.omega_rad_s, 0.8
+    hip_act, lift_act = [0, 1, 2, 3], [4, 5, 6, 7]
+    seen = set()
+    for share, (lo, hi) in ((1.0, (w + 1.0, w + 2.0)), (0.5, (w - 2.0, w + 2.0)), (0.0, (w - 3.0, w - 1.0))):
+        on = dataclasses.replace(cfg, swing_hold=h, swing_hold_from=lo, swing_hold_to=hi)
+        theta0 = list(rng.uniform(0, 2 * np.pi, 4))
+        feet = np.zeros(4)
+        ctrl = {name: np.zeros(8) for name in ("off", "on", "fast")}
+        cpg = {"off": CPGController(QUADRUPED, cfg.controller_params(model, lift_act), list(theta0), weight=104.0)}
+        for name in ("on", "fast"):
+            cpg[name] = CPGController(QUADRUPED, on.controller_params(model, lift_act), list(theta0), weight=104.0)
+        cpg["fast"].bind(ctrl["fast"], feet, hip_act, lift_act)
+        for _ in range(200):
+            g = rng.normal(0, 0.2, 3)
+            feet[:] = rng.uniform(0, 60, 4)
+            drop = rng.normal(0.005, 0.01, 4)
+            for name in ("off", "on"):
+                cpg[name].update_reference(*g, feet.tolist(), 0.01, ctrl[name], hip_act, lift_act, drop.tolist())
+            cpg["fast"].step_bound(*g, 0.01, drop)
+            np.testing.assert_allclose(ctrl["fast"], ctrl["on"], rtol=0, atol=1e-12)
+            assert_array_equal(ctrl["on"][:4], ctrl["off"][:4])
+            assert cpg["on"].theta == cpg["off"].theta and cpg["on"].contact == cpg["off"].contact
+            for i, th in enumerate(cpg["on"].theta):
+                held = math.sin(th) > 0.0 and cpg["on"].contact[i]
+                want = (1.0 - h * share) * ctrl["off"][4 + i] if held else ctrl["off"][4 + i]
+                assert ctrl["on"][4 + i] == pytest.approx(want, rel=1e-12, abs=1e-15)
+                if held and ctrl["off"][4 + i] > 0.0:
+                    seen.add(share)
+        cpg["fast"].unbind()
+    assert seen == {1.0, 0.5, 0.0}  # each share met loaded swinging legs
+    with pytest.raises(GaitshiftError, match=r"swing_hold_to \(5 rad/s\) must exceed swing_hold_from"):
+        make_config(cfg, swing_hold=1.0, swing_hold_from=7.1, swing_hold_to=5.0)
+    with pytest.raises(GaitshiftError, match=r"swing_hold must be in \[0, 1\], got 1.5"):
+        make_config(cfg, swing_hold=1.5)
 
 
 def test_the_quadrupeds_look_changes_no_number(tmp_path):

@@ -98,6 +98,13 @@ def trot_stride_factor(trot_stride_from: float, trot_stride_to: float, omega: fl
     return ramp(omega, trot_stride_from, trot_stride_to)
 
 
+def swing_hold_factor(swing_hold_from: float, swing_hold_to: float, omega: float) -> float:
+    """The loaded swing hold as a share of its full value at phase speed omega (rad/s): 1 up to
+    ``swing_hold_from``, falling linearly to 0 at ``swing_hold_to`` and 0 above, so it acts in the
+    slow strides only (``EpisodeConfig.swing_hold``)."""
+    return ramp(omega, swing_hold_to, swing_hold_from)
+
+
 def bound_swing_factor(bound_swing_from: float, bound_swing_to: float, omega: float) -> float:
     """The bound's swing feed-forward as a share of its full value at phase speed omega (rad/s): 1
     up to ``bound_swing_from``, falling linearly to 0 at ``bound_swing_to`` and 0 above, so it frees
@@ -175,6 +182,13 @@ class ControllerParams:
     roll_leveling_from: float
     roll_leveling_to: float
     """rad/s: the roll leveling's share rises from 0 at the first to 1 at the second."""
+    swing_hold: float
+    """The loaded swing hold: the share (0-1) of a swinging leg's lift target withheld while its foot
+    is still loaded (the gated hip's contact test), x its share at this omega (``swing_hold_factor``);
+    0: off."""
+    swing_hold_from: float
+    swing_hold_to: float
+    """rad/s: the loaded swing hold is whole up to the first and 0 from the second."""
     lift_coupling: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = ()
     """The lift feed-forward: per suspension tendon (c, b), already scaled by the episode's
     ``lift_feedforward``; each lift target gets b_i (c . targets) added (``models.body.
@@ -285,6 +299,7 @@ class CPGController:
             raise GaitshiftError(f"roll_leveling_tau {params.roll_leveling_tau:g} s: the roll leveling's low-pass "
                                  "needs a time constant > 0")
         self._leveling_tau = params.roll_leveling_tau
+        self._hold = params.swing_hold * swing_hold_factor(params.swing_hold_from, params.swing_hold_to, om)
 
     def model_loads(self, g_x: float, g_y: float, psi: float, foot_loads: list[float]) -> list[float]:
         """N_i from the trunk state (Eq. (1)/(3)-(4)) or from the foot loads (tegotae)."""
@@ -336,6 +351,7 @@ class CPGController:
         p[_k.P_FF_BASE] = self._ff_base
         p[_k.P_LEVELING], p[_k.P_LEVELING_TAU] = self._leveling, self._leveling_tau
         p[_k.P_LEVELING_STATE] = self.leveling
+        p[_k.P_SWING_HOLD] = self._hold
         for t, (c, b) in enumerate(self._coupling):
             row = _k.P_FF_ROWS + 2 * _k.FF_LEGS * t
             p[row:row + self.n] = c
@@ -430,6 +446,8 @@ class CPGController:
                 q = lift * s
                 if self._swing_clear > 0.0:
                     q += self._swing_clear * max(0.0, drop[i])
+                if c and self._hold != 0.0:
+                    q *= 1.0 - self._hold
                 ctrl[lift_act[i]] = q
             elif self._stance_push > 0.0:  # (0.0 with no push, not -0.0: the records stay bit-identical)
                 ctrl[lift_act[i]] = lift * self._stance_push * s

@@ -17,18 +17,20 @@ from gaitshift.reduced.oscillator import leg_load, phase_rate
 P_OMEGA, P_SIGMA, P_BASE, P_TEGOTAE, P_TEGOTAE_K, P_THRESH_MIN, P_CONTACT_MEAN, P_RATE, \
     P_SWING_RATE, P_LO, P_HI, P_AMP, P_GATED, P_PUSH, P_LIFT, P_STANCE_PUSH, P_SWING_CLEAR, P_FEEDFORWARD, \
     P_PITCH_REFLEX, P_TROT_STRIDE, P_BOUND_SWING, P_FF_BASE, P_LEVELING, P_LEVELING_TAU, \
-    P_LEVELING_STATE = range(25)
+    P_LEVELING_STATE, P_SWING_HOLD = range(26)
 # P_TROT_STRIDE holds trot_stride x its share at this omega (cpg.trot_stride_factor); P_BOUND_SWING the
 # bound's swing feed-forward gain x its share at this omega (cpg.bound_swing_factor); P_FF_BASE the
 # feed-forward rows' multiplier outside a bound's swinging legs (ControllerParams.feedforward_base);
 # P_LEVELING the roll leveling's gain x its share at this omega (m per unit of g_x; c_trot applied each
 # step), P_LEVELING_TAU its low-pass's time constant (s; forward-Euler steps dt / tau) and
 # P_LEVELING_STATE that low-pass's output, the mean g_x: the one state kept in this vector (per
-# simulation; a continuation carries it in episode.EpisodeState.roll_leveling)
+# simulation; a continuation carries it in episode.EpisodeState.roll_leveling); P_SWING_HOLD the share
+# of a swinging leg's lift withheld while its foot is still loaded, x its share at this omega
+# (cpg.swing_hold_factor)
 # the lift feed-forward (controllers.cpg.ControllerParams.lift_coupling): up to FF_TENDONS tendons,
 # each a row of FF_LEGS coefficients c then a row of FF_LEGS weights b; 0 where unused
 FF_TENDONS, FF_LEGS = 4, 4
-P_FF_ROWS = P_LEVELING_STATE + 1
+P_FF_ROWS = P_SWING_HOLD + 1
 N_PARAMS = P_FF_ROWS + 2 * FF_TENDONS * FF_LEGS
 # P_GATED holds the hip mode's code: HIP_PHASE, HIP_GATED or HIP_HOP_GATED (cpg.HIP_MODES)
 HIP_PHASE, HIP_GATED, HIP_HOP_GATED = 0.0, 1.0, 2.0
@@ -157,6 +159,10 @@ def control_step(theta: np.ndarray, hip: np.ndarray, contact: np.ndarray, loads:
             q = lift * s
             if p[P_SWING_CLEAR] > 0.0:
                 q += p[P_SWING_CLEAR] * max(0.0, drop[i])
+            if c and p[P_SWING_HOLD] != 0.0:
+                # the loaded swing hold: a foot still loaded cannot lift, and shortening its leg
+                # would only sink the trunk onto it (docs/embodied.md 12.27)
+                q *= 1.0 - p[P_SWING_HOLD]
             ctrl[lift_act[i]] = q
         elif p[P_STANCE_PUSH] > 0.0:  # (0.0 with no push, not -0.0: the records stay bit-identical)
             ctrl[lift_act[i]] = lift * p[P_STANCE_PUSH] * s

@@ -273,6 +273,22 @@ class EpisodeConfig:
     roll_leveling_to. Quadruped 7.1 and 7.9 (omega_m 0.9 and 1.0, the trot's first cell): below
     7.1 the low end leans onto one side while the other steps, and leveling that lean turns it into
     a pace of the phases whose feet stand (12.22)."""
+    swing_hold: float = per_body(quadruped=0.0, biped=0.0)
+    """The loaded swing hold (0-1; 0: off), a reflex outside the oscillator: while a leg's phase
+    swings and its foot is still loaded (the gated hip's contact test), that share of its lift
+    target is withheld, x the share between swing_hold_from and swing_hold_to. A loaded foot cannot
+    lift; shortening its leg only sinks the trunk onto it, and the CPG reads that tilt as the leg in
+    swing. That is what holds the quadruped's low end in its one-sided state (one side's oscillators
+    halted under a trunk that leans onto the other side, whose lifts sink it; docs/embodied.md
+    12.27). At 1 the state is gone at omega_m 0.6, but no gait locks there and the body stands at
+    0.4; on the packaged body the compare protocol loses a cell of agreement in two seed-directions
+    (0.88 / 0.76 in seed 2), so it is off; with the whole-grid fit's trial 29 of 12.27 the feet do
+    better on every count."""
+    swing_hold_from: float = per_body(quadruped=7.1, biped=0.0)
+    swing_hold_to: float = per_body(quadruped=7.9, biped=0.0)
+    """rad/s: the loaded swing hold is whole up to swing_hold_from and 0 from swing_hold_to.
+    Quadruped 7.1 and 7.9 (omega_m 0.9 and 1.0, the trot's first cell): the slow strides, and not the
+    trot, whose swinging feet unload within the stride."""
     pitch_reflex: float = per_body(quadruped=0.0, biped=0.0)
     """The pitch reflex, R rad of hip target per rad of trunk pitch on each loaded leg: a nose-down
     trunk moves the loaded feet back, so the stance legs give the trunk a pitch stiffness that does
@@ -324,7 +340,8 @@ class EpisodeConfig:
         # each scheduled reflex, where it is on: its schedule's two references in rad/s must rise
         for switch, ref, what in (("trot_stride", "trot_stride", "the trot's stride lengthens"),
                                   ("roll_leveling", "roll_leveling", "the roll leveling's share rises"),
-                                  ("bound_swing_feedforward", "bound_swing", "the bound's swing feed-forward fades out")):
+                                  ("bound_swing_feedforward", "bound_swing", "the bound's swing feed-forward fades out"),
+                                  ("swing_hold", "swing_hold", "the loaded swing hold fades out")):
             lo, hi = getattr(self, f"{ref}_from"), getattr(self, f"{ref}_to")
             if getattr(self, switch) > 0.0 and not hi > lo:
                 raise GaitshiftError(f"{ref}_to ({hi:g} rad/s) must exceed {ref}_from ({lo:g} rad/s): {what} "
@@ -400,6 +417,8 @@ class EpisodeConfig:
                                 bound_swing_from=self.bound_swing_from, bound_swing_to=self.bound_swing_to,
                                 roll_leveling=self.roll_leveling, roll_leveling_tau=self.roll_leveling_tau,
                                 roll_leveling_from=self.roll_leveling_from, roll_leveling_to=self.roll_leveling_to,
+                                swing_hold=self.swing_hold, swing_hold_from=self.swing_hold_from,
+                                swing_hold_to=self.swing_hold_to,
                                 pitch_reflex=self._pitch_reflex_per_g_y(), **self._feedforward(model, lift_act))
 
     def _feedforward(self, model: mujoco.MjModel, lift_act: list[int]) -> dict[str, Any]:
@@ -480,6 +499,8 @@ RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "bound_swing_to": (0.0, True, math.inf, True),
     "roll_leveling": (0.0, True, math.inf, True), "roll_leveling_tau": (0.0, False, math.inf, True),
     "roll_leveling_from": (0.0, True, math.inf, True), "roll_leveling_to": (0.0, True, math.inf, True),
+    "swing_hold": (0.0, True, 1.0, True), "swing_hold_from": (0.0, True, math.inf, True),
+    "swing_hold_to": (0.0, True, math.inf, True),
 }
 UNBOUNDED = ("duration",)
 """Numbers exempt from MAX_SETTING (an episode's length has its own size limits)."""
