@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 
 import pytest
 
@@ -113,6 +114,9 @@ def test_controller_takes_every_setting_from_the_config():
     ("quadruped", dict(roll_leveling=-0.04), "roll_leveling must be a finite number >= 0, got -0.04"),
     ("quadruped", dict(roll_leveling_tau=0.0), "roll_leveling_tau must be a finite number > 0, got 0"),
     ("biped", dict(roll_leveling=0.03), "roll_leveling = 0.03 does not apply to the biped"),
+    ("quadruped", dict(swing_hold=1.0, swing_hold_to=5.0), r"swing_hold_to \(5 rad/s\) must exceed swing_hold_from \(7.1"),
+    ("quadruped", dict(swing_hold=math.nan), r"swing_hold must be in \[0, 1\], got nan"),
+    ("biped", dict(swing_hold=0.5), r"swing_hold_to \(0 rad/s\) must exceed swing_hold_from \(0 rad/s\).*set both"),
 ])
 def test_the_reflexes_schedules_are_checked(model, settings, message):
     """A schedule that does not rise, a negative gain, a time constant of 0 and a trot's reflex on
@@ -121,6 +125,7 @@ def test_the_reflexes_schedules_are_checked(model, settings, message):
         make_config(model=model, **settings)
     assert make_config(model="quadruped", trot_stride=0.0, trot_stride_to=5.0).trot_stride_to == 5.0
     assert make_config(model="quadruped", roll_leveling=0.0, roll_leveling_to=5.0).roll_leveling_to == 5.0
+    assert make_config(model="quadruped", swing_hold=0.0, swing_hold_to=5.0).swing_hold_to == 5.0
 
 
 def test_bound_swing_settings_are_checked():

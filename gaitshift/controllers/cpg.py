@@ -77,7 +77,8 @@ def swing_clear_factor(swing_clear_omega_ref: float, omega: float) -> float:
 
 def ramp(x: float, zero_at: float, one_at: float) -> float:
     """0 at and beyond ``zero_at``, 1 at and beyond ``one_at``, linear between (either may be the
-    larger): the schedules of the trot's stride and the bound's swing feed-forward."""
+    larger): the schedules of the scheduled reflexes (trot's stride, bound's swing feed-forward, roll
+    leveling, loaded swing hold)."""
     if zero_at <= one_at:
         if x <= zero_at:
             return 0.0
@@ -299,7 +300,7 @@ class CPGController:
             raise GaitshiftError(f"roll_leveling_tau {params.roll_leveling_tau:g} s: the roll leveling's low-pass "
                                  "needs a time constant > 0")
         self._leveling_tau = params.roll_leveling_tau
-        self._hold = params.swing_hold * swing_hold_factor(params.swing_hold_from, params.swing_hold_to, om)
+        self._swing_hold = params.swing_hold * swing_hold_factor(params.swing_hold_from, params.swing_hold_to, om)
 
     def model_loads(self, g_x: float, g_y: float, psi: float, foot_loads: list[float]) -> list[float]:
         """N_i from the trunk state (Eq. (1)/(3)-(4)) or from the foot loads (tegotae)."""
@@ -351,7 +352,7 @@ class CPGController:
         p[_k.P_FF_BASE] = self._ff_base
         p[_k.P_LEVELING], p[_k.P_LEVELING_TAU] = self._leveling, self._leveling_tau
         p[_k.P_LEVELING_STATE] = self.leveling
-        p[_k.P_SWING_HOLD] = self._hold
+        p[_k.P_SWING_HOLD] = self._swing_hold
         for t, (c, b) in enumerate(self._coupling):
             row = _k.P_FF_ROWS + 2 * _k.FF_LEGS * t
             p[row:row + self.n] = c
@@ -446,8 +447,8 @@ class CPGController:
                 q = lift * s
                 if self._swing_clear > 0.0:
                     q += self._swing_clear * max(0.0, drop[i])
-                if c and self._hold != 0.0:
-                    q *= 1.0 - self._hold
+                if c and self._swing_hold != 0.0:
+                    q *= 1.0 - self._swing_hold
                 ctrl[lift_act[i]] = q
             elif self._stance_push > 0.0:  # (0.0 with no push, not -0.0: the records stay bit-identical)
                 ctrl[lift_act[i]] = lift * self._stance_push * s

@@ -281,14 +281,15 @@ class EpisodeConfig:
     swing. That is what holds the quadruped's low end in its one-sided state (one side's oscillators
     halted under a trunk that leans onto the other side, whose lifts sink it; docs/embodied.md
     12.27). At 1 the state is gone at omega_m 0.6, but no gait locks there and the body stands at
-    0.4; on the packaged body the compare protocol loses a cell of agreement in two seed-directions
-    (0.88 / 0.76 in seed 2), so it is off; with the whole-grid fit's trial 29 of 12.27 the feet do
-    better on every count."""
+    0.4; on the packaged body the compare protocol loses agreement in three seed-directions
+    (three cells in seed 2's down sweep, 0.76), so it is off; with the whole-grid fit's trial 29
+    of 12.27 the feet clear the floor and keep their duty in range more often."""
     swing_hold_from: float = per_body(quadruped=7.1, biped=0.0)
     swing_hold_to: float = per_body(quadruped=7.9, biped=0.0)
     """rad/s: the loaded swing hold is whole up to swing_hold_from and 0 from swing_hold_to.
     Quadruped 7.1 and 7.9 (omega_m 0.9 and 1.0, the trot's first cell): the slow strides, and not the
-    trot, whose swinging feet unload within the stride."""
+    trot, whose swinging feet unload within the stride. Biped 0 and 0: it was never measured on the
+    biped, so a biped that sets swing_hold must set its schedule too (refused otherwise)."""
     pitch_reflex: float = per_body(quadruped=0.0, biped=0.0)
     """The pitch reflex, R rad of hip target per rad of trunk pitch on each loaded leg: a nose-down
     trunk moves the loaded feet back, so the stance legs give the trunk a pitch stiffness that does
