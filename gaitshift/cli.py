@@ -667,7 +667,6 @@ def _stability_workers(args: argparse.Namespace) -> int:
     return args.workers or os.cpu_count() or 1
 
 
-
 def _gait_side(e: dict[str, Any], end: str) -> str:
     if e["reason"] == "holds":
         return end

@@ -191,14 +191,13 @@ def classify(onsets: Sequence[np.ndarray], legs: str = "quadruped") -> GaitClass
     if len(onsets) != n_legs:
         raise ValueError(f"{legs} needs onsets for {n_legs} legs, got {len(onsets)}")
     counts = np.array([len(o) for o in onsets])
-    reference = 0
-    phase, locking = relative_phases(onsets, reference)
+    phase, locking = relative_phases(onsets, 0)
     if np.all(counts < MIN_ONSETS):
         return GaitClass("stand", phase, locking, counts)
     if np.any(counts < MIN_ONSETS) or np.any(locking < LOCKING_MIN) \
-            or np.any(np.abs(counts - counts[reference]) > 1):
+            or np.any(np.abs(counts - counts[0]) > 1):
         return GaitClass("other", phase, locking, counts)
-    rel = wrap_phase(phase - phase[reference])
+    rel = wrap_phase(phase - phase[0])
     best, best_d = "other", np.inf
     for name, offsets in templates.items():
         d = float(np.max(circular_distance(rel, np.asarray(offsets))))

@@ -172,10 +172,8 @@ def touchdowns_per_stride(touchdowns: Sequence[np.ndarray], stride_frequency: fl
         strides = float(n0) if n0 >= 1 and abs(strides - n0) < 0.5 else strides
     out = np.array([np.count_nonzero((np.asarray(o) >= a) & (np.asarray(o) < b)) / strides if strides >= 0.5
                     else math.nan for o in touchdowns], dtype=float)
-    for j, o in enumerate(touchdowns):
-        ref = None if leg_onsets is None else np.asarray(leg_onsets[j], dtype=float)
-        if ref is None:
-            continue
+    for j, o in enumerate(touchdowns if leg_onsets is not None else ()):
+        ref = np.asarray(leg_onsets[j], dtype=float)
         ref = ref[(ref >= t0) & (ref <= t1)]
         if ref.size < 3:
             continue

@@ -38,8 +38,8 @@ from gaitshift.output.files import atomic_path, ensure_dir, versions, write_json
 from gaitshift.reduced import biped as reduced_biped, quadruped as reduced_quadruped
 from gaitshift.reduced.biped import BipedParams
 from gaitshift.reduced.quadruped import QuadrupedParams
-from gaitshift.models.body import (DEFAULT_GAINS, Body, TrunkGains, check_lift_reach, check_weight, load_model, require_names,
-                                   suspension_rows)
+from gaitshift.models.body import (DEFAULT_GAINS, Body, TrunkGains, check_lift_reach, check_weight, load_model,
+                                   require_names, suspension_rows)
 from gaitshift.models.names import SPECS, model_path
 
 FALL_HEIGHT_FRACTION = 0.6
